@@ -1,0 +1,36 @@
+# cdprstiff: `make paper` runs the main job, `make test` passes the tests (both set up .venv).
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed-stamp
+N      ?=
+
+.PHONY: help install paper test lint bench clean
+
+help:  ## list the targets
+	@grep -E '^[a-z-]+:.*##' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  %-12s %s\n", $$1, $$2}'
+
+$(STAMP): pyproject.toml
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install -q --upgrade pip
+	$(BIN)/python -m pip install -q -e '.[dev]'
+	touch $(STAMP)
+
+install: $(STAMP)  ## create .venv and install cdprstiff with the test tools
+
+paper: $(STAMP)  ## sweep the paper's six cases into results/ and print Tables 3 and 4
+	for c in case1 case2 case3 case4 case5 case6; do $(BIN)/cdprstiff sweep $$c $(if $(N),--n $(N)) || exit 1; done
+	$(BIN)/cdprstiff table results/case1.h5 results/case2.h5 results/case3.h5 results/case4.h5 results/case5.h5 results/case6.h5
+
+test: $(STAMP)  ## run the test suite
+	$(BIN)/python -m pytest
+
+lint: $(STAMP)  ## ruff check and format check
+	$(BIN)/ruff check cdprstiff tests scripts
+	$(BIN)/ruff format --check cdprstiff tests scripts
+
+bench: $(STAMP)  ## kernel and end-to-end benchmarks (prints a table)
+	$(BIN)/python scripts/bench.py
+
+clean:  ## remove results and caches (keeps .venv)
+	rm -rf results .pytest_cache .ruff_cache .hypothesis

@@ -1,0 +1,160 @@
+"""Pure, batched kinematics: active lengths, the Jacobian J and the wrench matrix W = -J^T.
+
+Batch convention (all kernels): positions come as two broadcastable arrays ``px``, ``py`` of
+any shape S [m]; per-cable quantities come back as tuples of n arrays of shape S (a
+structure-of-arrays layout, several times faster than (points, n, 2) arrays here). A grid is
+evaluated by broadcasting ``px`` of shape (1, nx) against ``py`` of shape (rows, 1).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .robot import END_EFFECTOR, Robot
+
+# P within this distance of a ground point of an active segment is singular (relative to the
+# robot's size): the segment has no direction there.
+SINGULAR_RTOL = 1e-9
+
+
+@dataclass(frozen=True)
+class Geometry:
+    """A robot compiled for the kernels.
+
+    anchors : ndarray, shape (g, 2) [m]
+        The distinct ground points that active segments join to P.
+    mult : ndarray, shape (n, g), int
+        How many active segments of cable i join anchor k.
+    passive : ndarray, shape (n,) [m]
+        Constant length of each cable's passive (ground-to-ground) segments.
+    ea : ndarray, shape (n,) [N]
+        E_i A_i of each cable.
+    tmin, tmax : ndarray, shape (n,) [N]
+        Tension limits.
+    center : ndarray, shape (2,) [N]
+        Centre of the force disk the cables must be able to apply at P.
+    radius : float [N]
+        Radius of that disk.
+    singular_tol : float [m]
+        Distance to an anchor under which P is singular.
+    """
+
+    anchors: np.ndarray
+    mult: np.ndarray
+    passive: np.ndarray
+    ea: np.ndarray
+    tmin: np.ndarray
+    tmax: np.ndarray
+    center: np.ndarray
+    radius: float
+    singular_tol: float
+
+    @property
+    def n_cables(self) -> int:
+        return self.mult.shape[0]
+
+
+def geometry_from_robot(robot: Robot) -> Geometry:
+    """Compile a validated robot: anchors, segment multiplicities, passive lengths, EA."""
+    names: list[str] = []
+    rows = []
+    passive = []
+    for cable in robot.cables:
+        counts: dict[str, int] = {}
+        fixed = 0.0
+        for a, b in cable.segments():
+            if END_EFFECTOR in (a, b):
+                ground = b if a == END_EFFECTOR else a
+                counts[ground] = counts.get(ground, 0) + 1
+                if ground not in names:
+                    names.append(ground)
+            else:
+                (ax, ay), (bx, by) = robot.points[a], robot.points[b]
+                fixed += float(np.hypot(bx - ax, by - ay))
+        rows.append(counts)
+        passive.append(fixed)
+    mult = np.array([[r.get(nm, 0) for nm in names] for r in rows], dtype=np.int64)
+    anchors = np.array([robot.points[nm] for nm in names], dtype=float).reshape(-1, 2)
+    g = robot.grid
+    scale = max(1.0, *(abs(v) for xy in robot.points.values() for v in xy), *map(abs, g.x + g.y))
+    return Geometry(
+        anchors=anchors,
+        mult=mult,
+        passive=np.array(passive),
+        ea=np.array([c.E * c.A for c in robot.cables]),
+        tmin=np.array([c.tmin for c in robot.cables]),
+        tmax=np.array([c.tmax for c in robot.cables]),
+        center=np.array(robot.force_center, dtype=float),
+        radius=float(robot.force_radius),
+        singular_tol=SINGULAR_RTOL * scale,
+    )
+
+
+def anchor_vectors(geom: Geometry, px: np.ndarray, py: np.ndarray):
+    """Unit vectors and lengths of the segments from each anchor to P.
+
+    Returns
+    -------
+    ux, uy, length : tuple of g arrays, broadcast shape of px and py
+        u points from the anchor to P [-]; length [m]. Where P is on the anchor the
+        entries are inf/nan (see ``singular``).
+    """
+    ux, uy, ln = [], [], []
+    for gx, gy in geom.anchors:
+        dx = px - gx
+        dy = py - gy
+        lng = np.sqrt(dx * dx + dy * dy)
+        inv = 1.0 / lng
+        ux.append(dx * inv)
+        uy.append(dy * inv)
+        ln.append(lng)
+    return tuple(ux), tuple(uy), tuple(ln)
+
+
+def singular(geom: Geometry, lengths) -> np.ndarray:
+    """Where P is within ``singular_tol`` of an anchor: bool, shape of the lengths."""
+    closest = lengths[0]
+    for lng in lengths[1:]:
+        closest = np.minimum(closest, lng)
+    return closest < geom.singular_tol
+
+
+def cable_sums(geom: Geometry, per_anchor):
+    """Per-cable sums of a per-anchor quantity, weighted by the segment multiplicities.
+
+    per_anchor : tuple of g arrays -> tuple of n arrays.
+    """
+    out = []
+    for row in geom.mult:
+        acc = None
+        for k in np.flatnonzero(row):
+            term = per_anchor[k] if row[k] == 1 else row[k] * per_anchor[k]
+            acc = term if acc is None else acc + term
+        out.append(acc)
+    return tuple(out)
+
+
+def jacobian_rows(geom: Geometry, px: np.ndarray, py: np.ndarray):
+    """Rows of J (Eq. 2 of the paper, generalised to any route) and the active lengths.
+
+    Returns
+    -------
+    jx, jy : tuple of n arrays
+        Row i of J is (jx[i], jy[i]): the sum of the unit vectors of cable i's active
+        segments, from the ground points to P [-].
+    active : tuple of n arrays
+        Active length l_i of each cable [m].
+    lengths : tuple of g arrays
+        Anchor-to-P distances [m].
+    """
+    ux, uy, ln = anchor_vectors(geom, px, py)
+    return cable_sums(geom, ux), cable_sums(geom, uy), cable_sums(geom, ln), ln
+
+
+def jacobian(geom: Geometry, px, py) -> np.ndarray:
+    """J as an array, shape S + (n, 2), for single points or small batches (not the hot path)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        jx, jy, _, _ = jacobian_rows(geom, np.asarray(px, float), np.asarray(py, float))
+    return np.stack([np.stack(np.broadcast_arrays(*jx), -1), np.stack(np.broadcast_arrays(*jy), -1)], -1)

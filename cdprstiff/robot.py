@@ -1,0 +1,430 @@
+"""Robot files: YAML in, a validated, frozen robot model out (the only place inputs are checked)."""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from .errors import RobotFileError
+from .expr import ExpressionError, evaluate
+
+END_EFFECTOR = "P"
+_NAME = re.compile(r"^[A-Za-z0-9_-]+$")
+
+# Defaults are the paper's (Birglen & Gouttefarde 2019, Sect. 4): normalised units.
+DEFAULT_CABLE = {"E": 1.0, "A": 0.001}
+DEFAULT_TENSION = {"min": 0.1, "max": 1.0}
+DEFAULT_FORCE = {"radius": 0.1, "center": (0.0, 0.0)}
+DEFAULT_GRID_N = 401
+
+_TOP_KEYS = ("name", "description", "points", "cables", "cable", "tension", "force", "grid")
+
+
+@dataclass(frozen=True)
+class Cable:
+    """One cable: its route and its material and tension data.
+
+    route : tuple of str
+        Ground point names and ``P`` in the order the cable runs, from its winch.
+    E, A : float
+        Elastic modulus [Pa] and cross-section [m^2].
+    tmin, tmax : float
+        Tension limits [N], 0 <= tmin < tmax.
+    """
+
+    route: tuple[str, ...]
+    E: float
+    A: float
+    tmin: float
+    tmax: float
+
+    def segments(self) -> list[tuple[str, str]]:
+        """Consecutive pairs of the route."""
+        return list(zip(self.route[:-1], self.route[1:], strict=True))
+
+
+@dataclass(frozen=True)
+class Grid:
+    """Inclusive rectangular grid: ``nx`` points on ``x`` [m], ``ny`` points on ``y`` [m]."""
+
+    x: tuple[float, float]
+    y: tuple[float, float]
+    nx: int
+    ny: int
+
+    @property
+    def xs(self) -> np.ndarray:
+        """Grid abscissae, shape (nx,) [m]."""
+        return np.linspace(self.x[0], self.x[1], self.nx)
+
+    @property
+    def ys(self) -> np.ndarray:
+        """Grid ordinates, shape (ny,) [m]."""
+        return np.linspace(self.y[0], self.y[1], self.ny)
+
+    @property
+    def n_points(self) -> int:
+        return self.nx * self.ny
+
+
+@dataclass(frozen=True)
+class Robot:
+    """A validated robot: ground points, cables, force set and grid."""
+
+    name: str
+    points: dict[str, tuple[float, float]]
+    cables: tuple[Cable, ...]
+    force_center: tuple[float, float]
+    force_radius: float
+    grid: Grid
+    description: str = ""
+    source: str = field(default="", repr=False)  # the YAML text it came from
+    path: str = ""
+
+    @property
+    def n_cables(self) -> int:
+        return len(self.cables)
+
+    def with_grid(self, n: int | None = None, nx: int | None = None, ny: int | None = None) -> Robot:
+        """The same robot on a grid with another number of points (same extent)."""
+        for label, value in (("n", n), ("nx", nx), ("ny", ny)):
+            if value is not None and value < 2:
+                raise RobotFileError(self.path, f"--{label}", f"a grid needs at least 2 points, got {value}")
+        gx = nx if nx is not None else (n if n is not None else self.grid.nx)
+        gy = ny if ny is not None else (n if n is not None else self.grid.ny)
+        return replace(self, grid=replace(self.grid, nx=gx, ny=gy))
+
+
+# ---------------------------------------------------------------- YAML with line numbers
+
+
+class _Map(dict):
+    """A mapping that remembers the line of each key (1-based)."""
+
+    line: int | None = None
+    lines: dict[str, int]
+
+
+class _Seq(list):
+    """A sequence that remembers the line of each item (1-based)."""
+
+    line: int | None = None
+    lines: list[int]
+
+
+def _load_yaml(text: str, path: str) -> Any:
+    loader = yaml.SafeLoader(text)
+    try:
+        node = loader.get_single_node()
+        if node is None:
+            raise RobotFileError(path, None, "file is empty")
+        return _construct(loader, node, path)
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        problem = (exc.problem or exc.context or "invalid YAML").strip()
+        raise RobotFileError(path, None, f"YAML syntax error: {problem}", mark.line + 1 if mark else None) from None
+    except yaml.YAMLError as exc:
+        raise RobotFileError(path, None, f"YAML error: {exc}") from None
+    finally:
+        loader.dispose()
+
+
+def _construct(loader: yaml.SafeLoader, node: yaml.Node, path: str) -> Any:
+    line = node.start_mark.line + 1
+    if isinstance(node, yaml.MappingNode):
+        out = _Map()
+        out.line, out.lines = line, {}
+        for key_node, value_node in node.value:
+            key = loader.construct_object(key_node, deep=True)
+            if not isinstance(key, str):
+                key = str(key)
+            if key in out:
+                raise RobotFileError(path, key, "duplicate key", key_node.start_mark.line + 1)
+            out[key] = _construct(loader, value_node, path)
+            out.lines[key] = key_node.start_mark.line + 1
+        return out
+    if isinstance(node, yaml.SequenceNode):
+        seq = _Seq(_construct(loader, item, path) for item in node.value)
+        seq.line, seq.lines = line, [item.start_mark.line + 1 for item in node.value]
+        return seq
+    return loader.construct_object(node, deep=True)
+
+
+# ---------------------------------------------------------------- validation
+
+
+class _Checker:
+    """Validation helpers that raise RobotFileError with the file, the key and the line."""
+
+    def __init__(self, path: str):
+        self.path = path
+
+    def fail(self, key: str | None, message: str, line: int | None = None) -> None:
+        raise RobotFileError(self.path, key, message, line)
+
+    @staticmethod
+    def line_of(container: Any, key: Any) -> int | None:
+        lines = getattr(container, "lines", None)
+        if lines is None:
+            return getattr(container, "line", None)
+        try:
+            return lines[key]
+        except (KeyError, IndexError, TypeError):
+            return getattr(container, "line", None)
+
+    def mapping(self, value: Any, key: str, allowed: tuple[str, ...], line: int | None) -> _Map:
+        if not isinstance(value, dict):
+            self.fail(key, f"must be a mapping with keys {', '.join(allowed)}", line)
+        for k in value:
+            if k not in allowed:
+                hint = _closest(k, allowed)
+                self.fail(
+                    f"{key}.{k}" if key else k,
+                    f"unknown key{hint}; allowed: {', '.join(allowed)}",
+                    self.line_of(value, k),
+                )
+        return value
+
+    def number(self, value: Any, key: str, line: int | None) -> float:
+        if isinstance(value, bool) or value is None:
+            self.fail(key, f"expected a number, got {value!r}", line)
+        if isinstance(value, int | float):
+            result = float(value)
+        elif isinstance(value, str):
+            try:
+                result = evaluate(value)
+            except ExpressionError as exc:
+                self.fail(key, str(exc), line)
+        else:
+            self.fail(key, f"expected a number or an expression, got {type(value).__name__}", line)
+        if not math.isfinite(result):
+            self.fail(key, f"expected a finite number, got {value!r}", line)
+        return result
+
+    def integer(self, value: Any, key: str, line: int | None) -> int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            self.fail(key, f"expected an integer, got {value!r}", line)
+        return value
+
+    def pair(self, value: Any, key: str, line: int | None, what: str = "[x, y]") -> tuple[float, float]:
+        if not isinstance(value, list) or len(value) != 2:
+            got = f"{len(value)} values" if isinstance(value, list) else repr(value)
+            self.fail(key, f"expected exactly two coordinates {what}, got {got}", line)
+        return (
+            self.number(value[0], f"{key}[0]", self.line_of(value, 0)),
+            self.number(value[1], f"{key}[1]", self.line_of(value, 1)),
+        )
+
+
+def _closest(name: str, allowed: tuple[str, ...]) -> str:
+    import difflib
+
+    match = difflib.get_close_matches(name, allowed, n=1)
+    return f" (did you mean {match[0]!r}?)" if match else ""
+
+
+def load_robot(path: str | Path) -> Robot:
+    """Read and validate a robot file.
+
+    Raises
+    ------
+    RobotFileError
+        With the file, the key and the line, for any problem.
+    """
+    shown = str(path)
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise RobotFileError(shown, None, "no such file") from None
+    except IsADirectoryError:
+        raise RobotFileError(shown, None, "is a directory, not a robot file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise RobotFileError(shown, None, f"cannot read: {exc}") from None
+    return parse_robot(text, shown)
+
+
+def parse_robot(text: str, path: str = "<robot>") -> Robot:
+    """Validate robot YAML text; ``path`` is only used in messages."""
+    if not text.strip():
+        raise RobotFileError(path, None, "file is empty")
+    data = _load_yaml(text, path)
+    c = _Checker(path)
+    if not isinstance(data, dict):
+        c.fail(None, "the top level must be a mapping (name:, points:, cables:, ...)", getattr(data, "line", 1))
+    c.mapping(data, "", _TOP_KEYS, data.line)
+    line = c.line_of
+
+    if "name" not in data:
+        c.fail("name", "required key is missing", 1)
+    name = data["name"]
+    if isinstance(name, int) and not isinstance(name, bool):
+        name = str(name)
+    if not isinstance(name, str) or not _NAME.match(name):
+        c.fail("name", f"must be letters, digits, _ and - only, got {name!r}", line(data, "name"))
+    description = data.get("description", "") or ""
+    if not isinstance(description, str):
+        c.fail("description", "must be text", line(data, "description"))
+
+    points = _points(c, data)
+    cable_defaults = _cable_defaults(c, data)
+    tension = _tension(c, data.get("tension"), "tension", line(data, "tension"), dict(DEFAULT_TENSION))
+    cables = _cables(c, data, points, cable_defaults, tension)
+    center, radius = _force(c, data)
+    grid = _grid(c, data)
+    return Robot(
+        name=name,
+        description=description.strip(),
+        points=points,
+        cables=cables,
+        force_center=center,
+        force_radius=radius,
+        grid=grid,
+        source=text,
+        path=path,
+    )
+
+
+def _points(c: _Checker, data: _Map) -> dict[str, tuple[float, float]]:
+    if "points" not in data:
+        c.fail("points", "required key is missing", 1)
+    raw = data["points"]
+    if not isinstance(raw, dict) or not raw:
+        c.fail("points", "must be a mapping of point names to [x, y]", c.line_of(data, "points"))
+    points = {}
+    for pname, value in raw.items():
+        key = f"points.{pname}"
+        if pname == END_EFFECTOR:
+            c.fail(key, f"{END_EFFECTOR!r} is the end-effector and cannot be a ground point", c.line_of(raw, pname))
+        if not _NAME.match(pname):
+            c.fail(key, "point names are letters, digits, _ and - only", c.line_of(raw, pname))
+        points[pname] = c.pair(value, key, c.line_of(raw, pname))
+    return points
+
+
+def _cable_defaults(c: _Checker, data: _Map) -> dict[str, float]:
+    raw = data.get("cable")
+    out = dict(DEFAULT_CABLE)
+    if raw is None:
+        return out
+    c.mapping(raw, "cable", ("E", "A"), c.line_of(data, "cable"))
+    for k in ("E", "A"):
+        if k in raw:
+            out[k] = _positive(c, raw[k], f"cable.{k}", c.line_of(raw, k))
+    return out
+
+
+def _positive(c: _Checker, value: Any, key: str, line: int | None) -> float:
+    v = c.number(value, key, line)
+    if v <= 0:
+        c.fail(key, f"must be > 0, got {v:g}", line)
+    return v
+
+
+def _tension(c: _Checker, raw: Any, key: str, line: int | None, base: dict[str, float]) -> dict[str, float]:
+    out = dict(base)
+    if raw is None:
+        return out
+    c.mapping(raw, key, ("min", "max"), line)
+    for k in ("min", "max"):
+        if k in raw:
+            out[k] = c.number(raw[k], f"{key}.{k}", c.line_of(raw, k))
+    if out["min"] < 0:
+        c.fail(f"{key}.min", f"must be >= 0, got {out['min']:g}", c.line_of(raw, "min"))
+    if not out["min"] < out["max"]:
+        c.fail(f"{key}", f"needs min < max, got min {out['min']:g} and max {out['max']:g}", line)
+    return out
+
+
+def _cables(
+    c: _Checker, data: _Map, points: dict, defaults: dict[str, float], tension: dict[str, float]
+) -> tuple[Cable, ...]:
+    if "cables" not in data:
+        c.fail("cables", "required key is missing", 1)
+    raw = data["cables"]
+    if not isinstance(raw, list):
+        c.fail("cables", "must be a list of routes", c.line_of(data, "cables"))
+    if len(raw) < 2:
+        c.fail("cables", f"at least 2 cables are needed, got {len(raw)}", c.line_of(data, "cables"))
+    cables = []
+    for i, item in enumerate(raw):
+        key = f"cables[{i}]"
+        item_line = c.line_of(raw, i)
+        props = dict(defaults)
+        ten = tension
+        if isinstance(item, dict):
+            c.mapping(item, key, ("route", "E", "A", "tension"), item_line)
+            if "route" not in item:
+                c.fail(f"{key}.route", "required key is missing", item_line)
+            for k in ("E", "A"):
+                if k in item:
+                    props[k] = _positive(c, item[k], f"{key}.{k}", c.line_of(item, k))
+            ten = _tension(c, item.get("tension"), f"{key}.tension", c.line_of(item, "tension"), tension)
+            route_raw, key, route_line = item["route"], f"{key}.route", c.line_of(item, "route")
+        else:
+            route_raw, route_line = item, item_line
+        route = _route(c, route_raw, key, route_line, points)
+        cables.append(Cable(route=route, E=props["E"], A=props["A"], tmin=ten["min"], tmax=ten["max"]))
+    return tuple(cables)
+
+
+def _route(c: _Checker, raw: Any, key: str, line: int | None, points: dict) -> tuple[str, ...]:
+    if not isinstance(raw, list) or not all(isinstance(s, str) for s in raw):
+        c.fail(key, "a route is a list of point names and P, e.g. [B1, P, E1, M1, P]", line)
+    if len(raw) < 2:
+        c.fail(key, "a route needs at least two points", line)
+    if END_EFFECTOR not in raw:
+        c.fail(key, f"the route never reaches the end-effector {END_EFFECTOR}", line)
+    for j, name in enumerate(raw):
+        if name != END_EFFECTOR and name not in points:
+            hint = _closest(name, tuple(points))
+            c.fail(f"{key}[{j}]", f"unknown point {name!r}{hint}", line)
+        if j and name == END_EFFECTOR and raw[j - 1] == END_EFFECTOR:
+            c.fail(f"{key}[{j}]", f"{END_EFFECTOR} twice in a row", line)
+    return tuple(raw)
+
+
+def _force(c: _Checker, data: _Map) -> tuple[tuple[float, float], float]:
+    raw = data.get("force")
+    center, radius = DEFAULT_FORCE["center"], DEFAULT_FORCE["radius"]
+    if raw is None:
+        return center, radius
+    c.mapping(raw, "force", ("radius", "center"), c.line_of(data, "force"))
+    if "radius" in raw:
+        radius = c.number(raw["radius"], "force.radius", c.line_of(raw, "radius"))
+        if radius < 0:
+            c.fail("force.radius", f"must be >= 0, got {radius:g}", c.line_of(raw, "radius"))
+    if "center" in raw:
+        center = c.pair(raw["center"], "force.center", c.line_of(raw, "center"), "[fx, fy]")
+    return center, radius
+
+
+def _grid(c: _Checker, data: _Map) -> Grid:
+    raw = data.get("grid")
+    if raw is None:
+        return Grid((-1.0, 1.0), (-1.0, 1.0), DEFAULT_GRID_N, DEFAULT_GRID_N)
+    c.mapping(raw, "grid", ("x", "y", "n", "nx", "ny"), c.line_of(data, "grid"))
+    ranges = {}
+    for k in ("x", "y"):
+        lo, hi = (-1.0, 1.0) if k not in raw else c.pair(raw[k], f"grid.{k}", c.line_of(raw, k), "[min, max]")
+        if not lo < hi:
+            c.fail(f"grid.{k}", f"needs min < max, got [{lo:g}, {hi:g}]", c.line_of(raw, k))
+        ranges[k] = (lo, hi)
+    counts = {}
+    n = DEFAULT_GRID_N
+    if "n" in raw:
+        n = c.integer(raw["n"], "grid.n", c.line_of(raw, "n"))
+        if n < 2:
+            c.fail("grid.n", f"a grid needs at least 2 points per axis, got {n}", c.line_of(raw, "n"))
+    for k in ("nx", "ny"):
+        counts[k] = n
+        if k in raw:
+            counts[k] = c.integer(raw[k], f"grid.{k}", c.line_of(raw, k))
+            if counts[k] < 2:
+                c.fail(f"grid.{k}", f"a grid needs at least 2 points per axis, got {counts[k]}", c.line_of(raw, k))
+    return Grid(ranges["x"], ranges["y"], counts["nx"], counts["ny"])
