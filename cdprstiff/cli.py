@@ -72,7 +72,8 @@ def sweep(
         int | None, typer.Option("--n", help="Grid points per axis, overriding the robot file's grid.", min=2)
     ] = None,
     workers: Annotated[
-        int | None, typer.Option("--workers", "-w", help="Worker processes (default: all cores; 1 runs in-process).", min=1)
+        int | None,
+        typer.Option("--workers", "-w", help="Worker processes (default: all cores; 1 runs in-process).", min=1),
     ] = None,
     chunk_size: Annotated[
         int, typer.Option("--chunk-size", help="Grid points per parallel task (rounded to whole rows).", min=1)
@@ -106,9 +107,7 @@ def sweep(
 @app.command()
 def table(
     files: Annotated[list[Path] | None, typer.Argument(help="Result files (default: results/*.h5).")] = None,
-    fmt: Annotated[
-        str, typer.Option("--format", "-f", help="text, markdown, csv, json or latex.")
-    ] = "text",
+    fmt: Annotated[str, typer.Option("--format", "-f", help="text, markdown, csv, json or latex.")] = "text",
 ) -> None:
     """Print the paper's Table 3 (mean min, max, ratio over the WCW) and Table 4 (coverage)."""
     from .report import FORMATS, render

@@ -37,10 +37,13 @@ def evaluate(text: str) -> float:
     """
     try:
         tree = ast.parse(text.strip(), mode="eval")
-    except SyntaxError:
+    except (SyntaxError, ValueError, RecursionError, MemoryError):
+        # ValueError: a NUL character; RecursionError, MemoryError: absurdly deep nesting
         raise ExpressionError(f"cannot parse expression {text!r}") from None
     try:
         value = _eval(tree.body, text)
+    except RecursionError:
+        raise ExpressionError(f"expression {text!r} is nested too deeply") from None
     except (ArithmeticError, ValueError) as exc:
         if isinstance(exc, ExpressionError):
             raise
@@ -54,7 +57,9 @@ def _eval(node: ast.AST, text: str) -> float:
     if isinstance(node, ast.Constant):
         if isinstance(node.value, bool) or not isinstance(node.value, int | float):
             raise ExpressionError(f"{node.value!r} is not a number in {text!r}")
-        return node.value
+        # float arithmetic throughout: exact integers would let 10**1000 escape as an int too
+        # large for a float, and (9**9999)**9999 run for ever; OverflowError is caught above
+        return float(node.value)
     if isinstance(node, ast.Name):
         if node.id in _CONSTANTS:
             return _CONSTANTS[node.id]
@@ -63,7 +68,11 @@ def _eval(node: ast.AST, text: str) -> float:
         left, right = _eval(node.left, text), _eval(node.right, text)
         if isinstance(node.op, ast.Pow) and abs(right) > 1e4:
             raise ExpressionError(f"exponent too large in {text!r}")
-        return _BINARY[type(node.op)](left, right)
+        value = _BINARY[type(node.op)](left, right)
+        if isinstance(value, complex):
+            # (-8) ** (1/3): a complex number must not reach sqrt, sin, ...
+            raise ExpressionError(f"expression {text!r} is not a real number")
+        return value
     if isinstance(node, ast.UnaryOp) and type(node.op) in _UNARY:
         return _UNARY[type(node.op)](_eval(node.operand, text))
     if isinstance(node, ast.Call):

@@ -20,45 +20,54 @@ DTYPES = {
 UNITS = {"lambda_min": "N/m", "lambda_max": "N/m", "ratio": "1", "wcw": "1", "wfw": "1", "wfw_margin": "N"}
 
 
-def evaluate(geom: Geometry, px: np.ndarray, py: np.ndarray) -> dict[str, np.ndarray]:
+def empty_fields(shape: tuple[int, ...]) -> dict[str, np.ndarray]:
+    """Uninitialised output arrays for ``evaluate``."""
+    return {name: np.empty(shape, dtype=DTYPES[name]) for name in FIELDS}
+
+
+def evaluate(
+    geom: Geometry, px: np.ndarray, py: np.ndarray, out: dict[str, np.ndarray] | None = None
+) -> dict[str, np.ndarray]:
     """Stiffness eigenvalues, WCW and WFW membership and capacity margin at points.
 
     Parameters
     ----------
     geom : Geometry
     px, py : ndarray, broadcastable to shape S [m]
+    out : dict of arrays of shape S, optional
+        Where to write the results (as made by ``empty_fields``).
 
     Returns
     -------
     dict of arrays of shape S, keys FIELDS: ``lambda_min``, ``lambda_max`` [N/m] and
-    ``ratio`` of K = J^T D J with D = diag(E_i A_i / total length_i); ``wcw``, ``wfw``
-    (uint8 0/1); ``wfw_margin`` [N]. Singular points (P on an anchor) are outside both
-    workspaces with nan stiffness and margin.
+    ``ratio`` of K = J^T D J with D = diag(E_i A_i / total length_i) (paper, Eq. 12 without
+    the tension term); ``wcw``, ``wfw`` (uint8 0/1); ``wfw_margin`` [N]. Singular points
+    (P on the ground point of an active segment) are outside both workspaces with nan
+    stiffness and margin.
     """
-    shape = np.broadcast_shapes(np.shape(px), np.shape(py))
+    px = np.asarray(px, dtype=float)
+    py = np.asarray(py, dtype=float)
+    shape = np.broadcast_shapes(px.shape, py.shape)
+    if out is None:
+        out = empty_fields(shape)
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        jx, jy, active, lengths = jacobian_rows(geom, px, py)
-        k = tuple(ea / (la + lp) for ea, la, lp in zip(geom.ea, active, geom.passive, strict=True))
+        jx, jy, active = jacobian_rows(geom, px, py)
+        k = [ea / (la + lp) if lp else ea / la for ea, la, lp in zip(geom.ea, active, geom.passive, strict=True)]
         lmin, lmax = eigenvalues_sym2(*elastic_stiffness(jx, jy, k))
-        ratio = lmin / lmax
+        np.copyto(out["lambda_min"], lmin)
+        np.copyto(out["lambda_max"], lmax)
+        np.divide(lmin, lmax, out=out["ratio"])
         a = column_crosses(jx, jy)
-        wcw = wrench_closure(jx, jy, a)
+        np.copyto(out["wcw"], wrench_closure(jx, jy, a))
         margin = capacity_margin(jx, jy, a, geom.tmin, geom.tmax, geom.center, geom.radius)
-        if geom.n_cables and np.isnan(margin).any():
-            # every column zero: Z is the origin alone
+        if np.isnan(margin).any():
+            # every column zero: the available forces are the origin alone
             margin = np.where(np.isnan(margin), -(geom.radius + np.hypot(*geom.center)), margin)
-        wfw = margin >= 0
-    out = {
-        "lambda_min": np.broadcast_to(lmin, shape),
-        "lambda_max": np.broadcast_to(lmax, shape),
-        "ratio": np.broadcast_to(ratio, shape),
-        "wcw": np.broadcast_to(wcw, shape),
-        "wfw": np.broadcast_to(wfw, shape),
-        "wfw_margin": np.broadcast_to(margin, shape),
-    }
-    out = {name: np.array(v, dtype=DTYPES[name]) for name, v in out.items()}
-    sing = np.broadcast_to(singular(geom, lengths), shape)
-    if sing.any():
+        np.copyto(out["wfw_margin"], margin)
+        np.greater_equal(margin, 0.0, out=out["wfw"], casting="unsafe")
+    sing = singular(geom, px, py)
+    if sing is not None:
+        sing = np.broadcast_to(sing, shape)
         for name in ("lambda_min", "lambda_max", "ratio", "wfw_margin"):
             out[name][sing] = np.nan
         out["wcw"][sing] = 0

@@ -92,48 +92,20 @@ def geometry_from_robot(robot: Robot) -> Geometry:
     )
 
 
-def anchor_vectors(geom: Geometry, px: np.ndarray, py: np.ndarray):
-    """Unit vectors and lengths of the segments from each anchor to P.
-
-    Returns
-    -------
-    ux, uy, length : tuple of g arrays, broadcast shape of px and py
-        u points from the anchor to P [-]; length [m]. Where P is on the anchor the
-        entries are inf/nan (see ``singular``).
-    """
-    ux, uy, ln = [], [], []
+def singular(geom: Geometry, px: np.ndarray, py: np.ndarray) -> np.ndarray | None:
+    """Where P is within ``singular_tol`` of an anchor: bool array of the broadcast shape of
+    ``px`` and ``py``, or None when no point is (the usual case, found in O(nx + ny) for a
+    grid because the coordinates are tested separately first)."""
+    tol = geom.singular_tol
+    mask = None
     for gx, gy in geom.anchors:
-        dx = px - gx
-        dy = py - gy
-        lng = np.sqrt(dx * dx + dy * dy)
-        inv = 1.0 / lng
-        ux.append(dx * inv)
-        uy.append(dy * inv)
-        ln.append(lng)
-    return tuple(ux), tuple(uy), tuple(ln)
-
-
-def singular(geom: Geometry, lengths) -> np.ndarray:
-    """Where P is within ``singular_tol`` of an anchor: bool, shape of the lengths."""
-    closest = lengths[0]
-    for lng in lengths[1:]:
-        closest = np.minimum(closest, lng)
-    return closest < geom.singular_tol
-
-
-def cable_sums(geom: Geometry, per_anchor):
-    """Per-cable sums of a per-anchor quantity, weighted by the segment multiplicities.
-
-    per_anchor : tuple of g arrays -> tuple of n arrays.
-    """
-    out = []
-    for row in geom.mult:
-        acc = None
-        for k in np.flatnonzero(row):
-            term = per_anchor[k] if row[k] == 1 else row[k] * per_anchor[k]
-            acc = term if acc is None else acc + term
-        out.append(acc)
-    return tuple(out)
+        dx = np.abs(px - gx)
+        dy = np.abs(py - gy)
+        if not ((dx < tol).any() and (dy < tol).any()):
+            continue
+        near = dx * dx + dy * dy < tol * tol
+        mask = near if mask is None else mask | near
+    return mask
 
 
 def jacobian_rows(geom: Geometry, px: np.ndarray, py: np.ndarray):
@@ -141,20 +113,53 @@ def jacobian_rows(geom: Geometry, px: np.ndarray, py: np.ndarray):
 
     Returns
     -------
-    jx, jy : tuple of n arrays
+    jx, jy : tuple of n arrays, broadcast shape S of px and py
         Row i of J is (jx[i], jy[i]): the sum of the unit vectors of cable i's active
         segments, from the ground points to P [-].
-    active : tuple of n arrays
+    active : tuple of n arrays, shape S
         Active length l_i of each cable [m].
-    lengths : tuple of g arrays
-        Anchor-to-P distances [m].
     """
-    ux, uy, ln = anchor_vectors(geom, px, py)
-    return cable_sums(geom, ux), cable_sums(geom, uy), cable_sums(geom, ln), ln
+    # Cable by cable, accumulating in place, so that few arrays are live at a time and they
+    # stay in cache (measured about 1.5 x faster than materialising every anchor first).
+    shared = np.count_nonzero(geom.mult, axis=0) > 1
+    cache: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+    jxs, jys, lens = [], [], []
+    for row in geom.mult:
+        jx = jy = la = None
+        for k in np.flatnonzero(row):
+            if k in cache:
+                ux, uy, lng = cache[k]
+            else:
+                gx, gy = geom.anchors[k]
+                dx = px - gx
+                dy = py - gy
+                lng = np.sqrt(dx * dx + dy * dy)  # fresh, of the broadcast shape
+                inv = 1.0 / lng
+                ux = dx * inv
+                uy = np.multiply(dy, inv, out=inv)
+                if shared[k]:
+                    cache[k] = (ux, uy, lng)
+            m = int(row[k])
+            if jx is None:
+                # the first term must be an array of our own: later terms are added in place
+                copy = m != 1 or shared[k]
+                jx, jy, la = (m * ux, m * uy, m * lng) if copy else (ux, uy, lng)
+            elif m == 1:
+                jx += ux
+                jy += uy
+                la += lng
+            else:
+                jx += m * ux
+                jy += m * uy
+                la += m * lng
+        jxs.append(jx)
+        jys.append(jy)
+        lens.append(la)
+    return tuple(jxs), tuple(jys), tuple(lens)
 
 
 def jacobian(geom: Geometry, px, py) -> np.ndarray:
     """J as an array, shape S + (n, 2), for single points or small batches (not the hot path)."""
     with np.errstate(divide="ignore", invalid="ignore"):
-        jx, jy, _, _ = jacobian_rows(geom, np.asarray(px, float), np.asarray(py, float))
+        jx, jy, _ = jacobian_rows(geom, np.asarray(px, float), np.asarray(py, float))
     return np.stack([np.stack(np.broadcast_arrays(*jx), -1), np.stack(np.broadcast_arrays(*jy), -1)], -1)

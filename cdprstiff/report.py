@@ -50,14 +50,23 @@ def _grid(rows: list[dict[str, Any]], columns) -> tuple[list[str], list[list[str
 
 def _text(title: str, header: list[str], body: list[list[str]]) -> str:
     widths = [max(len(h), *(len(b[i]) for b in body)) for i, h in enumerate(header)]
+
     def line(cells):
-        return "  ".join(c.ljust(w) if i == 0 else c.rjust(w) for i, (c, w) in enumerate(zip(cells, widths, strict=True)))
+        return "  ".join(
+            c.ljust(w) if i == 0 else c.rjust(w) for i, (c, w) in enumerate(zip(cells, widths, strict=True))
+        )
+
     rule = "  ".join("-" * w for w in widths)
     return "\n".join([title, line(header), rule, *(line(b) for b in body)])
 
 
 def _markdown(title: str, header: list[str], body: list[list[str]]) -> str:
-    out = [f"**{title}**", "", "| " + " | ".join(header) + " |", "|" + "|".join(["---"] + ["---:"] * (len(header) - 1)) + "|"]
+    out = [
+        f"**{title}**",
+        "",
+        "| " + " | ".join(header) + " |",
+        "|" + "|".join(["---"] + ["---:"] * (len(header) - 1)) + "|",
+    ]
     out += ["| " + " | ".join(b) + " |" for b in body]
     return "\n".join(out)
 

@@ -112,10 +112,11 @@ class _Map(dict):
 
 
 class _Seq(list):
-    """A sequence that remembers the line of each item (1-based)."""
+    """A sequence that remembers the line of each item (1-based) and the text of its scalars."""
 
     line: int | None = None
     lines: list[int]
+    texts: list[str | None]  # a scalar item as written (``1`` or ``on`` as a point name), else None
 
 
 def _load_yaml(text: str, path: str) -> Any:
@@ -124,7 +125,7 @@ def _load_yaml(text: str, path: str) -> Any:
         node = loader.get_single_node()
         if node is None:
             raise RobotFileError(path, None, "file is empty")
-        return _construct(loader, node, path)
+        return _construct(loader, node, path, "", {}, set())
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         problem = (exc.problem or exc.context or "invalid YAML").strip()
@@ -135,25 +136,46 @@ def _load_yaml(text: str, path: str) -> Any:
         loader.dispose()
 
 
-def _construct(loader: yaml.SafeLoader, node: yaml.Node, path: str) -> Any:
+def _key_text(loader: yaml.SafeLoader, node: yaml.Node) -> str:
+    # A key as written: ``1:`` or ``on:`` name points "1" and "on", not 1 and True.
+    if isinstance(node, yaml.ScalarNode):
+        return node.value
+    return str(loader.construct_object(node, deep=True))
+
+
+def _construct(loader: yaml.SafeLoader, node: yaml.Node, path: str, key: str, done: dict, busy: set) -> Any:
+    """Plain containers with line numbers; ``key`` is the dotted path of ``node`` for messages.
+
+    ``done`` shares the value of a node reached again through an alias (so aliases cost no
+    more than their text); ``busy`` holds the nodes being built, an alias inside itself.
+    """
     line = node.start_mark.line + 1
-    if isinstance(node, yaml.MappingNode):
-        out = _Map()
-        out.line, out.lines = line, {}
-        for key_node, value_node in node.value:
-            key = loader.construct_object(key_node, deep=True)
-            if not isinstance(key, str):
-                key = str(key)
-            if key in out:
-                raise RobotFileError(path, key, "duplicate key", key_node.start_mark.line + 1)
-            out[key] = _construct(loader, value_node, path)
-            out.lines[key] = key_node.start_mark.line + 1
-        return out
-    if isinstance(node, yaml.SequenceNode):
-        seq = _Seq(_construct(loader, item, path) for item in node.value)
-        seq.line, seq.lines = line, [item.start_mark.line + 1 for item in node.value]
-        return seq
-    return loader.construct_object(node, deep=True)
+    if id(node) in done:
+        return done[id(node)]
+    if id(node) in busy:
+        raise RobotFileError(path, key or None, "a YAML alias refers to itself", line)
+    busy.add(id(node))
+    try:
+        if isinstance(node, yaml.MappingNode):
+            out: Any = _Map()
+            out.line, out.lines = line, {}
+            for key_node, value_node in node.value:
+                name = _key_text(loader, key_node)
+                where = f"{key}.{name}" if key else name
+                if name in out:
+                    raise RobotFileError(path, where, "duplicate key", key_node.start_mark.line + 1)
+                out[name] = _construct(loader, value_node, path, where, done, busy)
+                out.lines[name] = key_node.start_mark.line + 1
+        elif isinstance(node, yaml.SequenceNode):
+            out = _Seq(_construct(loader, item, path, f"{key}[{i}]", done, busy) for i, item in enumerate(node.value))
+            out.line, out.lines = line, [item.start_mark.line + 1 for item in node.value]
+            out.texts = [item.value if isinstance(item, yaml.ScalarNode) else None for item in node.value]
+        else:
+            out = loader.construct_object(node, deep=True)
+    finally:
+        busy.discard(id(node))
+    done[id(node)] = out
+    return out
 
 
 # ---------------------------------------------------------------- validation
@@ -374,6 +396,10 @@ def _cables(
 
 
 def _route(c: _Checker, raw: Any, key: str, line: int | None, points: dict) -> tuple[str, ...]:
+    texts = getattr(raw, "texts", None)
+    if isinstance(raw, list) and texts is not None:
+        # a scalar that YAML reads as a number, a bool or null is still a point name as written
+        raw = [s if isinstance(s, str) or t is None else t for s, t in zip(raw, texts, strict=True)]
     if not isinstance(raw, list) or not all(isinstance(s, str) for s in raw):
         c.fail(key, "a route is a list of point names and P, e.g. [B1, P, E1, M1, P]", line)
     if len(raw) < 2:

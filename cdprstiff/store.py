@@ -84,7 +84,11 @@ class SweepWriter:
         for name in FIELDS:
             dtype = DTYPES[name]
             fill = np.nan if np.issubdtype(dtype, np.floating) else 0
-            d = f.create_dataset(name, shape=(self.ys.size, self.xs.size), dtype=dtype, fillvalue=fill)
+            # fill_time "never": HDF5 would otherwise write the whole field twice (fill, then
+            # data); every row is written exactly once by the sweep.
+            d = f.create_dataset(
+                name, shape=(self.ys.size, self.xs.size), dtype=dtype, fillvalue=fill, fill_time="never"
+            )
             d.dims[0].attach_scale(f["y"])
             d.dims[1].attach_scale(f["x"])
             d.attrs["units"] = UNITS[name]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import mmap
 import multiprocessing
 import os
 from collections.abc import Callable
@@ -12,12 +13,12 @@ from pathlib import Path
 
 import numpy as np
 
-from .fields import DTYPES, FIELDS, evaluate
+from .fields import DTYPES, FIELDS, empty_fields, evaluate
 from .kinematics import Geometry, geometry_from_robot
 from .robot import Robot
 
 DEFAULT_CHUNK = 65536  # grid points per task
-_BLOCK = 8192  # grid points per kernel call: the working set stays in cache
+_BLOCK = 15000  # grid points per kernel call: arrays under 128 KiB stay off mmap and in cache
 STAT_FIELDS = ("lambda_min", "lambda_max", "ratio")
 
 
@@ -47,18 +48,23 @@ def plan_chunks(ny: int, nx: int, chunk_size: int) -> list[tuple[int, int]]:
     return [(r0, min(r0 + rows, ny)) for r0 in range(0, ny, rows)]
 
 
-def evaluate_rows(geom: Geometry, xs: np.ndarray, ys: np.ndarray, r0: int, r1: int) -> Chunk:
-    """Evaluate grid rows r0:r1 (``xs`` shape (nx,), ``ys`` shape (ny,), both [m])."""
+def evaluate_rows(
+    geom: Geometry, xs: np.ndarray, ys: np.ndarray, r0: int, r1: int, out: dict[str, np.ndarray] | None = None
+) -> Chunk:
+    """Evaluate grid rows r0:r1 (``xs`` shape (nx,), ``ys`` shape (ny,), both [m]).
+
+    ``out``, if given, holds arrays of shape (>= r1 - r0, nx) to write the fields into.
+    """
     nx = xs.size
     rows = r1 - r0
-    fields = {name: np.empty((rows, nx), dtype=DTYPES[name]) for name in FIELDS}
+    if out is None:
+        out = empty_fields((rows, nx))
+    fields = {name: out[name][:rows] for name in FIELDS}
     step = max(1, _BLOCK // nx)
     px = xs[None, :]
     for b0 in range(0, rows, step):
         b1 = min(b0 + step, rows)
-        block = evaluate(geom, px, ys[r0 + b0 : r0 + b1, None])
-        for name in FIELDS:
-            fields[name][b0:b1] = block[name]
+        evaluate(geom, px, ys[r0 + b0 : r0 + b1, None], out={name: v[b0:b1] for name, v in fields.items()})
     wcw = fields["wcw"].view(bool)
     # Per-row sums: a row's sum does not depend on how rows are chunked, so the final
     # statistics (an exact fsum over rows) are bitwise the same for any chunk size.
@@ -107,43 +113,83 @@ class Statistics:
         return out
 
 
+class _Slots:
+    """Output buffers shared with forked workers: a worker writes a chunk's fields into a
+    slot and returns only its statistics, so no field data is pickled through a pipe."""
+
+    def __init__(self, count: int, rows: int, nx: int):
+        self.shapes = (rows, nx)
+        self.size = sum(rows * nx * np.dtype(DTYPES[name]).itemsize for name in FIELDS)
+        self.buf = mmap.mmap(-1, count * self.size)  # anonymous and MAP_SHARED: inherited by fork
+
+    def views(self, slot: int) -> dict[str, np.ndarray]:
+        out, offset = {}, slot * self.size
+        for name in FIELDS:
+            dtype = np.dtype(DTYPES[name])
+            count = self.shapes[0] * self.shapes[1]
+            out[name] = np.frombuffer(self.buf, dtype, count, offset).reshape(self.shapes)
+            offset += count * dtype.itemsize
+        return out
+
+
 # Worker state, set once per process by the pool initializer.
 _WORKER: dict = {}
 
 
-def _init_worker(geom: Geometry, xs: np.ndarray, ys: np.ndarray) -> None:
-    _WORKER.update(geom=geom, xs=xs, ys=ys)
+def _init_worker(geom: Geometry, xs: np.ndarray, ys: np.ndarray, slots: _Slots | None) -> None:
+    _WORKER.update(geom=geom, xs=xs, ys=ys, slots=slots)
 
 
-def _run_chunk(r0: int, r1: int) -> Chunk:
-    return evaluate_rows(_WORKER["geom"], _WORKER["xs"], _WORKER["ys"], r0, r1)
+def _run_chunk(r0: int, r1: int, slot: int) -> Chunk:
+    slots = _WORKER["slots"]
+    out = slots.views(slot) if slots is not None else None
+    chunk = evaluate_rows(_WORKER["geom"], _WORKER["xs"], _WORKER["ys"], r0, r1, out)
+    if slots is not None:
+        chunk.fields = {}  # the data is in the shared slot
+    return chunk
 
 
 def iter_chunks(geom: Geometry, xs: np.ndarray, ys: np.ndarray, workers: int, chunk_size: int):
-    """Yield every Chunk of the grid, in any order; at most 2 x workers chunks in flight."""
+    """Yield every Chunk of the grid, in any order, with at most 2 x workers in flight.
+
+    A yielded chunk's fields may live in a shared buffer that is reused once the consumer
+    asks for the next chunk: write them out (or copy them) before that.
+    """
     plan = plan_chunks(ys.size, xs.size, chunk_size)
     workers = max(1, min(workers, len(plan)))
     if workers == 1:
+        rows = plan[0][1] - plan[0][0]
+        out = empty_fields((rows, xs.size))
         for r0, r1 in plan:
-            yield evaluate_rows(geom, xs, ys, r0, r1)
+            yield evaluate_rows(geom, xs, ys, r0, r1, out)
         return
-    methods = multiprocessing.get_all_start_methods()
-    ctx = multiprocessing.get_context("fork" if "fork" in methods else "spawn")
-    with ProcessPoolExecutor(workers, mp_context=ctx, initializer=_init_worker, initargs=(geom, xs, ys)) as pool:
+    fork = "fork" in multiprocessing.get_all_start_methods()
+    ctx = multiprocessing.get_context("fork" if fork else "spawn")
+    nslots = 2 * workers
+    slots = _Slots(nslots, plan[0][1] - plan[0][0], xs.size) if fork else None
+    free = list(range(nslots))
+    initargs = (geom, xs, ys, slots)
+    with ProcessPoolExecutor(workers, mp_context=ctx, initializer=_init_worker, initargs=initargs) as pool:
         todo = iter(plan)
-        pending = set()
+        pending: dict = {}
         try:
-            for r0, r1 in todo:
-                pending.add(pool.submit(_run_chunk, r0, r1))
-                if len(pending) >= 2 * workers:
-                    break
-            while pending:
-                done, pending = wait(pending, return_when=FIRST_COMPLETED)
-                for fut in done:
+            while True:
+                while free:
                     nxt = next(todo, None)
-                    if nxt is not None:
-                        pending.add(pool.submit(_run_chunk, *nxt))
-                    yield fut.result()
+                    if nxt is None:
+                        break
+                    slot = free.pop()
+                    pending[pool.submit(_run_chunk, *nxt, slot)] = slot
+                if not pending:
+                    break
+                done, _ = wait(pending, return_when=FIRST_COMPLETED)
+                for fut in done:
+                    slot = pending.pop(fut)
+                    chunk = fut.result()
+                    if slots is not None:
+                        chunk.fields = {k: v[: chunk.r1 - chunk.r0] for k, v in slots.views(slot).items()}
+                    yield chunk
+                    free.append(slot)
         except BaseException:
             for fut in pending:
                 fut.cancel()

@@ -1,0 +1,5 @@
+"""python -m cdprstiff"""
+
+from .cli import run
+
+run()
