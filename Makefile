@@ -4,8 +4,9 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-stamp
 N      ?=
+SHELL  := /bin/bash
 
-.PHONY: help install paper test lint bench clean
+.PHONY: help install paper paper-check test lint bench clean
 
 help:  ## list the targets
 	@grep -E '^[a-z-]+:.*##' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  %-12s %s\n", $$1, $$2}'
@@ -18,9 +19,12 @@ $(STAMP): pyproject.toml
 
 install: $(STAMP)  ## create .venv and install cdprstiff with the test tools
 
-paper: $(STAMP)  ## sweep the paper's six cases into results/ and print Tables 3 and 4
-	for c in case1 case2 case3 case4 case5 case6; do $(BIN)/cdprstiff sweep $$c $(if $(N),--n $(N)) || exit 1; done
-	$(BIN)/cdprstiff table results/case1.h5 results/case2.h5 results/case3.h5 results/case4.h5 results/case5.h5 results/case6.h5
+paper: $(STAMP)  ## sweep the paper's six cases into results/ and print Tables 3 and 4 beside the published ones
+	$(BIN)/cdprstiff paper $(if $(N),--n $(N))
+
+paper-check: $(STAMP)  ## as paper, and fail if any value leaves its tolerance (the CI job)
+	mkdir -p results
+	set -o pipefail; $(BIN)/cdprstiff paper --check --converge $(if $(N),--n $(N)) | tee results/paper-tables.txt
 
 test: $(STAMP)  ## run the test suite
 	$(BIN)/python -m pytest

@@ -12,6 +12,7 @@ import typer
 
 from . import __version__
 from .errors import CdprError
+from .paper import DEFAULT_N as PAPER_N
 
 app = typer.Typer(
     name="cdprstiff",
@@ -123,6 +124,59 @@ def table(
     except CdprError as exc:
         raise _fail(exc) from None
     typer.echo(render(rows, fmt))
+
+
+@app.command()
+def paper(
+    n: Annotated[int, typer.Option("--n", help="Grid points per axis for the six sweeps.", min=2)] = PAPER_N,
+    out: Annotated[Path, typer.Option("--out", help="Directory for the result files case1.h5 ... case6.h5.")] = Path(
+        "results"
+    ),
+    check: Annotated[
+        bool, typer.Option("--check", help="Exit with code 1 if any value leaves its tolerance of the published one.")
+    ] = False,
+    converge: Annotated[
+        bool, typer.Option("--converge", help="Also print every statistic at n = 101 ... 1601 and extrapolated.")
+    ] = False,
+    workers: Annotated[
+        int | None, typer.Option("--workers", "-w", help="Worker processes (default: all cores).", min=1)
+    ] = None,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress display.")] = False,
+) -> None:
+    """Reproduce the paper: sweep Cases 1 to 6, print Tables 3 and 4 beside the published values."""
+    from . import paper as reproduce
+    from .bundled import resolve
+    from .robot import load_robot
+    from .sweep import default_workers, run_sweep
+
+    nworkers = workers or default_workers()
+    try:
+        robots = {case: load_robot(resolve(case)) for case in reproduce.CASES}
+        summaries = {}
+        for case, robot in robots.items():
+            show = None if quiet or not sys.stderr.isatty() else _Progress()
+            if show:
+                sys.stderr.write(f"{case}:\n")
+            summaries[case] = run_sweep(robot.with_grid(n=n), out / f"{case}.h5", workers=nworkers, progress=show)
+    except CdprError as exc:
+        raise _fail(exc) from None
+    cells = reproduce.compare(summaries)
+    typer.echo(reproduce.render_comparison(cells, n, check=check))
+    typer.echo("")
+    typer.echo(reproduce.NOTES)
+    if converge:
+        typer.echo("")
+        typer.echo(reproduce.render_convergence(reproduce.convergence(robots, nworkers)))
+    if check:
+        failed = [c for c in cells if not c.ok]
+        if failed:
+            typer.echo(
+                f"check failed: {len(failed)} of {len(cells)} values outside their tolerance: "
+                + ", ".join(f"{c.case} {reproduce.LABELS[c.key]}" for c in failed),
+                err=True,
+            )
+            raise typer.Exit(1)
+        typer.echo(f"check passed: all {len(cells)} values within their tolerance", err=True)
 
 
 def run() -> None:

@@ -1,0 +1,223 @@
+"""Reproducing the paper: its published Tables 3 and 4, the comparison with tolerances, and a
+grid-convergence study."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from importlib import resources
+
+import yaml
+
+from .robot import Robot
+
+CASES = tuple(f"case{i}" for i in range(1, 7))
+# Table 4 to a few tenths of a point in about a second for the six cases. Not 1001: that grid
+# puts a point 25 um from the anchors (cos(pi/3), +/-sin(pi/3)) of Cases 1 to 3, where
+# k = EA/l is huge, and that single point moves the mean max stiffness by 8 % (see --converge).
+DEFAULT_N = 801
+CONVERGE_NS = (101, 201, 401, 801, 1601)  # the grid spacing halves from one to the next
+STIFFNESS_RTOL = 0.07  # relative, beyond the printed rounding: two digits and the paper's grid
+COVERAGE_ATOL = 1.0  # percentage points
+
+# (summary key, published key, table, factor from the summary's unit to the printed one)
+STATS = (
+    ("mean_lambda_min", "min", "table3", 1.0),
+    ("mean_lambda_max", "max", "table3", 1.0),
+    ("mean_ratio", "ratio", "table3", 1.0),
+    ("wcw_coverage", "wcw", "table4", 100.0),
+    ("wfw_coverage", "wfw", "table4", 100.0),
+)
+LABELS = {
+    "mean_lambda_min": "min (N/m)",
+    "mean_lambda_max": "max (N/m)",
+    "mean_ratio": "ratio",
+    "wcw_coverage": "WCW (%)",
+    "wfw_coverage": "WFW (%)",
+}
+
+NOTES = """\
+Known differences from the paper:
+- Coverage is the fraction of the grid points of the square [-1, 1]^2 (the paper's Table 4
+  caption names the circles, but only the square reproduces it: the classic triangle of
+  Cases 3 and 6 covers exactly 3*sqrt(3)/4 = 1.299 m^2, 32.48 % of the square, 41.3 % of
+  the disk; the paper prints 32.4 %).
+- The max column converges slowly because k = EA/l grows without bound near the anchors: a
+  fine grid gives about 0.0092 (Cases 2 and 5) and 0.0031 (Cases 3 and 6) where the paper
+  prints 0.0086 and 0.0029, 5 to 7 % lower. The mean is sensitive to grid points that fall
+  very near an anchor (n = 1001 puts one 25 um from B1 of Cases 1 to 3 and raises the
+  Case 2 and 3 max by 8 %). The min and ratio columns agree to the printed digits. Run
+  `cdprstiff paper --converge` to see which digits are settled.
+- Stiffness is K = J^T D J with k_i = E A / (whole cable length), as in the paper (the
+  tension term is left out there).
+Tolerances of --check: stiffness within 7 % of the printed value beyond its rounding (half a
+unit in the last printed digit); coverage within 1 percentage point."""
+
+
+@dataclass(frozen=True)
+class Published:
+    """A value as printed in the paper: its text, its value and half a unit of its last digit."""
+
+    text: str
+    value: float
+    half_unit: float
+
+
+def _published_from_text(text: str) -> Published:
+    decimals = len(text.split(".")[1]) if "." in text else 0
+    return Published(text=text, value=float(text), half_unit=0.5 * 10.0**-decimals)
+
+
+def published() -> dict[str, dict[str, Published]]:
+    """The paper's Tables 3 and 4: {case: {summary key: Published}} in printed units."""
+    raw = yaml.safe_load(resources.files("cdprstiff").joinpath("data/paper_tables.yaml").read_text())
+    return {
+        case: {key: _published_from_text(str(raw[table][case][short])) for key, short, table, _ in STATS}
+        for case in CASES
+    }
+
+
+@dataclass(frozen=True)
+class Cell:
+    """One published value against the computed one."""
+
+    case: str
+    key: str
+    computed: float  # printed units (N/m, -, %)
+    published: Published
+    diff: float  # computed - published, printed units
+    allowed: float  # largest |diff| that passes
+    ok: bool
+
+    @property
+    def relative(self) -> float:
+        """diff / published."""
+        return self.diff / self.published.value
+
+
+def compare(summaries: dict[str, dict]) -> list[Cell]:
+    """Every cell of Tables 3 and 4 for the cases in ``summaries`` ({case: summary})."""
+    table = published()
+    cells = []
+    for case, summary in summaries.items():
+        for key, _, tab, factor in STATS:
+            pub = table[case][key]
+            computed = float(summary[key]) * factor
+            diff = computed - pub.value
+            if tab == "table3":
+                allowed = STIFFNESS_RTOL * abs(pub.value) + pub.half_unit
+            else:
+                allowed = COVERAGE_ATOL
+            ok = math.isfinite(diff) and abs(diff) <= allowed
+            cells.append(Cell(case, key, computed, pub, diff, allowed, ok))
+    return cells
+
+
+def _fmt(key: str, value: float) -> str:
+    if not math.isfinite(value):
+        return "n/a"
+    return f"{value:.2f}" if key.endswith("coverage") else f"{value:.4g}"
+
+
+def _table(title: str, header: list[str], rows: list[list[str]]) -> str:
+    widths = [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(header)]
+
+    def line(cells: list[str]) -> str:
+        return "  ".join(
+            c.ljust(w) if i == 0 else c.rjust(w) for i, (c, w) in enumerate(zip(cells, widths, strict=True))
+        )
+
+    return "\n".join([title, line(header), "  ".join("-" * w for w in widths), *(line(r) for r in rows)])
+
+
+def render_comparison(cells: list[Cell], n: int, check: bool = False) -> str:
+    """Tables 3 and 4, computed beside published, with the differences (and pass/fail)."""
+    by_case: dict[str, dict[str, Cell]] = {}
+    for cell in cells:
+        by_case.setdefault(cell.case, {})[cell.key] = cell
+    out = []
+    for title, keys in (
+        (f"Table 3 (grid {n} x {n}): means over the WCW; computed / paper / difference", STATS[:3]),
+        (f"Table 4 (grid {n} x {n}): coverage of the square; computed / paper / difference", STATS[3:]),
+    ):
+        header = ["case"]
+        for key, *_ in keys:
+            header += [LABELS[key], "paper", "diff"]
+        if check:
+            header.append("check")
+        rows = []
+        for case, row in by_case.items():
+            line = [case]
+            for key, *_ in keys:
+                c = row[key]
+                diff = f"{100 * c.relative:+.1f}%" if not key.endswith("coverage") else f"{c.diff:+.2f}"
+                line += [_fmt(key, c.computed), c.published.text, diff if math.isfinite(c.diff) else "n/a"]
+            if check:
+                bad = [LABELS[k] for k, *_ in keys if not row[k].ok]
+                line.append("ok" if not bad else "FAIL " + ", ".join(bad))
+            rows.append(line)
+        out.append(_table(title, header, rows))
+    return "\n\n".join(out)
+
+
+def extrapolate(values: list[float]) -> tuple[float, float | None]:
+    """Richardson extrapolation of a statistic on grids whose spacing halves each time.
+
+    Uses the last three values: order p = log2((s2 - s1) / (s3 - s2)) and limit
+    s3 + (s3 - s2) / (2^p - 1). Returns (limit, p); p is None (and the limit the last
+    value) where the differences do not shrink monotonically, i.e. the digits are not
+    settled by a power law.
+    """
+    s1, s2, s3 = values[-3:]
+    d1, d2 = s2 - s1, s3 - s2
+    if d2 == 0:
+        return s3, math.inf if d1 else None
+    ratio = d1 / d2
+    if not math.isfinite(ratio) or ratio <= 1.0:
+        return s3, None
+    p = math.log2(ratio)
+    return s3 + d2 / (2.0**p - 1.0), p
+
+
+def convergence(robots: dict[str, Robot], workers: int, ns: tuple[int, ...] = CONVERGE_NS) -> dict:
+    """Summary statistics of every robot at each grid size (in memory, no files).
+
+    Returns {case: {summary key: [value at each n]}}.
+    """
+    from .kinematics import geometry_from_robot
+    from .sweep import DEFAULT_CHUNK, Statistics, iter_chunks
+
+    out: dict[str, dict[str, list[float]]] = {}
+    for case, robot in robots.items():
+        series: dict[str, list[float]] = {key: [] for key, *_ in STATS}
+        for n in ns:
+            r = robot.with_grid(n=n)
+            xs, ys = r.grid.xs, r.grid.ys
+            stats = Statistics(ys.size, xs.size)
+            for chunk in iter_chunks(geometry_from_robot(r), xs, ys, workers, DEFAULT_CHUNK):
+                stats.add(chunk)
+            summary = stats.summary()
+            for key, *_ in STATS:
+                series[key].append(float(summary[key]))
+        out[case] = series
+    return out
+
+
+def render_convergence(series: dict, ns: tuple[int, ...] = CONVERGE_NS) -> str:
+    """One table per statistic: the value at each n, the extrapolated limit and the paper's."""
+    table = published()
+    blocks = []
+    for key, _, _, factor in STATS:
+        header = ["case", *(f"n={n}" for n in ns), "extrapolated", "order", "paper"]
+        rows = []
+        for case, stats in series.items():
+            vals = [v * factor for v in stats[key]]
+            limit, p = extrapolate(vals)
+            order = "-" if p is None else ("exact" if p == math.inf else f"{p:.1f}")
+            rows.append([case, *(_fmt(key, v) for v in vals), _fmt(key, limit), order, table[case][key].text])
+        blocks.append(_table(f"Convergence of {LABELS[key]}", header, rows))
+    note = (
+        "order: observed convergence order from the three finest grids (spacing halves each time);\n"
+        "'-' where the differences do not shrink steadily, so the last digits are grid noise."
+    )
+    return "\n\n".join([*blocks, note])

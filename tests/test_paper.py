@@ -1,0 +1,113 @@
+"""The paper's bundled cases, the published values and the --check comparison logic.
+
+Reference values: Birglen & Gouttefarde, CableCon 2019, Tables 1 to 4 (also in
+cdprstiff/data/paper_tables.yaml with their source).
+"""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+from typer.testing import CliRunner
+
+from cdprstiff import paper
+from cdprstiff.bundled import bundled_names, resolve
+from cdprstiff.cli import app
+from cdprstiff.robot import load_robot
+
+
+def test_six_cases_are_bundled_and_load():
+    assert set(paper.CASES) <= set(bundled_names())
+    for case in paper.CASES:
+        robot = load_robot(resolve(case))
+        assert robot.name == case
+        assert robot.n_cables == 3
+        c = robot.cables[0]
+        assert (c.E, c.A, c.tmin, c.tmax) == (1.0, 0.001, 0.1, 1.0)  # the paper's Sect. 4
+        assert robot.force_radius == 0.1
+        assert (robot.grid.x, robot.grid.y) == ((-1.0, 1.0), (-1.0, 1.0))
+
+
+def test_case_routes_follow_tables_1_and_2():
+    c1, c2, c3, c4 = (load_robot(resolve(f"case{i}")) for i in (1, 2, 3, 4))
+    assert c1.cables[0].route == ("B1", "P", "E1", "M1", "P")
+    assert c2.cables[1].route == ("B2", "P", "B2", "B2", "P")
+    assert c3.cables[2].route == ("B3", "P")
+    # Table 1: B1 = (cos(pi/3), sin(pi/3)), M2 = (cos(-5 pi/6), sin(-5 pi/6))
+    assert c1.points["B1"] == (math.cos(math.pi / 3), math.sin(math.pi / 3))
+    assert c1.points["M2"] == (math.cos(-5 * math.pi / 6), math.sin(-5 * math.pi / 6))
+    # Table 2: B1 = (1, 0), E1 = (cos(2 pi/3), sin(2 pi/3)), M3 = (cos(-pi/3), sin(-pi/3))
+    assert c4.points["B1"] == (1.0, 0.0)
+    assert c4.points["M3"] == (math.cos(-math.pi / 3), math.sin(-math.pi / 3))
+
+
+def test_published_values_are_the_printed_ones():
+    pub = paper.published()
+    assert pub["case1"]["mean_lambda_min"].value == 0.0018
+    assert pub["case3"]["mean_lambda_min"].half_unit == pytest.approx(5e-6)
+    assert pub["case4"]["mean_ratio"].value == 0.79
+    assert pub["case1"]["wcw_coverage"].value == 37.6
+    assert pub["case4"]["wfw_coverage"].value == 22.6
+
+
+def _summary_from_published(case: str) -> dict:
+    pub = paper.published()[case]
+    return {key: pub[key].value / factor for key, _, _, factor in paper.STATS}
+
+
+def test_compare_passes_published_values_and_fails_perturbed_ones():
+    exact = {case: _summary_from_published(case) for case in paper.CASES}
+    cells = paper.compare(exact)
+    assert len(cells) == 30
+    assert all(c.ok for c in cells)
+
+    # 8 % off a stiffness value, or 1.2 points off a coverage, must fail that one cell
+    for key, bump in (("mean_lambda_max", lambda v: v * 1.08), ("wfw_coverage", lambda v: v + 0.012)):
+        perturbed = {case: dict(s) for case, s in exact.items()}
+        perturbed["case2"][key] = bump(perturbed["case2"][key])
+        bad = [c for c in paper.compare(perturbed) if not c.ok]
+        assert [(c.case, c.key) for c in bad] == [("case2", key)]
+
+    # nan (an empty WCW) never passes
+    perturbed = {case: dict(s) for case, s in exact.items()}
+    perturbed["case5"]["mean_ratio"] = math.nan
+    assert [c.key for c in paper.compare(perturbed) if not c.ok] == ["mean_ratio"]
+
+
+def test_tolerance_edges():
+    # 7 % beyond the printed rounding: 0.0086 allows |diff| <= 0.07 * 0.0086 + 0.00005
+    s = _summary_from_published("case2")
+    s["mean_lambda_max"] = 0.0086 + 0.07 * 0.0086 + 0.00005 - 1e-9
+    cell = next(c for c in paper.compare({"case2": s}) if c.key == "mean_lambda_max")
+    assert cell.ok
+    s["mean_lambda_max"] += 2e-9
+    cell = next(c for c in paper.compare({"case2": s}) if c.key == "mean_lambda_max")
+    assert not cell.ok
+
+
+def test_extrapolate_recovers_a_power_law():
+    limit, p = paper.extrapolate([1 + 0.5**1, 1 + 0.5**2, 1 + 0.5**3])  # error h^1, h halving
+    assert p == pytest.approx(1.0)
+    assert limit == pytest.approx(1.0)
+    limit, p = paper.extrapolate([2.0, 2.5, 2.1])  # not monotone: no order, last value
+    assert p is None
+    assert limit == 2.1
+
+
+def test_paper_check_passes_at_the_default_grid(tmp_path):
+    result = CliRunner().invoke(app, ["paper", "--check", "--out", str(tmp_path), "--quiet"])
+    assert result.exit_code == 0, result.output
+    assert "check passed" in result.output
+    for case in paper.CASES:
+        assert (tmp_path / f"{case}.h5").is_file()
+    # the printed table carries the published value beside the computed one
+    assert "37.6" in result.output
+    assert "0.00074" in result.output
+
+
+def test_paper_check_fails_on_a_coarse_grid(tmp_path):
+    # at n = 21 the coverage is several points off: --check must exit 1
+    result = CliRunner().invoke(app, ["paper", "--check", "--n", "21", "--out", str(tmp_path), "--quiet"])
+    assert result.exit_code == 1, result.output
+    assert "check failed" in result.output
