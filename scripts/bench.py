@@ -1,0 +1,383 @@
+"""Benchmarks of cdprstiff: kernel throughput, end-to-end sweep time, peak memory.
+
+    python scripts/bench.py [--quick] [--repeat R]
+
+Prints one table of measured figures and the issue's targets (PASS/FAIL):
+
+1. kernel throughput: wall clock around the whole ``cdprstiff.sweep.iter_chunks`` over a
+   grid, in memory, no file (K, eigenvalues, WCW, WFW and margin, plus the per-row
+   statistics), for Case 1 and synthetic robots of 6 and 12 three-differential cables, with
+   1 and 2 workers. With 2 workers each call starts and stops its own process pool, and that
+   is included; "first" is the first call, "best" the best of R calls;
+2. the numpy baseline (scripts/baseline_numpy.py: the whole grid at once, einsum on
+   (points, n, 2) arrays, angular-gap WCW, loop over facets), from process start to exit,
+   and a second run with ``--check`` that compares it point by point with cdprstiff's file;
+3. ``cdprstiff sweep case1 --n N -o x.h5`` from process start to exit (best of 3), and the
+   fixed costs of the command (interpreter, imports, a 2 x 2 grid);
+4. peak RSS of ``cdprstiff sweep case1 --n 4001``: the main process and the largest worker
+   (VmHWM from /proc, polled), and the whole tree (wait4's ru_maxrss).
+
+Everything is written into a temporary directory that is removed at the end. Only the
+standard library, numpy and cdprstiff are used. The full run takes about 1.5 to 3 minutes on
+a 2-core machine; --quick uses small grids (the targets are then not at their sizes).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+
+from cdprstiff import sweep as sweep_mod
+from cdprstiff.kinematics import geometry_from_robot
+from cdprstiff.robot import load_robot, parse_robot
+
+ROOT = Path(__file__).resolve().parent.parent
+CASE1 = ROOT / "configs" / "case1.yaml"
+BASELINE = ROOT / "scripts" / "baseline_numpy.py"
+CHUNK = getattr(sweep_mod, "DEFAULT_CHUNK", 65536)
+GB = 1e9
+HEAVY = ("cvxpy", "clarabel", "scipy", "pandas", "xarray", "matplotlib", "numba", "h5netcdf")
+
+
+# ------------------------------------------------------------------ robots
+
+
+def synthetic_yaml(n_cables: int) -> str:
+    """n three-differential cables [B, P, E, M, P], their 3n ground points evenly on the unit circle."""
+    m = 3 * n_cables
+    points, cables = [], []
+    for i in range(n_cables):
+        for j, label in enumerate("BME"):
+            k = 3 * i + j
+            points.append(f"  {label}{i + 1}: [cos(2*pi*{k}/{m}), sin(2*pi*{k}/{m})]")
+        cables.append(f"  - [B{i + 1}, P, E{i + 1}, M{i + 1}, P]")
+    return (
+        f"name: synthetic{n_cables}\n"
+        f"description: {n_cables} three-differential cables, anchors evenly on the unit circle\n"
+        "points:\n" + "\n".join(points) + "\ncables:\n" + "\n".join(cables) + "\n"
+        "cable: {E: 1.0, A: 0.001}\ntension: {min: 0.1, max: 1.0}\n"
+        "force: {radius: 0.1, center: [0, 0]}\ngrid: {x: [-1, 1], y: [-1, 1], n: 401}\n"
+    )
+
+
+# ------------------------------------------------------------------ measurements
+
+
+def kernel_run(robot, workers: int) -> tuple[float, dict]:
+    """Wall time of the whole iter_chunks over the robot's grid, and the summary."""
+    geom = geometry_from_robot(robot)
+    xs, ys = robot.grid.xs, robot.grid.ys
+    t0 = time.perf_counter()
+    stats = sweep_mod.Statistics(ys.size, xs.size)
+    for chunk in sweep_mod.iter_chunks(geom, xs, ys, workers, CHUNK):
+        stats.add(chunk)
+    summary = stats.summary()
+    return time.perf_counter() - t0, summary
+
+
+def pool_overhead(repeat: int = 3) -> float:
+    """Best wall time of iter_chunks with 2 workers on a 4 x 4 grid of 4 chunks: start + stop."""
+    robot = load_robot(CASE1).with_grid(n=4)
+    geom = geometry_from_robot(robot)
+    best = float("inf")
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        for _chunk in sweep_mod.iter_chunks(geom, robot.grid.xs, robot.grid.ys, 2, 4):
+            pass
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def timed(cmd: list[str], repeat: int = 1, cwd: Path | None = None) -> tuple[float, subprocess.CompletedProcess]:
+    """Best wall time from process start to exit; fails loudly on a non-zero exit."""
+    best, proc = float("inf"), None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        proc = subprocess.run(cmd, capture_output=True, text=True, cwd=cwd)
+        dt = time.perf_counter() - t0
+        if proc.returncode != 0:
+            raise SystemExit(f"failed ({proc.returncode}): {' '.join(cmd)}\n{proc.stderr}")
+        best = min(best, dt)
+    return best, proc
+
+
+def _children(pid: int) -> list[int]:
+    try:
+        with open(f"/proc/{pid}/task/{pid}/children") as f:
+            return [int(p) for p in f.read().split()]
+    except OSError:
+        pass
+    out = []  # no CONFIG_PROC_CHILDREN: scan /proc for the parent pid
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                with open(f"/proc/{entry}/stat") as f:
+                    if int(f.read().rsplit(")", 1)[1].split()[1]) == pid:
+                        out.append(int(entry))
+            except (OSError, IndexError, ValueError):
+                continue
+    return out
+
+
+def _hwm_kb(pid: int) -> int | None:
+    try:
+        with open(f"/proc/{pid}/status") as f:
+            for line in f:
+                if line.startswith("VmHWM:"):
+                    return int(line.split()[1])
+    except OSError:
+        return None
+    return None  # a zombie has no VmHWM
+
+
+def peak_rss(cmd: list[str], cwd: Path) -> dict:
+    """Run cmd; peak RSS [bytes] of the main process, of each descendant, of the tree; wall time."""
+    t0 = time.perf_counter()
+    proc = subprocess.Popen(cmd, cwd=cwd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    main_peak = 0
+    workers: dict[int, int] = {}
+    done = threading.Event()
+
+    def poll() -> None:
+        nonlocal main_peak
+        while not done.is_set():
+            hwm = _hwm_kb(proc.pid)
+            if hwm:
+                main_peak = max(main_peak, hwm)
+            todo = _children(proc.pid)
+            while todo:
+                pid = todo.pop()
+                hwm = _hwm_kb(pid)
+                if hwm:
+                    workers[pid] = max(workers.get(pid, 0), hwm)
+                todo.extend(_children(pid))
+            time.sleep(0.005)
+
+    thread = threading.Thread(target=poll, daemon=True)
+    thread.start()
+    stderr = proc.stderr.read()
+    _, status, usage = os.wait4(proc.pid, 0)
+    wall = time.perf_counter() - t0
+    done.set()
+    thread.join()
+    proc.returncode = os.waitstatus_to_exitcode(status)
+    proc.stderr.close()
+    if proc.returncode != 0:
+        raise SystemExit(f"failed ({proc.returncode}): {' '.join(cmd)}\n{stderr.decode()}")
+    return {
+        "main": main_peak * 1024,
+        "worker": max(workers.values(), default=0) * 1024,
+        "n_workers": len(workers),
+        "tree": usage.ru_maxrss * 1024,  # kB on Linux: the largest process of the tree
+        "wall": wall,
+    }
+
+
+def heavy_imports(cli: str, out: Path, cwd: Path) -> list[str]:
+    """Heavy top-level packages loaded by `cdprstiff sweep case1 --n 51` (run in-process)."""
+    code = (
+        "import sys\n"
+        "from cdprstiff.cli import app\n"
+        "try:\n"
+        f"    app(['sweep', 'case1', '--n', '51', '--workers', '1', '-q', '-o', {str(out)!r}])\n"
+        "except SystemExit as e:\n"
+        "    assert not e.code, e.code\n"
+        f"print(' '.join(sorted({{m.split('.')[0] for m in sys.modules}} & set({HEAVY!r}))))\n"
+    )
+    _, proc = timed([sys.executable, "-c", code], cwd=cwd)
+    return proc.stdout.split()
+
+
+# ------------------------------------------------------------------ report
+
+
+class Table:
+    def __init__(self) -> None:
+        self.rows: list[tuple[str, str, str, str]] = []
+
+    def section(self, title: str) -> None:
+        self.rows.append((f"-- {title}", "", "", ""))
+
+    def add(self, what: str, value: str, target: str = "", verdict: bool | None = None) -> None:
+        self.rows.append((what, value, target, "" if verdict is None else ("PASS" if verdict else "FAIL")))
+
+    def render(self) -> str:
+        head = ("measurement", "measured", "target", "")
+        widths = [max(len(r[i]) for r in [head, *self.rows] if not r[0].startswith("--")) for i in range(4)]
+        line = "  ".join("-" * w for w in widths)
+        out = ["  ".join(h.ljust(w) for h, w in zip(head, widths, strict=True)).rstrip(), line]
+        for r in self.rows:
+            if r[0].startswith("--"):
+                out.append(r[0])
+            else:
+                out.append("  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)).rstrip())
+        return "\n".join(out)
+
+
+def mb(nbytes: float) -> str:
+    return f"{nbytes / 1e6:.0f} MB"
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="small grids (seconds, not minutes)")
+    ap.add_argument("--repeat", type=int, default=None, help="kernel calls per configuration (default 3, quick 2)")
+    args = ap.parse_args(argv)
+    q = args.quick
+    n_kernel = 501 if q else 2001
+    n_e2e = (301, 501) if q else (1001, 2001)
+    n_base = n_e2e[-1]
+    n_rss = 1001 if q else 4001
+    repeat = args.repeat or (2 if q else 3)
+    e2e_repeat = 3
+
+    bindir = Path(sys.executable).parent
+    cli = str(bindir / "cdprstiff") if (bindir / "cdprstiff").exists() else shutil.which("cdprstiff")
+    if cli is None:
+        raise SystemExit("the cdprstiff console script is not installed (run `make install`)")
+    t_start = time.perf_counter()
+    load_start = os.getloadavg()[0]
+    table = Table()
+    notes = []
+    print(f"cdprstiff bench{' (quick)' if q else ''}: {os.cpu_count()} CPUs, numpy {np.__version__}", file=sys.stderr)
+
+    with tempfile.TemporaryDirectory(prefix="cdprstiff-bench-") as tmpname:
+        tmp = Path(tmpname)
+
+        # 1. kernel throughput ------------------------------------------------
+        robots = [
+            ("case1 (3 cables)", load_robot(CASE1)),
+            ("synthetic 6 cables", parse_robot(synthetic_yaml(6), "<synthetic6>")),
+            ("synthetic 12 cables", parse_robot(synthetic_yaml(12), "<synthetic12>")),
+        ]
+        table.section(f"kernel: whole iter_chunks, {n_kernel} x {n_kernel} grid, in memory (first / best of {repeat})")
+        kernel_case1_2w = None
+        for label, robot in robots:
+            robot = robot.with_grid(n=n_kernel)
+            npts = robot.grid.n_points
+            summaries = []
+            for workers in (1, 2):
+                print(f"  kernel {label}, {workers} worker(s)", file=sys.stderr)
+                times = []
+                for _ in range(repeat):
+                    dt, s = kernel_run(robot, workers)
+                    times.append(dt)
+                summaries.append(s)
+                first, best = npts / times[0] / 1e6, npts / min(times) / 1e6
+                if label.startswith("case1") and workers == 2:
+                    kernel_case1_2w = best
+                plural = "s" if workers > 1 else ""
+                table.add(f"{label}, {workers} worker{plural}", f"{first:5.2f} / {best:5.2f} M pts/s")
+            same = json.dumps(summaries[0], sort_keys=True) == json.dumps(summaries[1], sort_keys=True)
+            if not same:
+                notes.append(f"{label}: the summaries with 1 and 2 workers differ!")
+        overhead = pool_overhead()
+        table.add("pool start + stop (2 workers, 4 x 4 grid)", f"{overhead * 1e3:5.0f} ms")
+
+        # 3. end to end (first: its 2001 file is the baseline's reference) -----
+        table.section(f"end to end: `cdprstiff sweep case1 --n N -o x.h5`, process start to exit, best of {e2e_repeat}")
+        e2e = {}
+        for n in n_e2e:
+            print(f"  cdprstiff sweep case1 --n {n}", file=sys.stderr)
+            e2e[n], _ = timed([cli, "sweep", "case1", "--n", str(n), "-o", str(tmp / f"x{n}.h5")], e2e_repeat, tmp)
+            table.add(f"n = {n} ({n * n / 1e6:.1f} M points)", f"{e2e[n]:6.2f} s  ({n * n / e2e[n] / 1e6:.2f} M pts/s)")
+        t_py, _ = timed([sys.executable, "-c", "pass"], e2e_repeat)
+        t_ver, _ = timed([cli, "--version"], e2e_repeat)
+        t_tiny, _ = timed([cli, "sweep", "case1", "--n", "2", "-o", str(tmp / "tiny.h5")], e2e_repeat, tmp)
+        table.add("  python -c pass (interpreter start)", f"{t_py:6.2f} s")
+        table.add("  cdprstiff --version (+ typer, CLI imports)", f"{t_ver:6.2f} s")
+        table.add("  sweep --n 2 (+ numpy, yaml, h5py, file)", f"{t_tiny:6.2f} s")
+        heavy = heavy_imports(cli, tmp / "imports.h5", tmp)
+        table.add("  heavy imports on the sweep path", ", ".join(heavy) or "none")
+
+        # 2. baseline -----------------------------------------------------------
+        table.section(f"numpy baseline (scripts/baseline_numpy.py case1 {n_base}), process start to exit")
+        print(f"  baseline, {n_base} x {n_base}, whole grid at once", file=sys.stderr)
+        base_cmd = [sys.executable, str(BASELINE), str(CASE1), str(n_base)]
+        base = peak_rss(base_cmd, tmp)
+        table.add(
+            "whole grid at once",
+            f"{base['wall']:6.2f} s  ({n_base**2 / base['wall'] / 1e6:.2f} M pts/s, peak RSS {mb(base['tree'])})",
+        )
+        print(f"  baseline --check against cdprstiff's {n_base} file (16 pieces)", file=sys.stderr)
+        proc = subprocess.run(
+            [*base_cmd, "--pieces", "16", "--check", str(tmp / f"x{n_base}.h5")], capture_output=True, text=True
+        )
+        try:
+            result = json.loads(proc.stdout)
+        except json.JSONDecodeError:
+            result = {"check": [proc.stderr.strip() or "no output"]}
+        agrees = proc.returncode == 0 and result.get("check") == "agrees"
+        table.add(
+            "  16 row blocks, compute only (for comparison)",
+            f"{result.get('compute_s', float('nan')):6.2f} s",
+        )
+        ties = result.get("ties", {})
+        table.add(
+            "  agrees with cdprstiff (pointwise; coverage, means)",
+            "yes" if agrees else "NO: " + "; ".join(result.get("check", [])),
+        )
+        if ties.get("wcw") or ties.get("wfw"):
+            notes.append(f"baseline check: membership decided by rounding at {ties} points (ties)")
+
+        speedup = base["wall"] / e2e[n_base]
+        ref = n_base**2 / 0.5e6 + t_py
+
+        # 4. memory -------------------------------------------------------------
+        print(f"  peak RSS, cdprstiff sweep case1 --n {n_rss}", file=sys.stderr)
+        rss = peak_rss([cli, "sweep", "case1", "--n", str(n_rss), "-o", str(tmp / "big.h5")], tmp)
+        peak = max(rss["main"], rss["worker"], rss["tree"])
+        table.section(f"memory: `cdprstiff sweep case1 --n {n_rss}` ({rss['wall']:.1f} s, {rss['n_workers']} workers)")
+        table.add("peak RSS, main process", mb(rss["main"]))
+        table.add("peak RSS, largest worker", mb(rss["worker"]))
+        table.add("peak RSS, largest process of the tree (wait4)", mb(rss["tree"]))
+
+    table.section("targets")
+    table.add(
+        "kernel, case1, 2 workers (best; pool start included)",
+        f"{kernel_case1_2w:6.2f} M pts/s",
+        ">= 10 M pts/s",
+        kernel_case1_2w >= 10,
+    )
+    table.add(
+        f"end-to-end speed-up over the baseline, --n {n_base}",
+        f"{speedup:6.1f} x  ({base['wall']:.2f} s / {e2e[n_base]:.2f} s)",
+        ">= 10 x",
+        speedup >= 10,
+    )
+    table.add(
+        "  the same against the issue's 0.5 M pts/s baseline",
+        f"{ref / e2e[n_base]:6.1f} x  ({ref:.2f} s / {e2e[n_base]:.2f} s)",
+    )
+    table.add(f"peak RSS, sweep --n {n_rss}, any process", mb(peak), "< 1 GB", peak < GB)
+    table.add("baseline agrees with cdprstiff", "yes" if agrees else "no", "yes", agrees)
+    table.add("heavy imports on the sweep path", ", ".join(heavy) or "none", "none", not heavy)
+
+    print(table.render())
+    if q:
+        notes.append("--quick: small grids; the targets are meant for 2001 x 2001 (kernel, speed-up) and 4001 x 4001")
+    notes.append(
+        "RSS of forked workers counts pages shared with the main process; tree = largest single process (wait4)"
+    )
+    load_end = os.getloadavg()[0]
+    notes.append(f"load average (1 min): {load_start:.2f} at the start, {load_end:.2f} at the end")
+    if load_start > 0.5:
+        notes.append("other processes were running at the start: the figures are pessimistic, rerun on an idle machine")
+    for note in notes:
+        print(f"note: {note}")
+    print(f"bench took {time.perf_counter() - t_start:.0f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
