@@ -14,10 +14,10 @@ help:  ## list the targets
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
-	$(BIN)/python -m pip install -q -e '.[dev]'
+	$(BIN)/python -m pip install -q -e '.[dev,dask]'
 	touch $(STAMP)
 
-install: $(STAMP)  ## create .venv and install cdprstiff with the test tools
+install: $(STAMP)  ## create .venv and install cdprstiff with the test tools and dask
 
 paper: $(STAMP)  ## sweep the paper's six cases into results/ and print Tables 3 and 4 beside the published ones
 	$(BIN)/cdprstiff paper $(if $(N),--n $(N))

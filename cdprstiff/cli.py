@@ -25,7 +25,7 @@ app = typer.Typer(
 
 def _fail(exc: CdprError) -> typer.Exit:
     typer.echo(f"error: {exc}", err=True)
-    return typer.Exit(2)
+    return typer.Exit(exc.exit_code)
 
 
 def _version(value: bool) -> None:
@@ -44,23 +44,54 @@ def main(
 
 
 class _Progress:
-    """One self-overwriting line on stderr: percentage, points per second, ETA."""
+    """Progress of a sweep on stderr: a rich bar (points per second, ETA) on a terminal, one
+    plain line every few seconds otherwise."""
 
-    def __init__(self) -> None:
+    PLAIN_EVERY = 5.0  # s
+
+    def __init__(self, label: str) -> None:
+        self.label = label
         self.t0 = time.perf_counter()
-        self.last = 0.0
+        self.last = self.t0
+        self.start_done: int | None = None
+        self.bar = None
+        if sys.stderr.isatty():
+            from rich.console import Console
+            from rich.progress import BarColumn, Progress, TaskProgressColumn, TextColumn, TimeRemainingColumn
+
+            self.bar = Progress(
+                TextColumn("{task.description}"),
+                BarColumn(),
+                TaskProgressColumn(),
+                TextColumn("{task.fields[rate]}"),
+                TimeRemainingColumn(),
+                console=Console(stderr=True),
+            )
+            self.task = self.bar.add_task(label, total=None, rate="")
+            self.bar.start()
 
     def __call__(self, done: int, total: int) -> None:
         now = time.perf_counter()
-        if done < total and now - self.last < 0.2:
-            return
-        self.last = now
-        rate = done / max(now - self.t0, 1e-9)
-        eta = (total - done) / rate if rate else 0.0
-        sys.stderr.write(f"\r{100 * done / total:5.1f}%  {done}/{total} points  {rate / 1e6:.2f} M/s  ETA {eta:.0f} s ")
-        if done >= total:
-            sys.stderr.write("\n")
-        sys.stderr.flush()
+        if self.start_done is None:  # points already done by a resumed run do not count
+            self.start_done, self.t0 = done, now
+        rate = (done - self.start_done) / max(now - self.t0, 1e-9)
+        if self.bar is not None:
+            self.bar.update(self.task, completed=done, total=total, rate=f"{rate / 1e6:.2f} M points/s")
+            if done >= total:
+                self.close()
+        elif now - self.last >= self.PLAIN_EVERY and done < total:
+            self.last = now
+            eta = (total - done) / rate if rate > 0 else float("nan")
+            sys.stderr.write(
+                f"{self.label}: {100 * done / total:.1f} % ({done} of {total} points), "
+                f"{rate / 1e6:.2f} M points/s, ETA {eta:.0f} s\n"
+            )
+            sys.stderr.flush()
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.stop()
+            self.bar = None
 
 
 @app.command()
@@ -79,23 +110,62 @@ def sweep(
     chunk_size: Annotated[
         int, typer.Option("--chunk-size", help="Grid points per parallel task (rounded to whole rows).", min=1)
     ] = 65536,
+    executor: Annotated[
+        str, typer.Option("--executor", help="local (process pool) or dask (a local dask.distributed cluster).")
+    ] = "local",
+    scheduler: Annotated[
+        str | None,
+        typer.Option(
+            "--scheduler", help="Run the chunks on the dask.distributed cluster at this address (tcp://host:port)."
+        ),
+    ] = None,
+    resume: Annotated[bool, typer.Option("--resume", help="Continue an interrupted sweep from OUT.partial.")] = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress display and no summary.")] = False,
 ) -> None:
     """Sweep a robot's grid: stiffness eigenvalues, WCW, WFW and capacity margin, to HDF5."""
     from .bundled import resolve
+    from .executors import EXECUTORS
     from .robot import load_robot
+    from .store import partial_path
     from .sweep import default_workers, run_sweep
 
+    show = None
+    out: Path | None = None
     try:
+        if executor not in EXECUTORS:
+            raise CdprError(f"--executor: unknown executor {executor!r}; choose one of {', '.join(EXECUTORS)}")
         model = load_robot(resolve(robot))
         if n is not None:
             model = model.with_grid(n=n)
         out = output if output is not None else Path("results") / f"{model.name}.h5"
         if out.is_dir():
             raise CdprError(f"{out}: is a directory; give a file name with -o")
-        show = None if quiet or not sys.stderr.isatty() else _Progress()
-        summary = run_sweep(model, out, workers=workers or default_workers(), chunk_size=chunk_size, progress=show)
+        if resume and not partial_path(out).exists():
+            typer.echo(f"note: no {partial_path(out)} to resume; starting from the beginning", err=True)
+            resume = False
+        show = None if quiet else _Progress(f"sweep {model.name}")
+        summary = run_sweep(
+            model,
+            out,
+            workers=workers or default_workers(),
+            chunk_size=chunk_size,
+            progress=show,
+            executor=executor,
+            scheduler=scheduler,
+            resume=resume,
+        )
+    except KeyboardInterrupt:
+        if show:
+            show.close()
+        kept = f"the finished chunks are kept in {partial_path(out)}; " if out else ""
+        typer.echo(f"interrupted: {kept}run the same command with --resume to continue", err=True)
+        raise typer.Exit(130) from None
     except CdprError as exc:
+        if show:
+            show.close()
+        if exc.exit_code == 1:  # failed while running: the partial file holds what finished
+            exc = CdprError(f"{exc}; the finished chunks are kept in {partial_path(out)} (--resume continues)")
+            exc.exit_code = 1
         raise _fail(exc) from None
     if not quiet:
         typer.echo(
@@ -154,9 +224,7 @@ def paper(
         robots = {case: load_robot(resolve(case)) for case in reproduce.CASES}
         summaries = {}
         for case, robot in robots.items():
-            show = None if quiet or not sys.stderr.isatty() else _Progress()
-            if show:
-                sys.stderr.write(f"{case}:\n")
+            show = None if quiet else _Progress(f"sweep {case}")
             summaries[case] = run_sweep(robot.with_grid(n=n), out / f"{case}.h5", workers=nworkers, progress=show)
     except CdprError as exc:
         raise _fail(exc) from None
@@ -177,6 +245,77 @@ def paper(
             )
             raise typer.Exit(1)
         typer.echo(f"check passed: all {len(cells)} values within their tolerance", err=True)
+
+
+@app.command()
+def plot(
+    result: Annotated[Path, typer.Argument(help="Result file (HDF5) of `cdprstiff sweep`.")],
+    field: Annotated[
+        str,
+        typer.Option(
+            "--field", "-f", help="lambda_min, lambda_max, ratio, wcw, wfw, wfw_margin or another field of the file."
+        ),
+    ] = "lambda_min",
+    output: Annotated[
+        Path | None,
+        typer.Option("--output", "-o", help="Image file, .png, .pdf or .svg. Default: RESULT_FIELD.png beside it."),
+    ] = None,
+    robot: Annotated[bool, typer.Option("--robot/--no-robot", help="Draw the robot on top.")] = True,
+) -> None:
+    """Draw a field of a result: stiffness over the WCW, or the workspaces, with the robot."""
+    from . import plot as figures
+
+    try:
+        out = figures.plot_result(result, field, output, robot=robot)
+    except CdprError as exc:
+        raise _fail(exc) from None
+    typer.echo(str(out))
+
+
+@app.command()
+def show(
+    robot: Annotated[str, typer.Argument(help="Robot file (YAML), or the name of a bundled robot such as case1.")],
+    plot_file: Annotated[
+        Path | None, typer.Option("--plot", help="Also draw the robot into this image file (.png, .pdf, .svg).")
+    ] = None,
+) -> None:
+    """Validate a robot file and print it: points, cable routes, material and tension data, grid."""
+    from .bundled import resolve
+    from .probe import describe_robot, format_robot
+    from .robot import load_robot
+
+    try:
+        model = load_robot(resolve(robot))
+        if plot_file is not None:
+            from .plot import plot_robot
+
+            plot_robot(model, plot_file)
+    except CdprError as exc:
+        raise _fail(exc) from None
+    typer.echo(format_robot(describe_robot(model)))
+    if plot_file is not None:
+        typer.echo(f"drawn: {plot_file}")
+
+
+# ignore_unknown_options: lets X and Y be negative (-0.5) without a `--` before them
+@app.command(context_settings={"ignore_unknown_options": True})
+def point(
+    robot: Annotated[str, typer.Argument(help="Robot file (YAML), or the name of a bundled robot such as case1.")],
+    x: Annotated[float, typer.Argument(help="x of P [m].")],
+    y: Annotated[float, typer.Argument(help="y of P [m].")],
+    model: Annotated[str, typer.Option("--model", help="Stiffness model: elastic (K = J^T D J).")] = "elastic",
+    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object (nan as null).")] = False,
+) -> None:
+    """Everything at one pose: lengths, J, W, D, K, eigenvalues and vectors, WCW, WFW, margin."""
+    from .bundled import resolve
+    from .probe import format_point, point_report, to_json
+    from .robot import load_robot
+
+    try:
+        report = point_report(load_robot(resolve(robot)), x, y, model)
+    except CdprError as exc:
+        raise _fail(exc) from None
+    typer.echo(to_json(report) if as_json else format_point(report))
 
 
 def run() -> None:

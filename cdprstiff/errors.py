@@ -4,7 +4,9 @@ from __future__ import annotations
 
 
 class CdprError(Exception):
-    """A problem the user can fix; the CLI prints it on one line and exits with code 2."""
+    """A problem the user can fix; the CLI prints it on one line and exits with ``exit_code``."""
+
+    exit_code = 2
 
 
 class RobotFileError(CdprError):
@@ -32,3 +34,10 @@ class RobotFileError(CdprError):
 
 class ResultFileError(CdprError):
     """A result file that is missing or is not a cdprstiff sweep."""
+
+
+class SweepError(CdprError):
+    """A sweep that failed while running (a chunk raised, a worker died); finished chunks are
+    kept in the partial file."""
+
+    exit_code = 1

@@ -2,22 +2,36 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from .kinematics import Geometry, jacobian_rows, singular
 from .stiffness import eigenvalues_sym2, elastic_stiffness
-from .workspace import capacity_margin, column_crosses, wrench_closure
+from .workspace import capacity_margin, column_crosses, column_norms, wrench_closure
 
-FIELDS = ("lambda_min", "lambda_max", "ratio", "wcw", "wfw", "wfw_margin")
-DTYPES = {
-    "lambda_min": np.float64,
-    "lambda_max": np.float64,
-    "ratio": np.float64,
-    "wcw": np.uint8,
-    "wfw": np.uint8,
-    "wfw_margin": np.float64,
+
+@dataclass(frozen=True)
+class FieldSpec:
+    """How a per-point field is stored: dtype, units, description and trailing shape."""
+
+    dtype: type
+    units: str
+    long_name: str
+    extra: tuple[int, ...] = ()
+
+
+SPECS = {
+    "lambda_min": FieldSpec(np.float64, "N/m", "smallest eigenvalue of the stiffness matrix K"),
+    "lambda_max": FieldSpec(np.float64, "N/m", "largest eigenvalue of the stiffness matrix K"),
+    "ratio": FieldSpec(np.float64, "1", "lambda_min / lambda_max"),
+    "wcw": FieldSpec(np.uint8, "1", "1 inside the wrench-closure workspace"),
+    "wfw": FieldSpec(np.uint8, "1", "1 inside the wrench-feasible workspace"),
+    "wfw_margin": FieldSpec(np.float64, "N", "capacity margin of the force disk, >= 0 inside the WFW"),
 }
-UNITS = {"lambda_min": "N/m", "lambda_max": "N/m", "ratio": "1", "wcw": "1", "wfw": "1", "wfw_margin": "N"}
+FIELDS = tuple(SPECS)
+DTYPES = {name: spec.dtype for name, spec in SPECS.items()}
+UNITS = {name: spec.units for name, spec in SPECS.items()}
 
 
 def empty_fields(shape: tuple[int, ...]) -> dict[str, np.ndarray]:
@@ -58,8 +72,9 @@ def evaluate(
         np.copyto(out["lambda_max"], lmax)
         np.divide(lmin, lmax, out=out["ratio"])
         a = column_crosses(jx, jy)
-        np.copyto(out["wcw"], wrench_closure(jx, jy, a))
-        margin = capacity_margin(jx, jy, a, geom.tmin, geom.tmax, geom.center, geom.radius)
+        norms, nonzero = column_norms(jx, jy)
+        np.copyto(out["wcw"], wrench_closure(a, nonzero))
+        margin = capacity_margin(jx, jy, a, norms, nonzero, geom.tmin, geom.tmax, geom.center, geom.radius)
         if np.isnan(margin).any():
             # every column zero: the available forces are the origin alone
             margin = np.where(np.isnan(margin), -(geom.radius + np.hypot(*geom.center)), margin)

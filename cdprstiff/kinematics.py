@@ -136,7 +136,8 @@ def jacobian_rows(geom: Geometry, px: np.ndarray, py: np.ndarray):
                 lng = np.sqrt(dx * dx + dy * dy)  # fresh, of the broadcast shape
                 inv = 1.0 / lng
                 ux = dx * inv
-                uy = np.multiply(dy, inv, out=inv)
+                # in place where it can be (not for a single point, where inv is a scalar)
+                uy = np.multiply(dy, inv, out=inv) if isinstance(inv, np.ndarray) else dy * inv
                 if shared[k]:
                     cache[k] = (ux, uy, lng)
             m = int(row[k])

@@ -1,21 +1,21 @@
-"""Grid -> chunks of whole rows -> executor -> results streamed into the store in grid order."""
+"""Grid -> chunks of whole rows -> an executor -> results streamed into the store."""
 
 from __future__ import annotations
 
 import math
-import mmap
-import multiprocessing
-import os
 from collections.abc import Callable
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 
 import numpy as np
 
-from .fields import DTYPES, FIELDS, empty_fields, evaluate
+from .executors import default_workers, run_dask, run_local
+from .fields import FIELDS, SPECS, empty_fields, evaluate
 from .kinematics import Geometry, geometry_from_robot
 from .robot import Robot
+
+__all__ = ["default_workers", "evaluate_rows", "iter_chunks", "plan_chunks", "run_sweep"]
 
 DEFAULT_CHUNK = 65536  # grid points per task
 _BLOCK = 15000  # grid points per kernel call: arrays under 128 KiB stay off mmap and in cache
@@ -34,17 +34,14 @@ class Chunk:
     sums: dict[str, np.ndarray]  # (rows,) sums over the WCW points of each row
 
 
-def default_workers() -> int:
-    """The cores this process may run on."""
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:  # not Linux
-        return os.cpu_count() or 1
+def rows_per_chunk(nx: int, chunk_size: int) -> int:
+    """Whole rows in a chunk of about ``chunk_size`` points (at least one)."""
+    return max(1, chunk_size // nx)
 
 
-def plan_chunks(ny: int, nx: int, chunk_size: int) -> list[tuple[int, int]]:
-    """Row ranges of about ``chunk_size`` points each (at least one whole row)."""
-    rows = max(1, chunk_size // nx)
+def plan_chunks(ny: int, nx: int, chunk_size: int, rows: int | None = None) -> list[tuple[int, int]]:
+    """Row ranges of ``rows`` rows (default: about ``chunk_size`` points) each."""
+    rows = rows or rows_per_chunk(nx, chunk_size)
     return [(r0, min(r0 + rows, ny)) for r0 in range(0, ny, rows)]
 
 
@@ -95,6 +92,17 @@ class Statistics:
         for name in STAT_FIELDS:
             self.sums[name][sl] = chunk.sums[name]
 
+    def rows(self) -> dict[str, np.ndarray]:
+        """The per-row arrays, by name (what a partial file keeps)."""
+        return {"n_wcw": self.n_wcw, "n_wfw": self.n_wfw, **{f"sum_{k}": v for k, v in self.sums.items()}}
+
+    def load_rows(self, rows: dict[str, np.ndarray]) -> None:
+        """Restore the per-row arrays saved by ``rows``."""
+        self.n_wcw[:] = rows["n_wcw"]
+        self.n_wfw[:] = rows["n_wfw"]
+        for name in STAT_FIELDS:
+            self.sums[name][:] = rows[f"sum_{name}"]
+
     def summary(self) -> dict[str, float | int]:
         """Means over the WCW points (nan when it is empty) and coverages of all points."""
         n_points = self.n_wcw.size * self.nx
@@ -113,87 +121,14 @@ class Statistics:
         return out
 
 
-class _Slots:
-    """Output buffers shared with forked workers: a worker writes a chunk's fields into a
-    slot and returns only its statistics, so no field data is pickled through a pipe."""
-
-    def __init__(self, count: int, rows: int, nx: int):
-        self.shapes = (rows, nx)
-        self.size = sum(rows * nx * np.dtype(DTYPES[name]).itemsize for name in FIELDS)
-        self.buf = mmap.mmap(-1, count * self.size)  # anonymous and MAP_SHARED: inherited by fork
-
-    def views(self, slot: int) -> dict[str, np.ndarray]:
-        out, offset = {}, slot * self.size
-        for name in FIELDS:
-            dtype = np.dtype(DTYPES[name])
-            count = self.shapes[0] * self.shapes[1]
-            out[name] = np.frombuffer(self.buf, dtype, count, offset).reshape(self.shapes)
-            offset += count * dtype.itemsize
-        return out
-
-
-# Worker state, set once per process by the pool initializer.
-_WORKER: dict = {}
-
-
-def _init_worker(geom: Geometry, xs: np.ndarray, ys: np.ndarray, slots: _Slots | None) -> None:
-    _WORKER.update(geom=geom, xs=xs, ys=ys, slots=slots)
-
-
-def _run_chunk(r0: int, r1: int, slot: int) -> Chunk:
-    slots = _WORKER["slots"]
-    out = slots.views(slot) if slots is not None else None
-    chunk = evaluate_rows(_WORKER["geom"], _WORKER["xs"], _WORKER["ys"], r0, r1, out)
-    if slots is not None:
-        chunk.fields = {}  # the data is in the shared slot
-    return chunk
-
-
-def iter_chunks(geom: Geometry, xs: np.ndarray, ys: np.ndarray, workers: int, chunk_size: int):
-    """Yield every Chunk of the grid, in any order, with at most 2 x workers in flight.
+def iter_chunks(geom: Geometry, xs: np.ndarray, ys: np.ndarray, workers: int, chunk_size: int = DEFAULT_CHUNK):
+    """Yield every Chunk of the grid from a local pool (in memory; any order).
 
     A yielded chunk's fields may live in a shared buffer that is reused once the consumer
-    asks for the next chunk: write them out (or copy them) before that.
+    asks for the next chunk: use them (or copy them) before that.
     """
-    plan = plan_chunks(ys.size, xs.size, chunk_size)
-    workers = max(1, min(workers, len(plan)))
-    if workers == 1:
-        rows = plan[0][1] - plan[0][0]
-        out = empty_fields((rows, xs.size))
-        for r0, r1 in plan:
-            yield evaluate_rows(geom, xs, ys, r0, r1, out)
-        return
-    fork = "fork" in multiprocessing.get_all_start_methods()
-    ctx = multiprocessing.get_context("fork" if fork else "spawn")
-    nslots = 2 * workers
-    slots = _Slots(nslots, plan[0][1] - plan[0][0], xs.size) if fork else None
-    free = list(range(nslots))
-    initargs = (geom, xs, ys, slots)
-    with ProcessPoolExecutor(workers, mp_context=ctx, initializer=_init_worker, initargs=initargs) as pool:
-        todo = iter(plan)
-        pending: dict = {}
-        try:
-            while True:
-                while free:
-                    nxt = next(todo, None)
-                    if nxt is None:
-                        break
-                    slot = free.pop()
-                    pending[pool.submit(_run_chunk, *nxt, slot)] = slot
-                if not pending:
-                    break
-                done, _ = wait(pending, return_when=FIRST_COMPLETED)
-                for fut in done:
-                    slot = pending.pop(fut)
-                    chunk = fut.result()
-                    if slots is not None:
-                        chunk.fields = {k: v[: chunk.r1 - chunk.r0] for k, v in slots.views(slot).items()}
-                    yield chunk
-                    free.append(slot)
-        except BaseException:
-            for fut in pending:
-                fut.cancel()
-            raise
+    task = partial(evaluate_rows, geom, xs, ys)
+    yield from run_local(task, plan_chunks(ys.size, xs.size, chunk_size), workers, SPECS, xs.size)
 
 
 def run_sweep(
@@ -203,25 +138,46 @@ def run_sweep(
     workers: int = 1,
     chunk_size: int = DEFAULT_CHUNK,
     progress: Callable[[int, int], None] | None = None,
+    executor: str = "local",
+    scheduler: str | None = None,
+    resume: bool = False,
 ) -> dict[str, float | int]:
-    """Sweep the robot's grid and write the result file ``out``; returns the summary.
+    """Sweep the robot's grid into the result file ``out``; returns the summary.
 
-    The file appears only when complete. Results do not depend on ``workers`` or
-    ``chunk_size``.
+    Finished chunks go into ``out.partial`` as they arrive, with a record of which are done;
+    the file is renamed to ``out`` when every chunk is in. With ``resume`` the chunks already
+    in the partial file are kept (the file must come from the same robot, grid and model).
+    Results do not depend on ``workers``, ``chunk_size``, the executor or resuming.
     """
     from . import store
 
     geom = geometry_from_robot(robot)
     xs, ys = robot.grid.xs, robot.grid.ys
     stats = Statistics(ys.size, xs.size)
-    done = 0
-    with store.SweepWriter(out, robot, xs, ys) as writer:
-        for chunk in iter_chunks(geom, xs, ys, workers, chunk_size):
-            writer.write_rows(chunk.r0, chunk.fields)
+    rows = rows_per_chunk(xs.size, chunk_size)
+    with store.SweepWriter(out, robot, xs, ys, SPECS, rows, resume=resume) as writer:
+        if writer.rows_per_chunk != rows:  # a resumed file keeps its own chunking
+            rows = writer.rows_per_chunk
+        plan = plan_chunks(ys.size, xs.size, chunk_size, rows)
+        done = writer.done_chunks()
+        if done:
+            stats.load_rows(writer.saved_rows())
+        todo = [rc for i, rc in enumerate(plan) if i not in done]
+        task = partial(evaluate_rows, geom, xs, ys)
+        if executor == "dask" or scheduler:
+            chunks = run_dask(task, todo, workers, scheduler)
+        else:
+            chunks = run_local(task, todo, workers, SPECS, xs.size)
+        count = sum(min(r1, ys.size) - r0 for i, (r0, r1) in enumerate(plan) if i in done) * xs.size
+        total = xs.size * ys.size
+        if progress:
+            progress(count, total)
+        for chunk in chunks:
             stats.add(chunk)
-            done += chunk.fields["wcw"].size
+            writer.write_chunk(chunk.r0 // rows, chunk.r0, chunk.fields, stats.rows())
+            count += chunk.fields["wcw"].size
             if progress:
-                progress(done, xs.size * ys.size)
+                progress(count, total)
         summary = stats.summary()
         writer.finish(summary)
     return summary

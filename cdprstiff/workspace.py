@@ -1,12 +1,28 @@
 """Pure, batched workspace tests: wrench closure and wrench feasibility with its capacity margin.
 
 Both use the cross products of the columns of W = -J^T, a_ji = w_j x w_i, which equal
-J_j x J_i (the sign flips cancel). Only the upper triangle j < i is stored.
+J_j x J_i (the sign flips cancel), and the column lengths |w_j|. Only the upper triangle
+j < i of the crosses is stored.
 """
 
 from __future__ import annotations
 
 import numpy as np
+
+# A column of W shorter than this is zero: e.g. a [B, P, E] cable with P on the segment BE,
+# whose two unit vectors cancel up to rounding and leave a column of noise (about 1e-16)
+# that must not count as a direction. Columns are sums of unit vectors, so O(1).
+ZERO_COLUMN = 1e-12
+
+
+def column_norms(jx, jy):
+    """|w_j| for each column and whether it counts as non-zero: two tuples of n arrays."""
+    norms, nonzero = [], []
+    for ax, ay in zip(jx, jy, strict=True):
+        n2 = ax * ax + ay * ay
+        nonzero.append(n2 > ZERO_COLUMN * ZERO_COLUMN)
+        norms.append(np.sqrt(n2))
+    return tuple(norms), tuple(nonzero)
 
 
 def column_crosses(jx, jy) -> dict[tuple[int, int], np.ndarray]:
@@ -15,7 +31,7 @@ def column_crosses(jx, jy) -> dict[tuple[int, int], np.ndarray]:
     return {(j, i): jx[j] * jy[i] - jy[j] * jx[i] for j in range(n) for i in range(j + 1, n)}
 
 
-def wrench_closure(jx, jy, a) -> np.ndarray:
+def wrench_closure(a, nonzero) -> np.ndarray:
     """Exact positive-spanning test of the columns of W (Gouttefarde & Gosselin 2006).
 
     The columns positively span the plane iff no closed half-plane holds them all; such a
@@ -24,14 +40,23 @@ def wrench_closure(jx, jy, a) -> np.ndarray:
     that some column is non-zero). For three columns this is the sign test: the three
     crosses w1 x w2, w2 x w3, w3 x w1 all strictly of one sign.
 
+    Parameters
+    ----------
+    a : dict from ``column_crosses``
+    nonzero : tuple of n bool arrays, from ``column_norms``
+
     Returns bool array, shape S.
     """
-    n = len(jx)
+    n = len(nonzero)
     if n == 3:
+        # three columns cannot span with one of them zero
         c01, c12, c02 = a[(0, 1)], a[(1, 2)], a[(0, 2)]
-        return ((c01 > 0) & (c12 > 0) & (c02 < 0)) | ((c01 < 0) & (c12 < 0) & (c02 > 0))
-    gt = {key: v > 0 for key, v in a.items()}
-    lt = {key: v < 0 for key, v in a.items()}
+        signs = ((c01 > 0) & (c12 > 0) & (c02 < 0)) | ((c01 < 0) & (c12 < 0) & (c02 > 0))
+        return signs & nonzero[0] & nonzero[1] & nonzero[2]
+    # the cross with a zero column is noise: it puts that column on no side
+    both_nz = {(j, i): nonzero[j] & nonzero[i] for j, i in a}
+    gt = {key: (v > 0) & both_nz[key] for key, v in a.items()}
+    lt = {key: (v < 0) & both_nz[key] for key, v in a.items()}
     ok = None
     anyc = None
     for j in range(n):
@@ -39,14 +64,13 @@ def wrench_closure(jx, jy, a) -> np.ndarray:
         left = [gt[(j, i)] if j < i else lt[(i, j)] for i in range(n) if i != j]
         right = [lt[(j, i)] if j < i else gt[(i, j)] for i in range(n) if i != j]
         both = np.logical_or.reduce(left) & np.logical_or.reduce(right)
-        nonzero = (jx[j] != 0) | (jy[j] != 0)
-        good = both | ~nonzero
+        good = both | ~nonzero[j]
         ok = good if ok is None else ok & good
-        anyc = nonzero if anyc is None else anyc | nonzero
+        anyc = nonzero[j] if anyc is None else anyc | nonzero[j]
     return ok & anyc
 
 
-def capacity_margin(jx, jy, a, tmin, tmax, center, radius) -> np.ndarray:
+def capacity_margin(jx, jy, a, norms, nonzero, tmin, tmax, center, radius) -> np.ndarray:
     """Signed capacity margin of the force disk in the available-force zonotope [N].
 
     Z = {W t : tmin <= t <= tmax} has facet normals +/- c_j = perp(w_j)/|w_j|; its support
@@ -60,6 +84,7 @@ def capacity_margin(jx, jy, a, tmin, tmax, center, radius) -> np.ndarray:
     ----------
     jx, jy : tuple of n arrays, shape S
     a : dict from ``column_crosses``
+    norms, nonzero : tuples of n arrays, from ``column_norms``
     tmin, tmax : ndarray, shape (n,) [N]
     center : ndarray, shape (2,) [N]
     radius : float [N]
@@ -93,8 +118,8 @@ def capacity_margin(jx, jy, a, tmin, tmax, center, radius) -> np.ndarray:
             v = tmid[0] * v
         if cx or cy:
             v = v + (jx[j] * cy - jy[j] * cx)  # - w_j x c0, with w_j = -J_j
-        norm = np.sqrt(jx[j] * jx[j] + jy[j] * jy[j])
-        mj = (u - np.abs(v)) / norm
-        # fmin skips the nan of a zero column (0/0): it spans no facet
+        mj = (u - np.abs(v)) / norms[j]
+        # a zero column spans no facet: nan there, which fmin skips
+        mj = np.where(nonzero[j], mj, np.nan)
         margin = mj if margin is None else np.fmin(margin, mj)
     return margin - radius

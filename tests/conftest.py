@@ -1,0 +1,39 @@
+"""Shared fixtures: the paper's robots and robot files written to tmp_path."""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # helpers.py and reference.py
+
+from helpers import CASES, case
+
+from cdprstiff.robot import Robot
+
+
+@pytest.fixture(scope="session")
+def case1() -> Robot:
+    """The paper's Case 1 (configs/case1.yaml)."""
+    return case("case1")
+
+
+@pytest.fixture(scope="session")
+def cases() -> dict[str, Robot]:
+    """All six of the paper's cases, by name."""
+    return {name: case(name) for name in CASES}
+
+
+@pytest.fixture
+def write_yaml(tmp_path: Path) -> Callable[..., Path]:
+    """write_yaml(text, name="robot.yaml") writes a robot file into tmp_path and returns its path."""
+
+    def write(text: str, name: str = "robot.yaml") -> Path:
+        path = tmp_path / name
+        path.write_text(text, encoding="utf-8")
+        return path
+
+    return write

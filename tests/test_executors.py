@@ -1,0 +1,291 @@
+"""Executors and resumable output: dask.distributed, interruption, failures, --resume."""
+
+from __future__ import annotations
+
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from cdprstiff import cli, sweep
+from cdprstiff.bundled import resolve
+from cdprstiff.errors import SweepError
+from cdprstiff.fields import FIELDS
+from cdprstiff.robot import load_robot
+from cdprstiff.store import PROGRESS, partial_path
+
+BIN = Path(sys.executable).parent
+
+
+def _same_results(a: Path, b: Path) -> None:
+    """Every field and the summary bitwise equal (NaN where NaN)."""
+    with h5py.File(a) as fa, h5py.File(b) as fb:
+        for name in (*FIELDS, "x", "y"):
+            assert np.array_equal(fa[name][...], fb[name][...], equal_nan=True), name
+        assert dict(fa["summary"].attrs) == dict(fb["summary"].attrs)
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory) -> Path:
+    """A plain in-process sweep of Case 1 on a 301 x 301 grid."""
+    out = tmp_path_factory.mktemp("ref") / "ref.h5"
+    sweep.run_sweep(load_robot(resolve("case1")).with_grid(n=301), out, workers=1)
+    return out
+
+
+def _robot():
+    return load_robot(resolve("case1")).with_grid(n=301)
+
+
+# ---------------------------------------------------------------- failures keep the partial file
+
+
+def _failing(kind: str, from_row: int):
+    real = sweep.evaluate_rows
+
+    def evaluate_rows(geom, xs, ys, r0, r1, out=None):
+        if r0 >= from_row:
+            if kind == "die":
+                os._exit(3)
+            raise ValueError("injected failure")
+        return real(geom, xs, ys, r0, r1, out)
+
+    return evaluate_rows
+
+
+@pytest.mark.parametrize(("kind", "workers"), [("raise", 1), ("raise", 2), ("die", 2)])
+def test_failing_chunk_keeps_partial_and_resume_completes(tmp_path, monkeypatch, reference, kind, workers):
+    out = tmp_path / "r.h5"
+    with monkeypatch.context() as m:
+        m.setattr(sweep, "evaluate_rows", _failing(kind, from_row=150))
+        with pytest.raises(SweepError) as info:
+            sweep.run_sweep(_robot(), out, workers=workers, chunk_size=301 * 20)
+    message = str(info.value)
+    assert "chunk of rows" in message
+    assert ("injected failure" in message) if kind == "raise" else ("died" in message)
+    assert not out.exists()  # nothing half-written is presented as a result
+    with h5py.File(partial_path(out)) as f:
+        done = f[PROGRESS]["chunk_done"][...]
+        assert 0 < done.sum() < done.size
+    sweep.run_sweep(_robot(), out, workers=2, resume=True)
+    assert not partial_path(out).exists()
+    _same_results(out, reference)
+
+
+def test_cli_reports_failed_chunk_with_exit_1(tmp_path, monkeypatch):
+    out = tmp_path / "r.h5"
+    monkeypatch.setattr(sweep, "evaluate_rows", _failing("raise", from_row=100))
+    result = CliRunner().invoke(cli.app, ["sweep", "case1", "--n", "301", "-w", "1", "-o", str(out)])
+    assert result.exit_code == 1, result.output
+    assert "chunk of rows" in result.output
+    assert "injected failure" in result.output
+    assert "--resume" in result.output
+    assert "Traceback" not in result.output
+    assert not out.exists()
+    assert partial_path(out).exists()
+
+
+def test_resume_refuses_a_different_robot_grid_or_model(tmp_path, monkeypatch):
+    out = tmp_path / "r.h5"
+    with monkeypatch.context() as m:
+        m.setattr(sweep, "evaluate_rows", _failing("raise", from_row=100))
+        with pytest.raises(SweepError):
+            sweep.run_sweep(_robot(), out, workers=1)
+    runner = CliRunner()
+    for args, reason in (
+        (["sweep", "case1", "--n", "201"], "different grid"),
+        (["sweep", "case4", "--n", "301"], "different robot"),
+    ):
+        result = runner.invoke(cli.app, [*args, "-o", str(out), "--resume", "-w", "1"])
+        assert result.exit_code == 2, result.output
+        assert reason in result.output
+        assert str(partial_path(out)) in result.output
+    with h5py.File(partial_path(out), "r+") as f:
+        f.attrs["model"] = "full"
+    result = runner.invoke(cli.app, ["sweep", "case1", "--n", "301", "-o", str(out), "--resume", "-w", "1"])
+    assert result.exit_code == 2, result.output
+    assert "different model" in result.output
+
+
+def test_resume_without_partial_starts_over(tmp_path, reference):
+    out = tmp_path / "r.h5"
+    result = CliRunner().invoke(cli.app, ["sweep", "case1", "--n", "301", "-o", str(out), "--resume", "-q"])
+    assert result.exit_code == 0, result.output
+    assert "starting from the beginning" in result.output
+    _same_results(out, reference)
+
+
+# ---------------------------------------------------------------- killed and interrupted processes
+
+
+def _start_sweep(out: Path, n: int) -> subprocess.Popen:
+    cmd = [str(BIN / "cdprstiff"), "sweep", "case1", "--n", str(n), "-w", "1", "--chunk-size", str(n * 8)]
+    return subprocess.Popen([*cmd, "-o", str(out)], stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+
+
+def _wait_for_progress(out: Path, proc: subprocess.Popen, fraction: float, timeout: float = 60.0) -> None:
+    """Until the partial file records ``fraction`` of its chunks as done."""
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout:
+        assert proc.poll() is None, "the sweep ended before it could be interrupted"
+        try:
+            # the writer changes no metadata after creation, so reading it unlocked is safe
+            with h5py.File(partial_path(out), "r", locking=False) as f:
+                done = f[PROGRESS]["chunk_done"][...]
+                if done.mean() >= fraction:
+                    return
+        except (OSError, KeyError):
+            pass
+        time.sleep(0.02)
+    raise AssertionError("no progress")
+
+
+@pytest.mark.slow
+def test_sigkill_halfway_then_resume_equals_a_clean_run(tmp_path):
+    n = 1601
+    out = tmp_path / "k.h5"
+    proc = _start_sweep(out, n)
+    _wait_for_progress(out, proc, 0.4)
+    proc.kill()
+    proc.wait()
+    assert not out.exists()
+    with h5py.File(partial_path(out)) as f:
+        done = f[PROGRESS]["chunk_done"][...]
+        assert 0 < done.mean() < 1
+    result = CliRunner().invoke(cli.app, ["sweep", "case1", "--n", str(n), "-o", str(out), "--resume", "-q"])
+    assert result.exit_code == 0, result.output
+    clean = tmp_path / "clean.h5"
+    sweep.run_sweep(load_robot(resolve("case1")).with_grid(n=n), clean, workers=2)
+    _same_results(out, clean)
+
+
+@pytest.mark.slow
+def test_sigint_exits_with_a_message_on_how_to_resume(tmp_path):
+    out = tmp_path / "i.h5"
+    proc = _start_sweep(out, 1601)
+    _wait_for_progress(out, proc, 0.2)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert "--resume" in err
+    assert str(partial_path(out)) in err
+    assert "Traceback" not in err
+    assert not out.exists()
+
+
+# ---------------------------------------------------------------- dask.distributed
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture(scope="module")
+def dask_cluster(tmp_path_factory):
+    """A real scheduler and worker on 127.0.0.1, started with the `dask` command."""
+    pytest.importorskip("distributed")
+    dask = BIN / "dask"
+    if not dask.exists():
+        pytest.skip("the dask command is not installed")
+    port = _free_port()
+    address = f"tcp://127.0.0.1:{port}"
+    logs = tmp_path_factory.mktemp("dask")
+    handles = [open(logs / "scheduler.log", "w"), open(logs / "worker.log", "w")]  # noqa: SIM115
+    procs = [
+        subprocess.Popen(
+            [str(dask), "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
+            stdout=handles[0],
+            stderr=subprocess.STDOUT,
+        )
+    ]
+    from distributed import Client
+
+    try:
+        deadline = time.monotonic() + 60
+        while True:
+            try:
+                with socket.create_connection(("127.0.0.1", port), timeout=1):
+                    break
+            except OSError:
+                if time.monotonic() > deadline:
+                    raise
+                time.sleep(0.1)
+        procs.append(
+            subprocess.Popen(
+                [str(dask), "worker", address, "--nworkers", "2", "--nthreads", "1", "--no-dashboard"],
+                stdout=handles[1],
+                stderr=subprocess.STDOUT,
+            )
+        )
+        with Client(address, timeout="30s") as client:
+            client.wait_for_workers(2, timeout=60)
+        yield address
+    finally:
+        for p in reversed(procs):
+            p.terminate()
+        for p in procs:
+            try:
+                p.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait()
+        for h in handles:
+            h.close()
+
+
+# distributed's own servers leave sockets for the garbage collector
+DASK_WARNINGS = (
+    pytest.mark.filterwarnings("ignore::ResourceWarning"),
+    pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning"),
+)
+
+
+@DASK_WARNINGS[0]
+@DASK_WARNINGS[1]
+def test_sweep_on_a_dask_cluster_equals_the_local_run(tmp_path, dask_cluster, reference):
+    out = tmp_path / "d.h5"
+    args = ["sweep", "case1", "--n", "301", "--chunk-size", "9000", "-o", str(out), "--scheduler", dask_cluster]
+    result = CliRunner().invoke(cli.app, [*args, "-q"])
+    assert result.exit_code == 0, result.output
+    _same_results(out, reference)
+
+
+@DASK_WARNINGS[0]
+@DASK_WARNINGS[1]
+def test_local_dask_executor_equals_the_local_run(tmp_path, reference):
+    pytest.importorskip("distributed")
+    out = tmp_path / "l.h5"
+    sweep.run_sweep(_robot(), out, workers=2, executor="dask")
+    _same_results(out, reference)
+
+
+@DASK_WARNINGS[0]
+@DASK_WARNINGS[1]
+def test_unreachable_scheduler_is_a_clear_error(tmp_path):
+    pytest.importorskip("distributed")
+    out = tmp_path / "u.h5"
+    port = _free_port()
+    args = ["sweep", "case1", "--n", "21", "-o", str(out), "--scheduler", f"tcp://127.0.0.1:{port}"]
+    result = CliRunner().invoke(cli.app, args)
+    assert result.exit_code == 2, result.output
+    assert "--scheduler" in result.output
+    assert not out.exists()
+
+
+def test_progress_lines_when_not_a_terminal(tmp_path, monkeypatch):
+    monkeypatch.setattr(cli._Progress, "PLAIN_EVERY", 0.0)
+    result = CliRunner().invoke(cli.app, ["sweep", "case1", "--n", "301", "-w", "1", "-o", str(tmp_path / "p.h5")])
+    assert result.exit_code == 0, result.output
+    assert "points/s" in result.output
+    quiet = CliRunner().invoke(cli.app, ["sweep", "case1", "--n", "301", "-q", "-o", str(tmp_path / "q.h5")])
+    assert quiet.output == ""

@@ -1,0 +1,432 @@
+"""Robot files: every bad input of issue 2 gives RobotFileError naming the file and the key."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+from helpers import CASES, MINIMAL_YAML, case
+
+from cdprstiff.errors import CdprError, RobotFileError
+from cdprstiff.robot import load_robot, parse_robot
+
+
+def edit(old: str, new: str, text: str = MINIMAL_YAML) -> str:
+    """MINIMAL_YAML with one piece replaced (the piece must be there)."""
+    assert old in text, old
+    return text.replace(old, new, 1)
+
+
+def error_of(write_yaml, text: str) -> RobotFileError:
+    path = write_yaml(text)
+    with pytest.raises(RobotFileError) as info:
+        load_robot(path)
+    exc = info.value
+    assert str(path) in str(exc), "the message must name the file"
+    assert "\n" not in str(exc), "one line"
+    return exc
+
+
+def assert_names_key(exc: RobotFileError, key: str) -> None:
+    assert exc.key == key, str(exc)
+    assert f": {key}: " in str(exc), str(exc)
+
+
+def test_minimal_file_is_valid(write_yaml):
+    robot = load_robot(write_yaml(MINIMAL_YAML))
+    assert robot.name == "tiny"
+    assert robot.n_cables == 3
+    assert robot.points["B2"] == (-1.0, -1.0)
+    # defaults are the paper's (Sect. 4): E = 1 Pa, A = 0.001 m^2, 0.1 N <= t <= 1 N, r = 0.1 N
+    for cable in robot.cables:
+        assert (cable.E, cable.A, cable.tmin, cable.tmax) == (1.0, 0.001, 0.1, 1.0)
+    assert robot.force_radius == 0.1
+    assert robot.force_center == (0.0, 0.0)
+    assert (robot.grid.x, robot.grid.y, robot.grid.nx, robot.grid.ny) == ((-1.0, 1.0), (-1.0, 1.0), 5, 5)
+
+
+@pytest.mark.parametrize("name", CASES)
+def test_paper_cases_load(name):
+    robot = case(name)
+    assert robot.name == name
+    assert robot.n_cables == 3
+    assert robot.grid.nx == robot.grid.ny == 401
+    # Tables 1 and 2: every ground point of the six cases lies on the unit circle
+    assert all(math.isclose(math.hypot(*xy), 1.0, rel_tol=1e-15) for xy in robot.points.values())
+
+
+def test_case1_points_are_table1(case1):
+    pts = case1.points
+    # Table 1, Case 1; the expressions evaluate to the same doubles as math does
+    assert pts["B1"] == (math.cos(math.pi / 3), math.sin(math.pi / 3))
+    assert pts["M2"] == (math.cos(-5 * math.pi / 6), math.sin(-5 * math.pi / 6))
+    assert pts["E3"] == (1.0, 0.0)
+    assert [c.route for c in case1.cables] == [
+        ("B1", "P", "E1", "M1", "P"),
+        ("B2", "P", "E2", "M2", "P"),
+        ("B3", "P", "E3", "M3", "P"),
+    ]
+
+
+# ---------------------------------------------------------------- file-level problems
+
+
+def test_missing_file(tmp_path):
+    path = tmp_path / "nope.yaml"
+    with pytest.raises(RobotFileError) as info:
+        load_robot(path)
+    assert str(path) in str(info.value)
+    assert "no such file" in str(info.value)
+
+
+def test_directory_is_not_a_robot_file(tmp_path):
+    with pytest.raises(RobotFileError, match="directory"):
+        load_robot(tmp_path)
+
+
+@pytest.mark.parametrize("text", ["", "\n\n   \n", "# only a comment\n", "---\n"])
+def test_empty_file(write_yaml, text):
+    exc = error_of(write_yaml, text)
+    assert "empty" in str(exc)
+
+
+@pytest.mark.parametrize(
+    ("text", "line"),
+    [
+        ("name: tiny\npoints:\n  B1: [0, 1\n  B2: [1, 0]\ncables: []\n", 4),  # unclosed [ seen at line 4
+        ("name: tiny\n\tpoints: {}\n", 2),  # a tab cannot start a token
+        ('name: "tiny\npoints: {}\n', 3),  # unclosed quote, found at the end
+        ("name: a\n---\nname: b\n", 2),  # two documents
+    ],
+)
+def test_yaml_syntax_error_names_the_line(write_yaml, text, line):
+    exc = error_of(write_yaml, text)
+    assert "YAML" in str(exc)
+    assert exc.line == line, str(exc)
+    assert f"(line {line})" in str(exc)
+
+
+@pytest.mark.parametrize("text", ["- a\n- b\n", "just text\n", "~\n", "42\n"])
+def test_top_level_must_be_a_mapping(write_yaml, text):
+    exc = error_of(write_yaml, text)
+    assert "mapping" in str(exc)
+
+
+def test_recursive_alias_is_an_error_not_a_crash(write_yaml):
+    # an alias that contains itself; a naive recursive walk never ends
+    exc = error_of(write_yaml, "name: tiny\npoints: &x\n  B1: *x\ncables: []\n")
+    assert isinstance(exc, RobotFileError)
+
+
+def test_aliases_to_points_work(write_yaml):
+    text = edit("  B3: [1, -1]", "  B3: &c [1, -1]\n  B4: *c")
+    robot = load_robot(write_yaml(text))
+    assert robot.points["B4"] == robot.points["B3"] == (1.0, -1.0)
+
+
+# ---------------------------------------------------------------- keys
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "key", "hint"),
+    [
+        ("cables:", "cabels:", "cabels", "cables"),
+        ("grid: {n: 5}", "gird: {n: 5}", "gird", "grid"),
+        ("grid: {n: 5}", "grid: {nn: 5}", "grid.nn", "n"),
+        ("grid: {n: 5}", "grid: {n: 5}\ncable: {E: 1, AA: 2}", "cable.AA", "A"),
+        ("grid: {n: 5}", "grid: {n: 5}\ntension: {mn: 0.1, max: 1}", "tension.mn", "min"),
+        ("grid: {n: 5}", "grid: {n: 5}\nforce: {radious: 0.1}", "force.radious", "radius"),
+        ("  - [B1, P]", "  - {route: [B1, P], EE: 1}", "cables[0].EE", "E"),
+        ("  - [B1, P]", "  - {rout: [B1, P]}", "cables[0].rout", "route"),
+    ],
+)
+def test_unknown_or_misspelt_key(write_yaml, old, new, key, hint):
+    exc = error_of(write_yaml, edit(old, new))
+    assert_names_key(exc, key)
+    assert f"did you mean {hint!r}" in str(exc)
+
+
+def test_unknown_key_names_its_line(write_yaml):
+    exc = error_of(write_yaml, edit("grid: {n: 5}", "grid: {n: 5}\nfroce: {radius: 0.1}"))
+    assert exc.line == 11
+
+
+@pytest.mark.parametrize(
+    ("text", "key"),
+    [
+        ("points: {B1: [0, 0]}\ncables: [[B1, P], [B1, P]]\n", "name"),
+        ("name: tiny\ncables: [[B1, P], [B1, P]]\n", "points"),
+        ("name: tiny\npoints: {B1: [0, 0]}\n", "cables"),
+        ("name: tiny\npoints: {B1: [0, 0]}\ncables:\n  - {E: 2}\n  - [B1, P]\n", "cables[0].route"),
+    ],
+)
+def test_required_key_missing(write_yaml, text, key):
+    exc = error_of(write_yaml, text)
+    assert_names_key(exc, key)
+    assert "missing" in str(exc)
+
+
+@pytest.mark.parametrize("name", ["my robot", "a/b", "", "x.y"])
+def test_bad_name(write_yaml, name):
+    exc = error_of(write_yaml, edit("name: tiny", f"name: {name!r}"))
+    assert_names_key(exc, "name")
+
+
+def test_duplicate_key_names_the_full_key(write_yaml):
+    exc = error_of(write_yaml, edit("  B3: [1, -1]", "  B3: [1, -1]\n  B1: [2, 2]"))
+    assert_names_key(exc, "points.B1")
+    assert "duplicate" in str(exc)
+    assert exc.line == 6
+
+
+# ---------------------------------------------------------------- routes and cables
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "key", "words"),
+    [
+        ("  - [B1, P]", "  - [B1, P, B4]", "cables[0][2]", "unknown point 'B4'"),
+        ("  - [B2, P]", "  - [B2, P, b1]", "cables[1][2]", "unknown point 'b1'"),  # names are case-sensitive
+        ("  - [B1, P]", "  - [B1, B2]", "cables[0]", "never reaches"),
+        ("  - [B1, P]", "  - [B1, P, P, B2]", "cables[0][2]", "twice"),
+        ("  - [B1, P]", "  - [P, P]", "cables[0][1]", "twice"),
+        ("  - [B1, P]", "  - [P]", "cables[0]", "at least two"),
+        ("  - [B1, P]", "  - [B1, [P]]", "cables[0]", "route"),
+        ("  - [B1, P]", "  - B1 P", "cables[0]", "route"),
+        ("  - [B3, P]", "  - route: [B3, P, B5]", "cables[2].route[2]", "unknown point 'B5'"),
+    ],
+)
+def test_bad_route(write_yaml, old, new, key, words):
+    exc = error_of(write_yaml, edit(old, new))
+    assert_names_key(exc, key)
+    assert words in str(exc)
+
+
+def test_unknown_point_suggests_a_name(write_yaml):
+    exc = error_of(write_yaml, edit("  - [B1, P]", "  - [B11, P]"))
+    assert "did you mean 'B1'" in str(exc)
+
+
+@pytest.mark.parametrize("cables", ["cables: [[B1, P]]", "cables: []", "cables: {a: [B1, P]}", "cables: B1"])
+def test_fewer_than_two_cables(write_yaml, cables):
+    text = edit("cables:\n  - [B1, P]\n  - [B2, P]\n  - [B3, P]", cables)
+    exc = error_of(write_yaml, text)
+    assert_names_key(exc, "cables")
+
+
+@pytest.mark.parametrize(
+    ("route", "segments"),
+    [
+        ("[B1, P]", [("B1", "P")]),
+        ("[P, B1]", [("P", "B1")]),
+        ("[B1, P, B2]", [("B1", "P"), ("P", "B2")]),
+        ("[B1, P, B2, B3, P]", [("B1", "P"), ("P", "B2"), ("B2", "B3"), ("B3", "P")]),
+        ("[B1, P, B1, B1, P]", [("B1", "P"), ("P", "B1"), ("B1", "B1"), ("B1", "P")]),
+        ("[B2, B3, P]", [("B2", "B3"), ("B3", "P")]),
+    ],
+)
+def test_valid_routes(write_yaml, route, segments):
+    robot = load_robot(write_yaml(edit("  - [B1, P]", f"  - {route}")))
+    assert robot.cables[0].segments() == segments
+
+
+def test_numeric_point_names_can_be_used_in_routes(write_yaml):
+    # points: {1: ...} is a valid name ("letters, digits, _ and -"); a route must reach it too
+    text = "name: tiny\npoints:\n  1: [0, 1]\n  2: [-1, -1]\n  3: [1, -1]\ncables: [[1, P], [2, P], [3, P]]\n"
+    robot = load_robot(write_yaml(text))
+    assert [c.route for c in robot.cables] == [("1", "P"), ("2", "P"), ("3", "P")]
+
+
+def test_mapping_form_overrides_e_a_and_tension(write_yaml):
+    text = edit(
+        "  - [B3, P]",
+        "  - route: [B3, P]\n    E: 2.0e11\n    A: 1e-6\n    tension: {min: 0.5}\n"
+        "  - route: [B3, P, B1]\n    tension: {min: 0, max: 5}",
+    )
+    text += "cable: {E: 3, A: 0.002}\ntension: {min: 0.2, max: 2}\n"
+    robot = load_robot(write_yaml(text))
+    plain, over, both = robot.cables[0], robot.cables[2], robot.cables[3]
+    assert (plain.E, plain.A, plain.tmin, plain.tmax) == (3.0, 0.002, 0.2, 2.0)
+    # unquoted 2.0e11 and 1e-6 are strings to PyYAML (YAML 1.1 wants a signed exponent): the
+    # expression evaluator must still read them as numbers
+    assert (over.E, over.A, over.tmin, over.tmax) == (2.0e11, 1e-6, 0.5, 2.0)
+    assert over.route == ("B3", "P")
+    assert (both.E, both.A, both.tmin, both.tmax) == (3.0, 0.002, 0.0, 5.0)
+
+
+# ---------------------------------------------------------------- points and expressions
+
+
+@pytest.mark.parametrize("value", ["[0]", "[0, 1, 2]", "[]", "3", "{x: 0, y: 1}", "null"])
+def test_point_needs_exactly_two_coordinates(write_yaml, value):
+    exc = error_of(write_yaml, edit("  B1: [0, 1]", f"  B1: {value}"))
+    assert_names_key(exc, "points.B1")
+    assert exc.line == 3
+
+
+def test_end_effector_is_not_a_ground_point(write_yaml):
+    exc = error_of(write_yaml, edit("  B1: [0, 1]", "  B1: [0, 1]\n  P: [0, 0]"))
+    assert_names_key(exc, "points.P")
+
+
+@pytest.mark.parametrize(
+    ("expr", "value"),
+    [
+        ("cos(pi/3)", math.cos(math.pi / 3)),
+        ("deg(60)", math.radians(60)),
+        ("sqrt(2)/2", math.sqrt(2) / 2),
+        ("2.0e11", 2.0e11),  # a string to PyYAML (no sign in the exponent)
+        ("'2.0e11'", 2.0e11),
+        ("1e-3", 1e-3),
+        ("-sin(deg(30))", -math.sin(math.radians(30))),
+        ("(1 + 2) * 3 / 4", 2.25),
+        ("2**-1", 0.5),
+        ("-2**2", -4.0),  # Python precedence: -(2**2)
+        ("e", math.e),
+        ("tan(pi/4) + +1", math.tan(math.pi / 4) + 1),
+        ("7", 7.0),
+    ],
+)
+def test_expressions_evaluate(write_yaml, expr, value):
+    robot = load_robot(write_yaml(edit("  B1: [0, 1]", f"  B1: [{expr}, 1]")))
+    # the evaluator calls the same math functions: the same double, bit for bit
+    assert robot.points["B1"][0] == value
+
+
+@pytest.mark.parametrize(
+    "expr",
+    [
+        "cos(",
+        "1 +",
+        "2 3",
+        "'cos(pi/3'",
+        "__import__('os')",
+        "__import__('os').system('touch pwned')",
+        "exp(1)",
+        "x",
+        "os.system('ls')",
+        "(1).real",
+        "'lambda: 1'",
+        "'[1, 2]'",
+        "'1 if 1 else 2'",
+        "pi()",
+        "sqrt",
+        "'sin(1, 2)'",
+        "sin(x=1)",
+        "'\"abc\"'",
+        "True",
+        "'1 < 2'",
+        "1/0",
+        "sqrt(-1)",
+        "10.0**400",
+        "1e308*10",
+        "(-1)**0.5",
+        "10**1000",  # exact integer arithmetic overflows float conversion
+        "(2**9999)**2",
+        "sqrt((-8)**(1/3))",  # a complex intermediate handed to a math function
+        "sin((-1)**0.5)",
+        "'" + "-" * 5000 + "1'",  # deep unary chain: recursion limit in the parser
+        "'" + "(" * 300 + "1" + ")" * 300 + "'",
+        ".inf",
+        ".nan",
+        '"1\\0"',  # a NUL character (double-quoted YAML escape): ast.parse raises ValueError
+    ],
+)
+def test_bad_expression(write_yaml, tmp_path, monkeypatch, expr):
+    monkeypatch.chdir(tmp_path)
+    exc = error_of(write_yaml, edit("  B1: [0, 1]", f"  B1: [{expr}, 1]"))
+    assert_names_key(exc, "points.B1[0]")
+    assert exc.line == 3
+    assert not (tmp_path / "pwned").exists()
+
+
+def test_expression_in_a_number_field(write_yaml):
+    robot = load_robot(write_yaml(MINIMAL_YAML + "cable: {E: '2e11', A: pi*(0.5e-3)**2}\n"))
+    assert robot.cables[0].E == 2e11
+    area = math.pi * 0.5e-3**2
+    assert area == robot.cables[0].A
+    exc = error_of(write_yaml, MINIMAL_YAML + "cable: {E: exp(1)}\n")
+    assert_names_key(exc, "cable.E")
+
+
+# ---------------------------------------------------------------- numbers with limits
+
+
+@pytest.mark.parametrize(
+    ("extra", "key"),
+    [
+        ("tension: {min: 2, max: 1}", "tension"),
+        ("tension: {min: 1, max: 1}", "tension"),
+        ("tension: {min: 1.5}", "tension"),  # above the default max of 1 N
+        ("tension: {min: -0.1, max: 1}", "tension.min"),
+        ("force: {radius: -0.1}", "force.radius"),
+        ("force: {center: [0]}", "force.center"),
+        ("cable: {E: 0}", "cable.E"),
+        ("cable: {E: -1.0}", "cable.E"),
+        ("cable: {A: 0}", "cable.A"),
+        ("cable: {A: -1e-6}", "cable.A"),
+        ("cable: {E: yes}", "cable.E"),
+        ("grid: {x: [1, -1]}", "grid.x"),
+        ("grid: {y: [0, 0]}", "grid.y"),
+        ("grid: {n: 1}", "grid.n"),
+        ("grid: {n: 0}", "grid.n"),
+        ("grid: {n: -5}", "grid.n"),
+        ("grid: {n: 2.5}", "grid.n"),
+        ("grid: {nx: 1}", "grid.nx"),
+        ("grid: {n: 5, ny: 1}", "grid.ny"),
+    ],
+)
+def test_out_of_range(write_yaml, extra, key):
+    text = edit("grid: {n: 5}", extra) if extra.startswith("grid") else MINIMAL_YAML + extra + "\n"
+    exc = error_of(write_yaml, text)
+    assert_names_key(exc, key)
+
+
+@pytest.mark.parametrize(
+    ("item", "key"),
+    [
+        ("{route: [B1, P], E: 0}", "cables[0].E"),
+        ("{route: [B1, P], A: -1}", "cables[0].A"),
+        ("{route: [B1, P], tension: {min: 0.9, max: 0.5}}", "cables[0].tension"),
+        ("{route: [B1, P], tension: {min: 2}}", "cables[0].tension"),
+    ],
+)
+def test_per_cable_out_of_range(write_yaml, item, key):
+    exc = error_of(write_yaml, edit("  - [B1, P]", f"  - {item}"))
+    assert_names_key(exc, key)
+
+
+def test_zero_radius_and_zero_tmin_are_allowed(write_yaml):
+    robot = load_robot(write_yaml(MINIMAL_YAML + "force: {radius: 0}\ntension: {min: 0, max: 1}\n"))
+    assert robot.force_radius == 0.0
+    assert robot.cables[0].tmin == 0.0
+
+
+def test_grid_nx_ny(write_yaml):
+    robot = load_robot(write_yaml(edit("grid: {n: 5}", "grid: {x: [0, 2], y: [-1, 0], n: 7, ny: 3}")))
+    g = robot.grid
+    assert (g.nx, g.ny, g.n_points) == (7, 3, 21)
+    assert g.xs.tolist() == pytest.approx([0, 1 / 3, 2 / 3, 1, 4 / 3, 5 / 3, 2], abs=1e-15)
+    assert g.ys.tolist() == [-1.0, -0.5, 0.0]
+
+
+def test_with_grid(case1):
+    assert (case1.with_grid(n=11).grid.nx, case1.with_grid(n=11).grid.ny) == (11, 11)
+    assert case1.with_grid(nx=3).grid.ny == 401
+    with pytest.raises(RobotFileError) as info:
+        case1.with_grid(n=1)
+    assert info.value.key == "--n"
+    assert str(case1.path) in str(info.value)
+
+
+def test_robot_file_error_is_a_cdpr_error():
+    exc = RobotFileError("f.yaml", "points.B1", "bad", 3)
+    assert isinstance(exc, CdprError)
+    assert str(exc) == "f.yaml: points.B1: bad (line 3)"
+    assert str(RobotFileError("f.yaml", None, "bad")) == "f.yaml: bad"
+
+
+def test_parse_robot_keeps_the_source():
+    robot = parse_robot(MINIMAL_YAML, "mem.yaml")
+    assert robot.source == MINIMAL_YAML
+    assert robot.path == "mem.yaml"
