@@ -208,6 +208,9 @@ def paper(
     converge: Annotated[
         bool, typer.Option("--converge", help="Also print every statistic at n = 101 ... 1601 and extrapolated.")
     ] = False,
+    figures: Annotated[
+        bool, typer.Option("--figures", help="Also write the paper's Figures 3 to 6 (PNG) into --out.")
+    ] = False,
     workers: Annotated[
         int | None, typer.Option("--workers", "-w", help="Worker processes (default: all cores).", min=1)
     ] = None,
@@ -235,6 +238,15 @@ def paper(
     if converge:
         typer.echo("")
         typer.echo(reproduce.render_convergence(reproduce.convergence(robots, nworkers)))
+    if figures:
+        from .plot import paper_figures
+
+        try:
+            paths = paper_figures(out, out)
+        except CdprError as exc:
+            raise _fail(exc) from None
+        typer.echo("")
+        typer.echo("Figures: " + ", ".join(str(p) for p in paths))
     if check:
         failed = [c for c in cells if not c.ok]
         if failed:

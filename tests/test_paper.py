@@ -111,3 +111,12 @@ def test_paper_check_fails_on_a_coarse_grid(tmp_path):
     result = CliRunner().invoke(app, ["paper", "--check", "--n", "21", "--out", str(tmp_path), "--quiet"])
     assert result.exit_code == 1, result.output
     assert "check failed" in result.output
+
+
+def test_paper_figures_are_written(tmp_path):
+    result = CliRunner().invoke(app, ["paper", "--n", "41", "--out", str(tmp_path), "--figures", "--quiet"])
+    assert result.exit_code == 0, result.output
+    for k in (3, 4, 5, 6):
+        png = tmp_path / f"figure{k}.png"
+        assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+        assert png.stat().st_size > 20_000  # a drawn figure, not an empty canvas

@@ -1,0 +1,264 @@
+"""One robot and one pose looked at closely: the data behind ``show`` and ``point`` (pure; the CLI prints)."""
+
+from __future__ import annotations
+
+import json
+import math
+from typing import Any
+
+import numpy as np
+
+from .errors import CdprError
+from .fields import evaluate
+from .kinematics import geometry_from_robot, jacobian_rows, singular
+from .robot import END_EFFECTOR, Robot
+from .stiffness import eigenvalues_sym2, elastic_stiffness
+
+# Stiffness models `point` knows. "elastic" is K = J^T D J (the paper's Sect. 4); a model
+# with the tension term adds its entry to _MODELS (a function returning K and the tensions).
+DEFAULT_MODEL = "elastic"
+
+
+# ---------------------------------------------------------------- the robot
+
+
+def describe_robot(robot: Robot) -> dict[str, Any]:
+    """A validated robot as plain data: points, routes split into segments, cable and grid data.
+
+    Returns
+    -------
+    dict with ``name``, ``description``, ``path``, ``points`` {name: [x, y]} [m], ``cables``
+    (one dict per cable: ``route``, ``winch``, ``active`` and ``passive`` segments, the
+    passive segments' lengths [m], ``E`` [Pa], ``A`` [m^2], ``EA`` [N], ``tmin``, ``tmax``
+    [N]), ``coincident`` (groups of point names at the same place), ``force`` and ``grid``.
+    """
+    cables = []
+    for cable in robot.cables:
+        active, passive = [], []
+        for a, b in cable.segments():
+            if END_EFFECTOR in (a, b):
+                active.append([a, b])
+            else:
+                passive.append({"segment": [a, b], "length": math.dist(robot.points[a], robot.points[b])})
+        grounds = [p for p in cable.route if p != END_EFFECTOR]
+        cables.append(
+            {
+                "route": list(cable.route),
+                # the route runs from the winch; written from P, the winch is its far end
+                "winch": cable.route[0] if cable.route[0] != END_EFFECTOR else grounds[-1],
+                "active": active,
+                "passive": passive,
+                "passive_length": math.fsum(s["length"] for s in passive),
+                "E": cable.E,
+                "A": cable.A,
+                "EA": cable.E * cable.A,
+                "tmin": cable.tmin,
+                "tmax": cable.tmax,
+            }
+        )
+    return {
+        "name": robot.name,
+        "description": robot.description,
+        "path": robot.path,
+        "points": {name: list(xy) for name, xy in robot.points.items()},
+        "coincident": coincident_points(robot),
+        "cables": cables,
+        "force": {"center": list(robot.force_center), "radius": robot.force_radius},
+        "grid": {
+            "x": list(robot.grid.x),
+            "y": list(robot.grid.y),
+            "nx": robot.grid.nx,
+            "ny": robot.grid.ny,
+            "n_points": robot.grid.n_points,
+        },
+    }
+
+
+def coincident_points(robot: Robot, tol: float = 1e-9) -> list[list[str]]:
+    """Groups of ground point names that lie within ``tol`` [m] of each other (e.g. E1 and B2)."""
+    groups: list[list[str]] = []
+    where: list[tuple[float, float]] = []
+    for name, xy in robot.points.items():
+        for group, at in zip(groups, where, strict=True):
+            if math.dist(xy, at) <= tol:
+                group.append(name)
+                break
+        else:
+            groups.append([name])
+            where.append(xy)
+    return [g for g in groups if len(g) > 1]
+
+
+def _g(value: float) -> str:
+    return f"{value:.6g}"
+
+
+def format_robot(info: dict[str, Any]) -> str:
+    """``describe_robot``'s data as text for the terminal."""
+    out = [f"{info['name']}" + (f": {info['description']}" if info["description"] else "")]
+    if info["path"]:
+        out.append(f"file: {info['path']}")
+    width = max(len(n) for n in info["points"])
+    out.append(f"ground points [m] ({len(info['points'])}):")
+    out += [f"  {name:<{width}}  {x:>9.6f}  {y:>9.6f}" for name, (x, y) in info["points"].items()]
+    for group in info["coincident"]:
+        out.append(f"  note: {' = '.join(group)} coincide")
+    out.append(f"cables ({len(info['cables'])}), each route from its winch; active segments join {END_EFFECTOR}:")
+    for i, c in enumerate(info["cables"], 1):
+        out.append(f"  {i}  {' - '.join(c['route'])}   (winch {c['winch']})")
+        out.append(f"       active:  {', '.join('-'.join(s) for s in c['active'])}  ({len(c['active'])})")
+        if c["passive"]:
+            parts = ", ".join(f"{'-'.join(s['segment'])} {s['length']:.6g} m" for s in c["passive"])
+            out.append(f"       passive: {parts}  (total {c['passive_length']:.6g} m)")
+        else:
+            out.append("       passive: none")
+        out.append(
+            f"       E {_g(c['E'])} Pa, A {_g(c['A'])} m^2, EA {_g(c['EA'])} N, "
+            f"tension {_g(c['tmin'])} .. {_g(c['tmax'])} N"
+        )
+    f = info["force"]
+    out.append(f"force disk: radius {_g(f['radius'])} N around ({_g(f['center'][0])}, {_g(f['center'][1])}) N")
+    g = info["grid"]
+    out.append(
+        f"grid: x [{_g(g['x'][0])}, {_g(g['x'][1])}] m, y [{_g(g['y'][0])}, {_g(g['y'][1])}] m, "
+        f"{g['nx']} x {g['ny']} = {g['n_points']} points"
+    )
+    return "\n".join(out)
+
+
+# ---------------------------------------------------------------- one pose
+
+
+def _elastic(jx, jy, k) -> tuple[np.ndarray, np.ndarray | None]:
+    """K = J^T D J (paper, Eq. 12 without the tension term); no tensions are needed."""
+    kxx, kxy, kyy = (v[0] for v in elastic_stiffness(jx, jy, k))
+    return np.array([[kxx, kxy], [kxy, kyy]]), None
+
+
+_MODELS = {"elastic": _elastic}
+MODELS = tuple(_MODELS)
+
+
+def point_report(robot: Robot, x: float, y: float, model: str = DEFAULT_MODEL) -> dict[str, Any]:
+    """Everything at one pose P = (x, y) [m].
+
+    The scalar fields (``lambda_min``, ``lambda_max``, ``ratio``, ``wcw``, ``wfw``,
+    ``wfw_margin``) come from ``fields.evaluate``, the sweep's own kernel, so they equal a
+    sweep's value at the same grid point.
+
+    Returns
+    -------
+    dict with ``x``, ``y`` [m], ``model``, ``singular`` (P on the ground point of an active
+    segment), ``lengths`` (active lengths l_i, shape (n,)) and ``total_lengths`` [m], ``J``
+    (n x 2) [-], ``W`` = -J^T (2 x n), ``D`` (the diagonal k_i = E_i A_i / l0_i) [N/m], ``K``
+    (2 x 2) [N/m], ``eigenvalues`` [lambda_min, lambda_max] and ``eigenvectors`` [v_min,
+    v_max] (unit vectors), ``lambda_min``, ``lambda_max`` [N/m], ``ratio``, ``wcw``,
+    ``wfw`` (bool), ``wfw_margin`` [N] and ``tension`` [N] (None for the elastic model).
+    Values without meaning at a singular point are nan.
+    """
+    if model not in _MODELS:
+        raise CdprError(f"--model: unknown model {model!r}; available: {', '.join(MODELS)}")
+    if not (math.isfinite(x) and math.isfinite(y)):
+        raise CdprError(f"point: X and Y must be finite numbers, got {x!r} and {y!r}")
+    geom = geometry_from_robot(robot)
+    # shape (1,) rather than scalars: the kernels write into their arrays in place
+    px, py = np.array([float(x)]), np.array([float(y)])
+    f = {name: v[0] for name, v in evaluate(geom, px, py).items()}
+    with np.errstate(divide="ignore", invalid="ignore"):
+        jx, jy, active = jacobian_rows(geom, px, py)
+        # the same expression as fields.evaluate, so K agrees with the sweep's eigenvalues
+        k = [ea / (la + lp) if lp else ea / la for ea, la, lp in zip(geom.ea, active, geom.passive, strict=True)]
+        stiff, tension = _MODELS[model](jx, jy, k)
+    is_singular = singular(geom, px, py) is not None
+    J = np.array([[a[0], b[0]] for a, b in zip(jx, jy, strict=True)])
+    lengths = np.array([v[0] for v in active])
+    D = np.array([v[0] for v in k])
+    if is_singular:
+        stiff = np.full((2, 2), np.nan)
+        D = np.full_like(D, np.nan)
+    lmin, lmax = (float(v) for v in eigenvalues_sym2(stiff[0, 0], stiff[0, 1], stiff[1, 1]))
+    return {
+        "robot": robot.name,
+        "x": float(x),
+        "y": float(y),
+        "model": model,
+        "singular": is_singular,
+        "lengths": lengths,
+        "total_lengths": lengths + geom.passive,
+        "J": J,
+        "W": -J.T + 0.0,  # + 0.0: no -0
+        "D": D,
+        "K": stiff,
+        "eigenvalues": np.array([lmin, lmax]),
+        "eigenvectors": _eigenvectors(stiff),
+        "lambda_min": float(f["lambda_min"]),
+        "lambda_max": float(f["lambda_max"]),
+        "ratio": float(f["ratio"]),
+        "wcw": bool(f["wcw"]),
+        "wfw": bool(f["wfw"]),
+        "wfw_margin": float(f["wfw_margin"]),
+        "tension": tension,
+    }
+
+
+def _eigenvectors(stiff: np.ndarray) -> np.ndarray:
+    """Unit eigenvectors [v_min, v_max] of a symmetric 2 x 2, the first non-zero entry positive."""
+    if not np.isfinite(stiff).all():
+        return np.full((2, 2), np.nan)
+    _, vecs = np.linalg.eigh(stiff)  # ascending eigenvalues, vectors in the columns
+    out = vecs.T.copy()
+    for v in out:
+        if v[np.flatnonzero(np.abs(v) > 1e-15)[0]] < 0:
+            v *= -1.0
+    return out
+
+
+def _plain(value: Any) -> Any:
+    """JSON-ready: arrays to nested lists, nan and inf to None."""
+    if isinstance(value, np.ndarray):
+        return _plain(value.tolist())
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_plain(v) for v in value]
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def to_json(report: dict[str, Any]) -> str:
+    """One JSON object; nan and inf become null."""
+    # a key a line, each value compact: readable, and still one object for jq and friends
+    items = [f"  {json.dumps(k)}: {json.dumps(v, allow_nan=False)}" for k, v in _plain(report).items()]
+    return "{\n" + ",\n".join(items) + "\n}"
+
+
+def _vec(values) -> str:
+    return "[" + ", ".join(f"{v:.6g}" for v in values) + "]"
+
+
+def format_point(report: dict[str, Any]) -> str:
+    """``point_report``'s data as text for the terminal."""
+    r = report
+    yes = {True: "yes", False: "no"}
+    out = [f"{r['robot']} at P = ({r['x']:.6g}, {r['y']:.6g}) m, {r['model']} model"]
+    if r["singular"]:
+        out.append("  P is on the ground point of an active segment: singular, no stiffness")
+    out.append("cable  active length [m]  total length [m]  k = EA/l0 [N/m]  J row [-]")
+    for i, (la, lt, k, row) in enumerate(zip(r["lengths"], r["total_lengths"], r["D"], r["J"], strict=True), 1):
+        out.append(f"{i:>5}  {la:>17.6g}  {lt:>16.6g}  {k:>15.6g}  {_vec(row)}")
+    out.append("W = -J^T [-]:")
+    out += [f"  {_vec(row)}" for row in r["W"]]
+    out.append("D = diag(k) [N/m]: " + _vec(r["D"]))
+    out.append("K [N/m]:")
+    out += [f"  {_vec(row)}" for row in r["K"]]
+    (vmin, vmax) = r["eigenvectors"]
+    out.append(f"lambda_min {r['lambda_min']:.6g} N/m along {_vec(vmin)}")
+    out.append(f"lambda_max {r['lambda_max']:.6g} N/m along {_vec(vmax)}")
+    out.append(f"ratio {r['ratio']:.6g}")
+    if r["tension"] is not None:
+        out.append("tension [N]: " + _vec(r["tension"]))
+    out.append(f"WCW: {yes[r['wcw']]}   WFW: {yes[r['wfw']]}   capacity margin {r['wfw_margin']:.6g} N")
+    return "\n".join(out)

@@ -1,0 +1,277 @@
+"""`cdprstiff point` and `cdprstiff show`: one pose against a sweep and the reference, one robot as text."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import reference as ref
+import yaml
+from helpers import MINIMAL_YAML, case, robot_from
+from typer.testing import CliRunner
+
+from cdprstiff import probe, store
+from cdprstiff.cli import app
+from cdprstiff.errors import CdprError
+from cdprstiff.sweep import run_sweep
+
+# point_report takes its scalar fields from the sweep's own kernel on the same coordinates,
+# so they agree to rounding (in practice bitwise); 1e-12 leaves room for nothing else.
+RTOL = 1e-12
+SCALARS = ("lambda_min", "lambda_max", "ratio", "wfw_margin")
+FLAGS = ("wcw", "wfw")
+
+
+def invoke(*args):
+    result = CliRunner().invoke(app, [str(a) for a in args])
+    assert "Traceback" not in result.output
+    return result
+
+
+def ok(*args):
+    result = invoke(*args)
+    assert result.exit_code == 0, result.output
+    return result
+
+
+def strict_json(text):
+    def refuse(name):
+        raise ValueError(f"not JSON: {name}")
+
+    return json.loads(text, parse_constant=refuse)
+
+
+def assert_one_error_line(result):
+    assert result.exit_code == 2, result.output
+    lines = result.output.strip().splitlines()
+    assert len(lines) == 1, result.output
+    assert lines[0].startswith("error: ")
+
+
+@pytest.fixture(scope="module")
+def swept(tmp_path_factory):
+    """Case 1 and Case 4 swept on a 9 x 9 grid: the grid holds anchors (singular) and points outside."""
+    out = {}
+    for name in ("case1", "case4"):
+        path = tmp_path_factory.mktemp(name) / f"{name}.h5"
+        robot = case(name).with_grid(n=9)
+        run_sweep(robot, path, workers=1)
+        out[name] = (robot, store.read_fields(path))
+    return out
+
+
+def assert_agrees(report, fields, i, j):
+    where = f"at x={fields['x'][j]!r}, y={fields['y'][i]!r}"
+    for name in SCALARS:
+        want = fields[name][i, j]
+        got = report[name]
+        if np.isnan(want):
+            assert got is None or np.isnan(got), f"{name} {where}"
+        else:
+            assert got == pytest.approx(want, rel=RTOL, abs=0), f"{name} {where}"
+    for name in FLAGS:
+        assert report[name] is bool(fields[name][i, j]), f"{name} {where}"
+
+
+@pytest.mark.parametrize("name", ["case1", "case4"])
+def test_point_report_equals_the_sweep_at_every_grid_point(swept, name):
+    robot, fields = swept[name]
+    for i, y in enumerate(fields["y"]):
+        for j, x in enumerate(fields["x"]):
+            assert_agrees(probe.point_report(robot, float(x), float(y)), fields, i, j)
+
+
+@pytest.mark.parametrize("name", ["case1", "case4"])
+def test_point_json_equals_the_sweep(swept, name):
+    _, fields = swept[name]
+    wcw = fields["wcw"].astype(bool)
+    inside = np.argwhere(wcw)[len(np.argwhere(wcw)) // 2]
+    outside = np.argwhere(~wcw & np.isfinite(fields["lambda_min"]))[0]
+    corner = (0, 0)
+    for i, j in (tuple(inside), tuple(outside), corner):
+        # repr round-trips a float exactly, so the CLI sees the sweep's own coordinates
+        got = strict_json(ok("point", name, repr(float(fields["x"][j])), repr(float(fields["y"][i])), "--json").output)
+        assert_agrees(got, fields, i, j)
+        assert got["x"] == fields["x"][j]
+        assert got["y"] == fields["y"][i]
+
+
+def test_point_json_keys_and_shapes():
+    got = strict_json(ok("point", "case1", "0.1", "-0.2", "--json").output)
+    for key in ("x", "y", "lambda_min", "lambda_max", "ratio", "wcw", "wfw", "wfw_margin", "K", "J", "lengths"):
+        assert key in got, key
+    assert isinstance(got["wcw"], bool)
+    assert isinstance(got["wfw"], bool)
+    assert np.shape(got["K"]) == (2, 2)
+    assert np.shape(got["J"]) == (3, 2)
+    assert np.shape(got["W"]) == (2, 3)
+    assert np.shape(got["lengths"]) == (3,)
+    assert np.shape(got["D"]) == (3,)
+    assert np.shape(got["eigenvectors"]) == (2, 2)
+    assert got["model"] == "elastic"
+    assert got["tension"] is None  # the elastic model needs no tensions
+
+
+def test_singular_point_gives_nulls():
+    # (-1, 0) is B2 of Case 1: the segment B2-P has no direction there
+    got = strict_json(ok("point", "case1", "-1", "0", "--json").output)
+    assert got["singular"] is True
+    assert got["wcw"] is False
+    assert got["wfw"] is False
+    for key in ("lambda_min", "lambda_max", "ratio", "wfw_margin"):
+        assert got[key] is None, key
+    assert got["K"] == [[None, None], [None, None]]
+    # the active lengths are still defined there
+    np.testing.assert_allclose(got["lengths"], ref.active_lengths(case("case1"), (-1.0, 0.0)), rtol=1e-12)
+
+
+@pytest.mark.parametrize("name", ["case1", "case3", "case4", "case5"])
+def test_point_against_the_reference(name):
+    robot = case(name)
+    rng = np.random.default_rng(5)
+    for x, y in rng.uniform(-0.6, 0.6, size=(5, 2)):
+        r = probe.point_report(robot, x, y)
+        want = ref.point(robot, (x, y))
+        # closed forms on both sides: agreement to rounding
+        np.testing.assert_allclose(r["lengths"], ref.active_lengths(robot, (x, y)), rtol=1e-12)
+        np.testing.assert_allclose(r["total_lengths"], ref.total_lengths(robot, (x, y)), rtol=1e-12)
+        np.testing.assert_allclose(r["J"], ref.jacobian(robot, (x, y)), rtol=1e-12, atol=1e-14)
+        np.testing.assert_allclose(r["D"], ref.cable_stiffnesses(robot, (x, y)), rtol=1e-12)
+        assert r["lambda_min"] == pytest.approx(want["lambda_min"], rel=1e-10)
+        assert r["lambda_max"] == pytest.approx(want["lambda_max"], rel=1e-10)
+        assert r["wcw"] is bool(want["wcw"])
+
+
+def test_k_w_and_eigen_are_consistent(case1):
+    r = probe.point_report(case1, 0.13, -0.21)
+    J, K, D = r["J"], r["K"], r["D"]
+    np.testing.assert_array_equal(r["W"], -J.T)
+    np.testing.assert_allclose(K, J.T @ np.diag(D) @ J, rtol=1e-12)  # Eq. 12, elastic term
+    assert K[0, 1] == K[1, 0]
+    lmin, lmax = r["eigenvalues"]
+    assert (lmin, lmax) == (r["lambda_min"], r["lambda_max"])
+    assert r["ratio"] == pytest.approx(lmin / lmax, rel=1e-15)
+    for lam, v in zip((lmin, lmax), r["eigenvectors"], strict=True):
+        assert np.linalg.norm(v) == pytest.approx(1.0, rel=1e-14)
+        np.testing.assert_allclose(K @ v, lam * v, rtol=1e-10, atol=1e-16)
+    assert r["eigenvectors"][0] @ r["eigenvectors"][1] == pytest.approx(0.0, abs=1e-14)
+
+
+def test_k_scales_with_ea_and_its_eigenvectors_do_not():
+    # invariance: K scales with EA, its eigenvectors do not
+    data = yaml.safe_load(MINIMAL_YAML)
+    a = probe.point_report(robot_from(data), 0.05, -0.1)
+    b = probe.point_report(robot_from({**data, "cable": {"E": 2.0e11, "A": 1.0e-6}}), 0.05, -0.1)
+    scale = 2.0e11 * 1.0e-6 / 1.0e-3
+    np.testing.assert_allclose(b["K"], scale * a["K"], rtol=1e-12)
+    np.testing.assert_allclose(b["eigenvectors"], a["eigenvectors"], atol=1e-12)
+
+
+@pytest.mark.parametrize(("x", "y"), [("-0.25", "0.1"), ("0.1", "-0.25"), ("-.2", "-1e-3")])
+def test_negative_coordinates_need_no_double_dash(x, y):
+    got = strict_json(ok("point", "case1", x, y, "--json").output)
+    assert (got["x"], got["y"]) == (float(x), float(y))
+
+
+def test_point_text():
+    out = ok("point", "case1", "0", "0").output
+    for words in ("case1 at P = (0, 0) m", "active length", "W = -J^T", "D = diag(k)", "K [N/m]", "lambda_min"):
+        assert words in out, words
+    assert "WCW: yes" in out
+    assert "WFW: yes" in out
+
+
+def test_point_unknown_model():
+    result = invoke("point", "case1", "0", "0", "--model", "full")
+    assert_one_error_line(result)
+    assert "elastic" in result.output
+
+
+@pytest.mark.parametrize("value", ["nan", "inf", "-inf"])
+def test_point_not_finite(value):
+    assert_one_error_line(invoke("point", "case1", value, "0"))
+
+
+def test_point_bad_robot(write_yaml):
+    path = write_yaml(MINIMAL_YAML.replace("B3: [1, -1]", "B3: [1]"))
+    result = invoke("point", path, "0", "0")
+    assert_one_error_line(result)
+    assert "points.B3" in result.output
+
+
+def test_point_report_rejects_unknown_model(case1):
+    with pytest.raises(CdprError, match="unknown model"):
+        probe.point_report(case1, 0.0, 0.0, model="rigid")
+
+
+# ---------------------------------------------------------------- show
+
+
+def test_show_case4():
+    out = ok("show", "case4").output
+    for words in (
+        "case4: 3-differential cables with distinct segments",
+        "ground points [m] (9)",
+        "B1 - P - E1 - M1 - P",
+        "active:  B1-P, P-E1, M1-P  (3)",
+        "passive: E1-M1 1 m",
+        "E 1 Pa, A 0.001 m^2, EA 0.001 N, tension 0.1 .. 1 N",
+        "force disk: radius 0.1 N around (0, 0) N",
+        "grid: x [-1, 1] m, y [-1, 1] m, 401 x 401 = 160801 points",
+        "note: E1 = B2 coincide",
+    ):
+        assert words in out, words
+
+
+def test_describe_robot_routes():
+    robot = robot_from(
+        {
+            "name": "routes",
+            "points": {"B1": [0, 1], "B2": [-1, -1], "E2": [-1, 1], "B3": [1, -1], "E3": [1, 1]},
+            "cables": [
+                ["P", "B1"],  # written from P: the winch is B1
+                ["E2", "B2", "P"],  # a passive segment first
+                {"route": ["B3", "P", "E3"], "E": 3.0, "tension": {"min": 0.2, "max": 2.0}},
+            ],
+        }
+    )
+    info = probe.describe_robot(robot)
+    c1, c2, c3 = info["cables"]
+    assert c1["winch"] == "B1"
+    assert c1["passive"] == []
+    assert c2["winch"] == "E2"
+    assert c2["active"] == [["B2", "P"]]
+    assert c2["passive"] == [{"segment": ["E2", "B2"], "length": 2.0}]
+    assert (c3["E"], c3["EA"], c3["tmin"], c3["tmax"]) == (3.0, 3.0 * 0.001, 0.2, 2.0)
+    assert info["coincident"] == []
+    text = probe.format_robot(info)
+    assert "passive: none" in text
+    assert "passive: E2-B2 2 m" in text
+
+
+def test_show_missing_robot():
+    result = invoke("show", "no_such_robot")
+    assert_one_error_line(result)
+    assert "bundled" in result.output
+
+
+def test_show_bad_robot_file(write_yaml):
+    path = write_yaml(MINIMAL_YAML.replace("[B2, P]", "[B2, P, Q]"))
+    result = invoke("show", path)
+    assert_one_error_line(result)
+    assert "unknown point 'Q'" in result.output
+
+
+@pytest.mark.parametrize("args", [["point", "case1", "0", "0", "--json"], ["show", "case1"]])
+def test_point_and_show_do_not_import_matplotlib(args):
+    code = (
+        "import sys\n"
+        "from cdprstiff.cli import app\n"
+        f"app({args!r}, standalone_mode=False)\n"
+        "assert 'matplotlib' not in sys.modules, 'matplotlib imported'\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=False)
+    assert done.returncode == 0, done.stderr
