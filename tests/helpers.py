@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 from typing import Any
 
@@ -35,3 +36,41 @@ def case(name: str) -> Robot:
 def robot_from(data: dict[str, Any], path: str = "<test>") -> Robot:
     """A robot from a plain dict, through YAML text and the real validator."""
     return parse_robot(yaml.safe_dump(data, sort_keys=False), path)
+
+
+# ---------------------------------------------------------------- the CLI as a user drives it
+
+
+def invoke(*args):
+    """Run the CLI in-process (typer's CliRunner); never a traceback."""
+    from typer.testing import CliRunner
+
+    from cdprstiff.cli import app
+
+    result = CliRunner().invoke(app, [str(a) for a in args])
+    assert "Traceback" not in result.output
+    return result
+
+
+def ok(*args):
+    """Run the CLI and require exit code 0."""
+    result = invoke(*args)
+    assert result.exit_code == 0, result.output
+    return result
+
+
+def strict_json(text: str):
+    """Parse JSON that must not contain NaN or Infinity."""
+
+    def refuse(name):
+        raise ValueError(f"not JSON: {name}")
+
+    return json.loads(text, parse_constant=refuse)
+
+
+def assert_one_error_line(result) -> None:
+    """Exit code 2 and a single ``error: ...`` line."""
+    assert result.exit_code == 2, result.output
+    lines = result.output.strip().splitlines()
+    assert len(lines) == 1, result.output
+    assert lines[0].startswith("error: ")

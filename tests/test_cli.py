@@ -4,16 +4,13 @@ from __future__ import annotations
 
 import csv
 import io
-import json
 import math
 
 import h5py
 import pytest
-from helpers import MINIMAL_YAML
-from typer.testing import CliRunner
+from helpers import MINIMAL_YAML, invoke, ok, strict_json
 
 from cdprstiff import __version__
-from cdprstiff.cli import app
 from cdprstiff.store import read_summary
 
 JSON_KEYS = [
@@ -28,25 +25,6 @@ JSON_KEYS = [
     "wfw_coverage",
 ]
 TWO_CABLES = "name: my_robot\npoints: {A: [-1, 0], B: [1, 0]}\ncables: [[A, P], [B, P]]\ngrid: {n: 11}\n"
-
-
-def invoke(*args):
-    result = CliRunner().invoke(app, [str(a) for a in args])
-    assert "Traceback" not in result.output
-    return result
-
-
-def ok(*args):
-    result = invoke(*args)
-    assert result.exit_code == 0, result.output
-    return result
-
-
-def strict_json(text):
-    def refuse(name):
-        raise ValueError(f"not JSON: {name}")
-
-    return json.loads(text, parse_constant=refuse)
 
 
 @pytest.fixture(scope="module")

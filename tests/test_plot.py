@@ -16,12 +16,10 @@ import h5py
 import numpy as np
 import pytest
 import yaml
-from helpers import MINIMAL_YAML, case, robot_from
+from helpers import MINIMAL_YAML, assert_one_error_line, case, invoke, ok, robot_from
 from PIL import Image
-from typer.testing import CliRunner
 
 from cdprstiff import plot
-from cdprstiff.cli import app
 from cdprstiff.errors import CdprError, ResultFileError
 from cdprstiff.fields import FIELDS
 from cdprstiff.sweep import run_sweep
@@ -29,25 +27,6 @@ from cdprstiff.sweep import run_sweep
 N = 41  # grid points per axis: enough for contours, fast to sweep and draw
 ONE = (round(plot.SIZE[0] * plot.DPI), round(plot.SIZE[1] * plot.DPI))
 PAIR = (round(plot.PAIR_SIZE[0] * plot.DPI), round(plot.PAIR_SIZE[1] * plot.DPI))
-
-
-def invoke(*args):
-    result = CliRunner().invoke(app, [str(a) for a in args])
-    assert "Traceback" not in result.output
-    return result
-
-
-def ok(*args):
-    result = invoke(*args)
-    assert result.exit_code == 0, result.output
-    return result
-
-
-def assert_one_error_line(result):
-    assert result.exit_code == 2, result.output
-    lines = result.output.strip().splitlines()
-    assert len(lines) == 1, result.output
-    assert lines[0].startswith("error: ")
 
 
 def assert_png(path: Path, size: tuple[int, int], inked: float = 0.1) -> None:

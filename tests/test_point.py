@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import subprocess
 import sys
 
@@ -10,11 +9,9 @@ import numpy as np
 import pytest
 import reference as ref
 import yaml
-from helpers import MINIMAL_YAML, case, robot_from
-from typer.testing import CliRunner
+from helpers import MINIMAL_YAML, assert_one_error_line, case, invoke, ok, robot_from, strict_json
 
 from cdprstiff import probe, store
-from cdprstiff.cli import app
 from cdprstiff.errors import CdprError
 from cdprstiff.sweep import run_sweep
 
@@ -23,32 +20,6 @@ from cdprstiff.sweep import run_sweep
 RTOL = 1e-12
 SCALARS = ("lambda_min", "lambda_max", "ratio", "wfw_margin")
 FLAGS = ("wcw", "wfw")
-
-
-def invoke(*args):
-    result = CliRunner().invoke(app, [str(a) for a in args])
-    assert "Traceback" not in result.output
-    return result
-
-
-def ok(*args):
-    result = invoke(*args)
-    assert result.exit_code == 0, result.output
-    return result
-
-
-def strict_json(text):
-    def refuse(name):
-        raise ValueError(f"not JSON: {name}")
-
-    return json.loads(text, parse_constant=refuse)
-
-
-def assert_one_error_line(result):
-    assert result.exit_code == 2, result.output
-    lines = result.output.strip().splitlines()
-    assert len(lines) == 1, result.output
-    assert lines[0].startswith("error: ")
 
 
 @pytest.fixture(scope="module")
