@@ -1,4 +1,5 @@
-"""The robot files shipped with cdprstiff (the paper's six cases), found by name."""
+"""The input files shipped with cdprstiff (the paper's six cases, the paper's design family),
+found by name."""
 
 from __future__ import annotations
 
@@ -13,19 +14,24 @@ def _config_dirs() -> list[Path]:
     return [d for d in (here / "configs", here.parent / "configs") if d.is_dir()]
 
 
-def bundled_names() -> list[str]:
-    """Names of the bundled robots, sorted."""
-    return sorted({p.stem for d in _config_dirs() for p in d.glob("*.yaml")})
+def _kind(path: Path) -> str:
+    return "study" if path.stem.startswith("study_") else "robot"
 
 
-def resolve(robot: str) -> Path:
-    """A robot argument as a path: an existing file, else a bundled robot's name."""
-    path = Path(robot)
-    if path.exists() or path.suffix in (".yaml", ".yml") or "/" in robot:
+def bundled_names(kind: str = "robot") -> list[str]:
+    """Names of the bundled robots (or studies: files named study_*.yaml), sorted."""
+    return sorted({p.stem for d in _config_dirs() for p in d.glob("*.yaml") if _kind(p) == kind})
+
+
+def resolve(name: str, kind: str = "robot") -> Path:
+    """An input argument as a path: an existing file, else the name of a bundled robot (or
+    study)."""
+    path = Path(name)
+    if path.exists() or path.suffix in (".yaml", ".yml") or "/" in name:
         return path
     for d in _config_dirs():
-        candidate = d / f"{robot}.yaml"
-        if candidate.is_file():
+        candidate = d / f"{name}.yaml"
+        if candidate.is_file() and _kind(candidate) == kind:
             return candidate
-    names = ", ".join(bundled_names()) or "none"
-    raise RobotFileError(robot, None, f"no such file, and no bundled robot of that name (bundled: {names})")
+    names = ", ".join(bundled_names(kind)) or "none"
+    raise RobotFileError(name, None, f"no such file, and no bundled {kind} of that name (bundled: {names})")

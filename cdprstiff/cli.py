@@ -120,6 +120,20 @@ def sweep(
         ),
     ] = None,
     resume: Annotated[bool, typer.Option("--resume", help="Continue an interrupted sweep from OUT.partial.")] = False,
+    wfw_method: Annotated[
+        str,
+        typer.Option(
+            "--wfw-method",
+            help="exact (capacity margin) or lp (one LP per point against a polygon about the force disk; clarabel).",
+        ),
+    ] = "exact",
+    polygon: Annotated[
+        int, typer.Option("--polygon", help="Vertices of the polygon circumscribed about the force disk (lp, >= 3).")
+    ] = 32,
+    stiffness_model: Annotated[
+        str,
+        typer.Option("--model", help="elastic (K = J^T D J, as in the paper) or full (plus the tension term, Eq. 12)."),
+    ] = "elastic",
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress display and no summary.")] = False,
 ) -> None:
     """Sweep a robot's grid: stiffness eigenvalues, WCW, WFW and capacity margin, to HDF5."""
@@ -153,6 +167,9 @@ def sweep(
             executor=executor,
             scheduler=scheduler,
             resume=resume,
+            wfw_method=wfw_method,
+            polygon=polygon,
+            model=stiffness_model,
         )
     except KeyboardInterrupt:
         if show:
@@ -173,6 +190,10 @@ def sweep(
             f"WFW {100 * summary['wfw_coverage']:.2f} %, mean min {summary['mean_lambda_min']:.4g} N/m, "
             f"mean max {summary['mean_lambda_max']:.4g} N/m, mean ratio {summary['mean_ratio']:.4g}"
         )
+        if "n_mean" in summary:
+            from .report import solver_note
+
+            typer.echo(solver_note(summary))
 
 
 @app.command()
@@ -328,6 +349,95 @@ def point(
     except CdprError as exc:
         raise _fail(exc) from None
     typer.echo(to_json(report) if as_json else format_point(report))
+
+
+@app.command()
+def study(
+    study_file: Annotated[
+        str | None,
+        typer.Argument(help="Study file (YAML) naming a family of designs, or a bundled study: study_paper_family."),
+    ] = None,
+    output: Annotated[
+        Path | None, typer.Option("--output", "-o", help="Study result (HDF5). Default: results/studies/<name>.h5.")
+    ] = None,
+    n: Annotated[
+        int | None, typer.Option("--n", help="Grid points per axis, overriding the study file's grid.", min=2)
+    ] = None,
+    workers: Annotated[
+        int | None,
+        typer.Option("--workers", "-w", help="Worker processes (default: all cores; 1 runs in-process).", min=1),
+    ] = None,
+    scheduler: Annotated[
+        str | None,
+        typer.Option("--scheduler", help="Sweep the designs on the dask.distributed cluster at this address."),
+    ] = None,
+    report: Annotated[
+        Path | None, typer.Option("--report", help="Print the Pareto front of this study result instead of running.")
+    ] = None,
+    plot_file: Annotated[
+        Path | None,
+        typer.Option("--plot", help="Also draw stiffness against coverage, front and cases (.png, .pdf, .svg)."),
+    ] = None,
+    fmt: Annotated[str, typer.Option("--format", "-f", help="Report format: text, markdown, csv or json.")] = "text",
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress display and no summary.")] = False,
+) -> None:
+    """Sweep every distinct design of a family; the Pareto front of stiffness against workspace."""
+    from .report import STUDY_FORMATS, render_study
+    from .store import read_study
+
+    show = None
+    try:
+        if fmt not in STUDY_FORMATS:
+            raise CdprError(f"--format: unknown format {fmt!r}; choose one of {', '.join(STUDY_FORMATS)}")
+        if (study_file is None) == (report is None):
+            raise CdprError("give a study file to run, or --report OUT.h5 to print a finished study (not both)")
+        if report is not None and (output, n, workers, scheduler) != (None, None, None, None):
+            raise CdprError("-o, --n, --workers and --scheduler are for running a study, not for --report")
+        result = None
+        if study_file is not None:
+            from .study import load_study, resolve_study, run_study
+            from .sweep import default_workers
+
+            spec = load_study(resolve_study(study_file))
+            if n is not None:
+                spec = spec.with_grid(n)
+            report = output if output is not None else Path("results") / "studies" / f"{spec.name}.h5"
+            if report.is_dir():
+                raise CdprError(f"{report}: is a directory; give a file name with -o")
+            show = None if quiet else _Progress(f"study {spec.name}")
+            result = run_study(spec, report, workers=workers or default_workers(), progress=show, scheduler=scheduler)
+            if show:
+                show.close()
+        data = read_study(report) if result is None or plot_file is not None else None
+        if plot_file is not None:
+            from .study import plot_study
+
+            plot_study(data, plot_file)
+    except KeyboardInterrupt:
+        if show:
+            show.close()
+        typer.echo("interrupted: no study file was written", err=True)
+        raise typer.Exit(130) from None
+    except CdprError as exc:
+        if show:
+            show.close()
+        raise _fail(exc) from None
+    if result is None:
+        typer.echo(render_study(data, fmt))
+    elif not quiet:
+        places = [
+            f"{name} not in the family ({why})"
+            if found is None
+            else f"{name} = design {found}, " + ("on the front" if front else f"dominated by design {by}")
+            for name, found, front, by, why in result["cases"]
+        ]
+        typer.echo(
+            f"{report}: {result['n_designs']} designs on {spec.grid.nx} x {spec.grid.ny} points, "
+            f"{result['n_front']} on the Pareto front" + "".join(f"; {p}" for p in places)
+        )
+        typer.echo(f"print the front with: cdprstiff study --report {report}")
+    if plot_file is not None and not quiet:
+        typer.echo(f"drawn: {plot_file}")
 
 
 def run() -> None:

@@ -1,8 +1,10 @@
 """Where chunks run: in-process, a local process pool, or a dask.distributed cluster.
 
-Every executor takes the same task, a function ``task(r0, r1, out) -> Chunk`` (picklable; a
-partial of ``sweep.evaluate_rows``), and yields the finished chunks in any order. A yielded
-chunk's fields may live in a buffer that is reused once the consumer asks for the next one.
+Every executor takes the same task, a picklable function ``task(i0, i1, out)`` called for
+each range (i0, i1) of a plan (grid rows for a sweep, designs for a study), and yields the
+results in any order. With ``specs`` (the sweep's fields) the local pool gives each task a
+shared output buffer ``out`` and returns a ``sweep.Chunk`` whose fields live in it until the
+consumer asks for the next result; without, ``out`` is None and results come back pickled.
 """
 
 from __future__ import annotations
@@ -31,12 +33,14 @@ def default_workers() -> int:
         return os.cpu_count() or 1
 
 
-def _chunk_failed(r0: int, r1: int, exc: BaseException) -> SweepError:
-    if isinstance(exc, BrokenProcessPool):
-        cause = "a worker process died unexpectedly"
-    else:
-        cause = f"{type(exc).__name__}: {exc}"
-    return SweepError(f"chunk of rows {r0}:{r1} failed: {cause}")
+def _chunk_failed(r0: int, r1: int, exc: BaseException, what: str) -> SweepError:
+    return SweepError(f"chunk of {what} {r0}:{r1} failed: {type(exc).__name__}: {exc}")
+
+
+def _pool_broken(running: list[tuple[int, int]], what: str) -> SweepError:
+    # The pool does not say which worker died: name the chunks that were running.
+    ranges = ", ".join(f"{r0}:{r1}" for r0, r1 in sorted(running))
+    return SweepError(f"a worker process died unexpectedly while running the chunk of {what} {ranges}")
 
 
 class _Slots:
@@ -80,25 +84,37 @@ def _run_in_worker(r0: int, r1: int, slot: int):
     return chunk
 
 
-def run_local(task: Callable, plan: list[tuple[int, int]], workers: int, specs: dict, nx: int) -> Iterator:
-    """Run the chunks of ``plan`` in-process (workers == 1) or in a local process pool."""
+def run_local(
+    task: Callable,
+    plan: list[tuple[int, int]],
+    workers: int,
+    specs: dict | None = None,
+    nx: int = 0,
+    what: str = "rows",
+) -> Iterator:
+    """Run the ranges of ``plan`` in-process (workers == 1) or in a local process pool.
+
+    ``specs`` and ``nx`` size the shared output buffers of a sweep (rows of nx points);
+    ``what`` names the ranges in error messages.
+    """
+    specs = specs or {}
     if not plan:
         return
     rows = max(r1 - r0 for r0, r1 in plan)
     workers = max(1, min(workers, len(plan)))
     if workers == 1:
-        out = {name: np.empty((rows, nx, *s.extra), dtype=s.dtype) for name, s in specs.items()}
+        out = {name: np.empty((rows, nx, *s.extra), dtype=s.dtype) for name, s in specs.items()} or None
         for r0, r1 in plan:
             try:
                 chunk = task(r0, r1, out)
             except Exception as exc:
-                raise _chunk_failed(r0, r1, exc) from exc
+                raise _chunk_failed(r0, r1, exc, what) from exc
             yield chunk
         return
     fork = "fork" in multiprocessing.get_all_start_methods()
     ctx = multiprocessing.get_context("fork" if fork else "spawn")
     nslots = 2 * workers
-    slots = _Slots(nslots, rows, nx, specs) if fork else None
+    slots = _Slots(nslots, rows, nx, specs) if fork and specs else None
     free = list(range(nslots))
     pool = ProcessPoolExecutor(workers, mp_context=ctx, initializer=_init_worker, initargs=(task, slots))
     pending: dict = {}
@@ -110,7 +126,11 @@ def run_local(task: Callable, plan: list[tuple[int, int]], workers: int, specs: 
                 if nxt is None:
                     break
                 slot = free.pop()
-                pending[pool.submit(_run_in_worker, *nxt, slot)] = (slot, nxt)
+                try:
+                    fut = pool.submit(_run_in_worker, *nxt, slot)
+                except BrokenProcessPool as exc:  # a worker died since the last wait
+                    raise _pool_broken([rc for _, rc in pending.values()] or [nxt], what) from exc
+                pending[fut] = (slot, nxt)
             if not pending:
                 break
             done, _ = wait(pending, return_when=FIRST_COMPLETED)
@@ -118,8 +138,10 @@ def run_local(task: Callable, plan: list[tuple[int, int]], workers: int, specs: 
                 slot, (r0, r1) = pending.pop(fut)
                 try:
                     chunk = fut.result()
+                except BrokenProcessPool as exc:
+                    raise _pool_broken([(r0, r1)] + [rc for _, rc in pending.values()], what) from exc
                 except Exception as exc:
-                    raise _chunk_failed(r0, r1, exc) from exc
+                    raise _chunk_failed(r0, r1, exc, what) from exc
                 if slots is not None:
                     chunk.fields = {k: v[: r1 - r0] for k, v in slots.views(slot).items()}
                 yield chunk
@@ -129,7 +151,9 @@ def run_local(task: Callable, plan: list[tuple[int, int]], workers: int, specs: 
         pool.shutdown(wait=True, cancel_futures=True)
 
 
-def run_dask(task: Callable, plan: list[tuple[int, int]], workers: int, scheduler: str | None) -> Iterator:
+def run_dask(
+    task: Callable, plan: list[tuple[int, int]], workers: int, scheduler: str | None, what: str = "rows"
+) -> Iterator:
     """Run the chunks on a dask.distributed cluster: the one at ``scheduler``
     (``tcp://host:port``), or a local one of ``workers`` single-threaded processes."""
     try:
@@ -174,7 +198,7 @@ def run_dask(task: Callable, plan: list[tuple[int, int]], workers: int, schedule
             try:
                 chunk = fut.result()
             except Exception as exc:
-                raise _chunk_failed(r0, r1, exc) from exc
+                raise _chunk_failed(r0, r1, exc, what) from exc
             fut.release()
             nxt = next(todo, None)
             if nxt is not None:

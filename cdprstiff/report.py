@@ -38,8 +38,27 @@ def _cell(key: str, value: Any) -> str:
 
 
 def _label(row: dict[str, Any]) -> str:
-    model = row.get("model", "elastic")
-    return row["name"] if model == "elastic" else f"{row['name']} ({model})"
+    tags = []
+    if row.get("model", "elastic") != "elastic":
+        tags.append(row["model"])
+    if row.get("wfw_method", "exact") != "exact":
+        tags.append(f"{row['wfw_method']} {row.get('polygon', '?')}-gon")
+    return f"{row['name']} ({', '.join(tags)})" if tags else row["name"]
+
+
+def solver_note(row: dict[str, Any]) -> str:
+    """One line on a sweep with options: what the means are over and the points whose LP or
+    QP did not solve (they are outside the WFW, or have no stiffness, and are not hidden)."""
+    parts = []
+    if "n_tension_feasible" in row:
+        parts.append(f"means over the {row.get('n_mean')} WCW points with feasible tensions")
+    if "n_lp_unsolved" in row:
+        exact = row.get("wfw_exact_coverage")
+        parts.append(f"WFW LP not solved at {row['n_lp_unsolved']} points (exact WFW {_cell('wfw_coverage', exact)} %)")
+    if "n_qp_unsolved" in row:
+        parts.append(f"tension QP not solved at {row['n_qp_unsolved']} points")
+    text = "; ".join(parts)
+    return f"{_label(row)}: {text}" if "name" in row else text
 
 
 def _grid(rows: list[dict[str, Any]], columns) -> tuple[list[str], list[list[str]]]:
@@ -99,4 +118,142 @@ def render(rows: list[dict[str, Any]], fmt: str = "text") -> str:
             writer.writerow(["" if _number(r.get(k)) is None else r.get(k) for k in JSON_KEYS])
         return buf.getvalue().rstrip("\n")
     draw = {"text": _text, "markdown": _markdown, "latex": _latex}[fmt]
-    return "\n\n".join(draw(title, *_grid(rows, cols)) for title, cols in ((TITLE3, TABLE3), (TITLE4, TABLE4)))
+    out = "\n\n".join(draw(title, *_grid(rows, cols)) for title, cols in ((TITLE3, TABLE3), (TITLE4, TABLE4)))
+    notes = [solver_note(r) for r in rows if "n_mean" in r]
+    if notes:
+        prefix = "% " if fmt == "latex" else ""
+        out += "\n\n" + "\n".join(prefix + note for note in notes)
+    return out
+
+
+# ---------------------------------------------------------------- design studies
+
+STUDY_STATS = (
+    ("mean_lambda_min", "min (N/m)"),
+    ("mean_lambda_max", "max (N/m)"),
+    ("mean_ratio", "ratio"),
+    ("wcw_coverage", "WCW (%)"),
+    ("wfw_coverage", "WFW (%)"),
+)
+STUDY_FORMATS = ("text", "markdown", "csv", "json")
+
+
+def case_placements(data: dict[str, Any]) -> list[dict[str, Any]]:
+    """Where each reference case of a study (as read by ``store.read_study``) sits: its design
+    number (None when the family does not contain it, with the reason in ``note``), whether it
+    is on the front, the front design that dominates it, and its statistics."""
+    d, cases = data["designs"], data["cases"]
+    out = []
+    for j in range(len(cases["name"])):
+        i = int(cases["design"][j])
+        row: dict[str, Any] = {"case": str(cases["name"][j]), "design": None if i < 0 else i}
+        row["note"] = str(cases["note"][j])
+        if i >= 0:
+            row["on_front"] = bool(d["pareto"][i])
+            row["dominated_by"] = None if row["on_front"] else int(d["dominated_by"][i])
+            row.update({k: _number(d[k][i].item()) for k, _ in STUDY_STATS})
+        out.append(row)
+    return out
+
+
+def _front_rows(data: dict[str, Any]) -> list[dict[str, Any]]:
+    d = data["designs"]
+    rows = []
+    for i in data["front"].tolist():
+        row = {"design": i, "shape": str(d["shape"][i]), "routes": [str(r) for r in d["routes"][i]]}
+        row.update({k: _number(d[k][i].item()) for k, _ in STUDY_STATS})
+        row["case"] = str(d["case"][i])
+        row["congruent"] = int(d["congruent"][i]) if "congruent" in d else i
+        rows.append(row)
+    return rows
+
+
+def _by_congruence(front: list[dict[str, Any]]) -> list[tuple[dict[str, Any], list[dict[str, Any]]]]:
+    """Front rows with their congruent copies folded into the first (stiffest) of them."""
+    groups: dict[int, tuple[dict[str, Any], list[dict[str, Any]]]] = {}
+    for r in front:
+        if r["congruent"] in groups:
+            groups[r["congruent"]][1].append(r)
+        else:
+            groups[r["congruent"]] = (r, [])
+    return list(groups.values())
+
+
+def _cases_of(row: dict[str, Any], also: list[dict[str, Any]]) -> str:
+    names = [row["case"]] if row["case"] else []
+    return ", ".join(names + [f"{a['case']} ({a['design']})" for a in also if a["case"]])
+
+
+def _aligned(header: list[str], body: list[list[str]], left: set[int]) -> list[str]:
+    widths = [max(len(h), *(len(b[i]) for b in body)) if body else len(h) for i, h in enumerate(header)]
+
+    def line(cells):
+        return "  ".join(
+            c.ljust(w) if i in left else c.rjust(w) for i, (c, w) in enumerate(zip(cells, widths, strict=True))
+        ).rstrip()
+
+    return [line(header), "  ".join("-" * w for w in widths), *(line(b) for b in body)]
+
+
+def _study_title(attrs: dict[str, Any]) -> str:
+    symmetry = attrs["symmetry"]
+    tied = f"{360 / symmetry:g}-degree symmetry" if symmetry > 1 else "no symmetry"
+    mirror = ", mirror images identified" if attrs.get("mirror") else ""
+    return (
+        f"Study {attrs['name']}: {attrs['n_designs']} designs of {attrs['n_cables']} cables "
+        f"({', '.join(attrs['shapes'])}; {tied}{mirror}), grid {attrs['nx']} x {attrs['ny']}.\n"
+        f"Pareto front: {attrs['n_front']} designs that no other design beats on mean lambda_min, mean ratio, "
+        "WCW and WFW coverage (all maximised), stiffest first; means over the WCW, coverage of all grid points.\n"
+        "Designs congruent to a row's (the same cables after a rotation or reflection of the anchors: another "
+        "design, whose statistics differ only by the grid) are listed in its last column."
+    )
+
+
+def render_study(data: dict[str, Any], fmt: str = "text") -> str:
+    """The Pareto front of a study (as read by ``store.read_study``) and where each
+    reference case sits: on the front, dominated (and by which front design), or outside the
+    family."""
+    front, cases = _front_rows(data), case_placements(data)
+    if fmt == "json":
+        keep = ("name", "n_designs", "n_cables", "shapes", "symmetry", "mirror", "nx", "ny", "n_front", "objectives")
+        study = {k: data["attrs"].get(k) for k in keep}
+        return json.dumps({"study": study, "front": front, "cases": cases}, indent=2)
+    if fmt == "csv":
+        buf = io.StringIO()
+        writer = csv.writer(buf, lineterminator="\n")
+        writer.writerow(["design", "shape", "routes", *(k for k, _ in STUDY_STATS), "case"])
+        for r in front:
+            cells = ["" if r[k] is None else r[k] for k, _ in STUDY_STATS]
+            writer.writerow([r["design"], r["shape"], "; ".join(r["routes"]), *cells, r["case"]])
+        return buf.getvalue().rstrip("\n")
+    header = ["design", "shape", *(t for _, t in STUDY_STATS), "case", "routes", "congruent"]
+    body = [
+        [
+            str(r["design"]),
+            r["shape"],
+            *(_cell(k, r[k]) for k, _ in STUDY_STATS),
+            _cases_of(r, also),
+            "; ".join(r["routes"]),
+            ", ".join(str(a["design"]) for a in also),
+        ]
+        for r, also in _by_congruence(front)
+    ]
+    case_header = ["case", "design", "place", *(t for _, t in STUDY_STATS)]
+    case_body = []
+    for c in cases:
+        if c["design"] is None:
+            place, stats = f"not in the family: {c['note']}", [""] * len(STUDY_STATS)
+        else:
+            place = "on the front" if c["on_front"] else f"dominated by design {c['dominated_by']}"
+            stats = [_cell(k, c[k]) for k, _ in STUDY_STATS]
+        case_body.append([c["case"], "" if c["design"] is None else str(c["design"]), place, *stats])
+    title = _study_title(data["attrs"])
+    if fmt == "markdown":
+        tables = [_markdown("Pareto front", header, body)]
+        if cases:
+            tables.append(_markdown("Reference cases", case_header, case_body))
+        return title + "\n\n" + "\n\n".join(tables)
+    out = [title, "", *_aligned(header, body, {1, 7, 8, 9})]
+    if cases:
+        out += ["", "Reference cases:", *_aligned(case_header, case_body, {0, 2})]
+    return "\n".join(out)

@@ -251,6 +251,19 @@ def _closest(name: str, allowed: tuple[str, ...]) -> str:
     return f" (did you mean {match[0]!r}?)" if match else ""
 
 
+def read_input(path: str | Path, what: str = "robot file") -> str:
+    """The text of an input file; RobotFileError (naming the file) when it cannot be read."""
+    shown = str(path)
+    try:
+        return Path(path).read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise RobotFileError(shown, None, "no such file") from None
+    except IsADirectoryError:
+        raise RobotFileError(shown, None, f"is a directory, not a {what}") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise RobotFileError(shown, None, f"cannot read: {exc}") from None
+
+
 def load_robot(path: str | Path) -> Robot:
     """Read and validate a robot file.
 
@@ -259,16 +272,7 @@ def load_robot(path: str | Path) -> Robot:
     RobotFileError
         With the file, the key and the line, for any problem.
     """
-    shown = str(path)
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise RobotFileError(shown, None, "no such file") from None
-    except IsADirectoryError:
-        raise RobotFileError(shown, None, "is a directory, not a robot file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise RobotFileError(shown, None, f"cannot read: {exc}") from None
-    return parse_robot(text, shown)
+    return parse_robot(read_input(path), str(path))
 
 
 def parse_robot(text: str, path: str = "<robot>") -> Robot:

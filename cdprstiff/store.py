@@ -2,7 +2,10 @@
 
 File layout (format "cdprstiff.sweep", version 1): datasets ``x`` (nx,) and ``y`` (ny,) [m]
 are dimension scales; each field (ny, nx) is attached to them; root attributes describe the
-run; group ``summary`` holds the statistics of the paper's Tables 3 and 4.
+run; group ``summary`` holds the statistics of the paper's Tables 3 and 4. A sweep with
+options (``--wfw-method lp``, ``--model full``) adds the fields of ``fields.OPTION_SPECS``
+(``tension`` is (ny, nx, n)), the root attributes OPTION_ATTRS and the summary keys
+OPTION_SUMMARY_KEYS.
 """
 
 from __future__ import annotations
@@ -32,6 +35,16 @@ SUMMARY_KEYS = (
     "n_wcw",
     "n_wfw",
 )
+# Summary keys of sweeps with options (LP wrench feasibility, the full model), when present.
+OPTION_SUMMARY_KEYS = (
+    "n_mean",  # points the means are over: the WCW, with the full model those with feasible tensions
+    "n_lp_unsolved",
+    "n_wfw_exact",
+    "wfw_exact_coverage",
+    "n_qp_unsolved",
+    "n_tension_feasible",
+)
+OPTION_ATTRS = ("wfw_method", "polygon", "solver")  # root attributes of sweeps with options
 PROGRESS = "_progress"  # group of a partial file: which chunks are done, per-row statistics
 
 
@@ -62,6 +75,11 @@ class SweepWriter:
     model : str
     resume : bool
         Continue ``OUT.partial`` instead of starting anew.
+    attrs : dict, optional
+        Further root attributes (``wfw_method``, ``polygon``, ``solver``); a resumed file
+        must have the same.
+    counts : tuple of str
+        Further per-row int64 counts kept in a partial file (``sweep.count_keys``).
     """
 
     def __init__(
@@ -74,7 +92,10 @@ class SweepWriter:
         rows_per_chunk: int,
         model: str = "elastic",
         resume: bool = False,
+        attrs: dict[str, Any] | None = None,
+        counts: tuple[str, ...] = (),
     ):
+        self.attrs, self.counts = dict(attrs or {}), counts
         self.out = Path(out)
         self.tmp = partial_path(self.out)
         self.robot, self.xs, self.ys, self.specs, self.model = robot, xs, ys, specs, model
@@ -115,6 +136,7 @@ class SweepWriter:
             created=datetime.now(timezone.utc).isoformat(timespec="seconds"),
             n_cables=r.n_cables,
         )
+        f.attrs.update(self.attrs)
         for axis, values in (("x", self.xs), ("y", self.ys)):
             d = f.create_dataset(axis, data=values)
             d.make_scale(axis)
@@ -139,6 +161,8 @@ class SweepWriter:
             g.create_dataset(key, shape=(self.ys.size,), dtype=dtype, fillvalue=0)
         for key in ("sum_lambda_min", "sum_lambda_max", "sum_ratio"):
             g.create_dataset(key, shape=(self.ys.size,), dtype=np.float64, fillvalue=0.0)
+        for key in self.counts:
+            g.create_dataset(key, shape=(self.ys.size,), dtype=np.int64, fillvalue=0)
         f.flush()
 
     def _reopen(self) -> None:
@@ -159,6 +183,10 @@ class SweepWriter:
             problem = f"it was made on a different grid ({f['x'].size} x {f['y'].size})"
         elif _plain(f.attrs.get("model")) != self.model or set(self.specs) - set(f):
             problem = f"it was made with a different model ({_plain(f.attrs.get('model'))})"
+        elif differs := [k for k in OPTION_ATTRS if _plain(f.attrs.get(k)) != self.attrs.get(k)]:
+            problem = f"its {differs[0]} is {_plain(f.attrs.get(differs[0]))!r}, not {self.attrs.get(differs[0])!r}"
+        elif set(self.counts) - set(f[PROGRESS]):
+            problem = "it has no record of the solver counts"
         elif _plain(f.attrs.get("cdprstiff_version")) != __version__:
             problem = f"it was made by cdprstiff {_plain(f.attrs.get('cdprstiff_version'))}"
         if problem:
@@ -201,6 +229,9 @@ class SweepWriter:
         g = self.file.create_group("summary")
         for key in SUMMARY_KEYS:
             g.attrs[key] = summary[key]
+        for key in OPTION_SUMMARY_KEYS:
+            if key in summary:
+                g.attrs[key] = summary[key]
         self.file.close()
         self.file = None
         os.replace(self.tmp, self.out)
@@ -263,3 +294,129 @@ def read_robot_yaml(path: Path) -> str:
         if "robot_yaml" not in f.attrs:
             raise ResultFileError(f"{path}: has no attribute 'robot_yaml' (the robot it was computed for)")
         return _plain(f.attrs["robot_yaml"])
+
+
+# ---------------------------------------------------------------- design studies
+
+STUDY_FORMAT = "cdprstiff.study"
+STUDY_FORMAT_VERSION = 1
+_STUDY_UNITS = {
+    "mean_lambda_min": ("N/m", "mean over the WCW of the smallest eigenvalue of K"),
+    "mean_lambda_max": ("N/m", "mean over the WCW of the largest eigenvalue of K"),
+    "mean_ratio": ("1", "mean over the WCW of lambda_min / lambda_max"),
+    "wcw_coverage": ("1", "fraction of the grid points in the wrench-closure workspace"),
+    "wfw_coverage": ("1", "fraction of the grid points in the wrench-feasible workspace"),
+    "n_wcw": ("1", "grid points in the WCW"),
+    "n_wfw": ("1", "grid points in the WFW"),
+    "pareto": ("1", "1 on the Pareto front"),
+    "dominated_by": ("1", "the nearest front design that dominates this one; -1 on the front"),
+    "congruent": ("1", "the first design congruent to this one (a rotation or reflection of the anchors)"),
+}
+
+
+def _strings(values) -> np.ndarray:
+    return np.array([str(v) for v in np.ravel(np.asarray(values, dtype=object))], dtype=h5py.string_dtype()).reshape(
+        np.shape(values)
+    )
+
+
+def _stored(value: Any) -> Any:
+    """A value as HDF5 takes it: text arrays become variable-length UTF-8 strings."""
+    if isinstance(value, list | tuple) and value and all(isinstance(v, str) for v in value):
+        return _strings(value)
+    if isinstance(value, np.ndarray) and value.dtype == object:
+        return _strings(value)
+    return value
+
+
+def write_study(
+    out: Path,
+    attrs: dict[str, Any],
+    anchors: np.ndarray,
+    anchor_names: list[str],
+    designs: dict[str, np.ndarray],
+    front: np.ndarray,
+    cases: dict[str, np.ndarray],
+) -> None:
+    """Write a design study (format "cdprstiff.study", version 1) into ``OUT.partial`` and
+    rename it to ``OUT`` when whole; on any error the partial file is removed.
+
+    Layout: root attributes ``attrs`` (the study YAML text among them); dataset ``anchors``
+    (K, 2) [m] with attribute ``names``; group ``designs``, one dataset per column, each of
+    length N (``routes`` is (N, n) text, one route per cable); ``front`` (M,) the front's
+    design numbers, stiffest first; group ``cases``, one dataset per column.
+    """
+    out = Path(out)
+    tmp = partial_path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        with h5py.File(tmp, "w") as f:
+            f.attrs.update(
+                format=STUDY_FORMAT,
+                format_version=STUDY_FORMAT_VERSION,
+                created=datetime.now(timezone.utc).isoformat(timespec="seconds"),
+            )
+            for key, value in attrs.items():
+                f.attrs[key] = _stored(value)
+            d = f.create_dataset("anchors", data=np.asarray(anchors, dtype=float).reshape(-1, 2))
+            d.attrs["units"] = "m"
+            d.attrs["names"] = _strings(anchor_names)
+            g = f.create_group("designs")
+            for name, column in designs.items():
+                d = g.create_dataset(name, data=_stored(np.asarray(column)))
+                if name in _STUDY_UNITS:
+                    d.attrs["units"], d.attrs["long_name"] = _STUDY_UNITS[name]
+            f.create_dataset("front", data=np.asarray(front, dtype=np.int64))
+            g = f.create_group("cases")
+            for name, column in cases.items():
+                g.create_dataset(name, data=_stored(np.asarray(column)))
+        os.replace(tmp, out)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def _open_study(path: Path) -> h5py.File:
+    path = Path(path)
+    if not path.exists():
+        raise ResultFileError(f"{path}: no such file")
+    try:
+        f = h5py.File(path, "r")
+    except OSError:
+        raise ResultFileError(f"{path}: not an HDF5 file") from None
+    fmt = _plain(f.attrs.get("format"))
+    if fmt != STUDY_FORMAT:
+        f.close()
+        what = "a sweep result" if fmt == FORMAT else f"not a cdprstiff study (attribute 'format' is {fmt!r})"
+        raise ResultFileError(f"{path}: {what}, not a study; make one with `cdprstiff study STUDY.yaml`")
+    version = int(f.attrs.get("format_version", 0))
+    if version > STUDY_FORMAT_VERSION:
+        f.close()
+        raise ResultFileError(f"{path}: format_version {version} is newer than this cdprstiff reads")
+    return f
+
+
+def _read(ds: h5py.Dataset) -> np.ndarray:
+    return ds.asstr()[...] if h5py.check_string_dtype(ds.dtype) else ds[...]
+
+
+def read_study(path: Path) -> dict[str, Any]:
+    """A study file in memory: ``attrs`` (plain values; text arrays as lists), ``anchors``,
+    ``anchor_names``, ``designs`` and ``cases`` (dicts of columns), ``front``, ``file``."""
+    with _open_study(path) as f:
+        try:
+            attrs = {}
+            for key, value in f.attrs.items():
+                attrs[key] = [_plain(v) for v in value.tolist()] if isinstance(value, np.ndarray) else _plain(value)
+            out = {
+                "attrs": attrs,
+                "anchors": f["anchors"][...],
+                "anchor_names": [_plain(v) for v in f["anchors"].attrs["names"]],
+                "designs": {name: _read(ds) for name, ds in f["designs"].items()},
+                "front": f["front"][...],
+                "cases": {name: _read(ds) for name, ds in f["cases"].items()},
+            }
+        except KeyError as exc:
+            raise ResultFileError(f"{path}: incomplete study file ({exc})") from None
+    out["file"] = str(path)
+    return out

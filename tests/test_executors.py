@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import re
 import signal
 import socket
 import subprocess
@@ -70,6 +71,8 @@ def test_failing_chunk_keeps_partial_and_resume_completes(tmp_path, monkeypatch,
             sweep.run_sweep(_robot(), out, workers=workers, chunk_size=301 * 20)
     message = str(info.value)
     assert "chunk of rows" in message
+    named = [int(r0) for r0, _ in re.findall(r"(\d+):(\d+)", message)]
+    assert any(r0 >= 150 for r0 in named), message  # a failing chunk is named
     assert ("injected failure" in message) if kind == "raise" else ("died" in message)
     assert not out.exists()  # nothing half-written is presented as a result
     with h5py.File(partial_path(out)) as f:

@@ -1,0 +1,546 @@
+"""Design studies: enumeration counted by hand and by brute force, statistics against a plain
+sweep, the Pareto front, the study file's errors, the HDF5 file and the CLI."""
+
+from __future__ import annotations
+
+import json
+import math
+from itertools import permutations, product
+
+import h5py
+import numpy as np
+import pytest
+import yaml
+from helpers import CONFIGS, assert_one_error_line, invoke, ok, strict_json
+
+from cdprstiff.errors import ResultFileError, RobotFileError
+from cdprstiff.kinematics import geometry_from_robot
+from cdprstiff.robot import Cable, Robot, parse_robot
+from cdprstiff.store import read_study, write_study
+from cdprstiff.study import (
+    OBJECTIVES,
+    SUMMARY_KEYS,
+    Study,
+    cable_shape,
+    congruent_designs,
+    design_robot,
+    design_yaml,
+    dominated_by,
+    dominates,
+    enumerate_designs,
+    evaluate_designs,
+    family_cables,
+    load_study,
+    locate,
+    objective_matrix,
+    pareto_front,
+    parse_study,
+    route_text,
+    run_study,
+)
+from cdprstiff.sweep import run_sweep
+
+FAMILY = CONFIGS / "study_paper_family.yaml"
+# Four anchors on the unit circle at 0, 90, 180 and 270 degrees (A0 ... A3), counted by hand below.
+SQUARE = {
+    "name": "square",
+    "anchors": {"circle": {"count": 4, "radius": 1, "phase": 0}},
+    "cables": 2,
+    "shapes": ["classic"],
+    "grid": {"n": 11},
+    "cases": [],
+}
+
+
+def study_of(**changes) -> Study:
+    """A study from SQUARE with some keys replaced (None removes one), through the validator."""
+    data = {**SQUARE, **changes}
+    return parse_study(yaml.safe_dump({k: v for k, v in data.items() if v is not None}, sort_keys=False), "<test>")
+
+
+@pytest.fixture(scope="module")
+def family() -> Study:
+    return load_study(FAMILY)
+
+
+@pytest.fixture(scope="module")
+def family_designs(family):
+    return enumerate_designs(family)
+
+
+# ---------------------------------------------------------------- counts by hand
+
+
+@pytest.mark.parametrize(
+    ("changes", "count"),
+    [
+        # 4 single cables, 2 of them as a multiset: 6 pairs + 4 doubled cables
+        ({}, 10),
+        # y -> -y fixes A0 and A2 and swaps A1, A3: {00} {11,33} {22} {01,03} {02} {12,23} {13}
+        ({"mirror": True}, 7),
+        # 180 degrees: cable 2 is cable 1 rotated, {A0, A2} or {A1, A3}
+        ({"symmetry": 2}, 2),
+        ({"symmetry": 2, "mirror": True}, 2),
+        # 4 cables, each the one before rotated by 90 degrees: {A0, A1, A2, A3}
+        ({"cables": 4, "symmetry": 4}, 1),
+        # 4 cables in two 180-degree pairs: {02 02}, {02 13}, {13 13}
+        ({"cables": 4, "symmetry": 2}, 3),
+        # two-segment: the 6 unordered pairs are the cables; 2 of them as a multiset: 6 + 15
+        ({"shapes": ["two-segment"]}, 21),
+        # superposed: 4 cables, as for classic
+        ({"shapes": [["B", "P", "B", "B", "P"]]}, 10),
+        # 4 classic + 4 superposed cables: C(8 + 1, 2)
+        ({"shapes": ["classic", "superposed"]}, 36),
+        # three-segment: each of the 4 triples is an isosceles right triangle, 2 side lengths to
+        # leave passive: 8 cables; with 180-degree symmetry no cable is fixed: 8 / 2
+        ({"shapes": ["three-segment"], "symmetry": 2}, 4),
+    ],
+)
+def test_counts_by_hand(changes, count):
+    assert len(enumerate_designs(study_of(**changes))) == count
+
+
+def test_three_segment_cables_by_hand():
+    # square: 4 triples x 3 choices of B = 12 routes, but B at the right angle and B at a
+    # 45-degree corner (2 ways) leave passive the diagonal or a side: 2 cables per triple
+    assert len(family_cables(study_of(shapes=["three-segment"]))) == 8
+    # hexagon: 6 triples (1, 1, 4) x 2 + 12 scalene (1, 2, 3) x 3 + 2 equilateral x 1
+    hexagon = study_of(anchors={"circle": {"count": 6}}, shapes=["three-segment"])
+    assert len(family_cables(hexagon)) == 6 * 2 + 12 * 3 + 2 * 1
+
+
+def test_paper_family_count(family, family_designs):
+    cables = family_cables(family)
+    by_shape = {s: sum(cable_shape(k) == s for k in cables) for s in family.shapes}
+    # 12 anchors; 220 triples: 4 equilateral (1 cable each), 48 isosceles (2), 168 scalene (3)
+    assert by_shape == {"classic": 12, "two-segment": 66, "three-segment": 4 + 96 + 504, "superposed": 12}
+    # orbits of 3 cables under 120 degrees, but for the 4 equilateral {k, k+4, k+8}: 230 + 4
+    assert len(family_designs) == 234
+    shapes = [d.shape for d in family_designs]
+    assert {s: shapes.count(s) for s in family.shapes} == {
+        "classic": 4,
+        "two-segment": 22,
+        "three-segment": 204,
+        "superposed": 4,
+    }
+    # 24 rotations and reflections of the 12-gon group the 234 designs into congruent classes
+    assert len(set(congruent_designs(family, family_designs).tolist())) == 38
+
+
+def _signature(robot: Robot, mirror: bool = False) -> tuple:
+    """What the kernels see of a robot, from geometry_from_robot: per cable the active anchors
+    with their multiplicity and the passive length, as a multiset; rounded for hashing."""
+    g = geometry_from_robot(robot)
+    sign = -1.0 if mirror else 1.0
+    cables = []
+    for i in range(g.n_cables):
+        anchors = []
+        for k in np.flatnonzero(g.mult[i]):
+            point = (round(float(g.anchors[k, 0]), 6) + 0.0, round(sign * float(g.anchors[k, 1]), 6) + 0.0)
+            anchors += [point] * int(g.mult[i, k])
+        cables.append((tuple(sorted(anchors)), round(float(g.passive[i]), 6)))
+    return tuple(sorted(cables))
+
+
+def _robot(study: Study, routes) -> Robot:
+    names = study.anchor_names
+    cables = tuple(
+        Cable(route=tuple("P" if a < 0 else names[a] for a in r), E=1.0, A=0.001, tmin=0.1, tmax=1.0) for r in routes
+    )
+    used = {names[a]: study.anchors[a] for r in routes for a in r if a >= 0}
+    return Robot("brute", used, cables, (0.0, 0.0), 0.1, study.grid)
+
+
+def _all_routes(k: int) -> list[tuple[int, ...]]:
+    """Every route as written, in the four shapes (anchors distinct but in the superposed one)."""
+    return (
+        [(a, -1) for a in range(k)]
+        + [(a, -1, b) for a, b in permutations(range(k), 2)]
+        + [(b, -1, e, m, -1) for b, e, m in permutations(range(k), 3)]
+        + [(a, -1, a, a, -1) for a in range(k)]
+    )
+
+
+@pytest.mark.parametrize("mirror", [False, True])
+def test_paper_family_count_by_brute_force(mirror):
+    # cable 1 any of the 12 + 132 + 1320 + 12 routes as written, cables 2 and 3 its rotations
+    # by 120 and 240 degrees (4 steps of 30); designs told apart only by what the kernels see
+    study = load_study(FAMILY)
+    if mirror:
+        study = parse_study(FAMILY.read_text().replace("mirror: false", "mirror: true"), str(FAMILY))
+    seen = set()
+    for r in _all_routes(12):
+        design = [tuple(a if a < 0 else (a + 4 * j) % 12 for a in r) for j in range(3)]
+        robot = _robot(study, design)
+        sig = _signature(robot)
+        seen.add(min(sig, _signature(robot, mirror=True)) if mirror else sig)
+    assert len(enumerate_designs(study)) == len(seen)
+    # with mirror: true, (234 + the 28 designs that are their own mirror image) / 2
+    assert len(seen) == (131 if mirror else 234)
+
+
+@pytest.mark.parametrize("shapes", [["classic", "two-segment"], ["three-segment"], ["superposed", "classic"]])
+def test_small_family_by_brute_force(shapes):
+    # no symmetry: every pair of routes as written, as a multiset of what the kernels see
+    study = study_of(shapes=shapes)
+    allowed = {
+        "classic": lambda r: len(r) == 2,
+        "two-segment": lambda r: len(r) == 3,
+        "three-segment": lambda r: len(r) == 5 and r[0] != r[2],
+        "superposed": lambda r: len(r) == 5 and r[0] == r[2],
+    }
+    routes = [r for r in _all_routes(4) if any(allowed[s](r) for s in shapes)]
+    seen = {_signature(_robot(study, pair)) for pair in product(routes, repeat=2)}
+    assert len(enumerate_designs(study)) == len(seen)
+
+
+def test_design_keys_are_distinct_and_routes_have_their_shape(family_designs):
+    assert len({d.key for d in family_designs}) == len(family_designs)
+    for d in family_designs:
+        assert len(d.routes) == 3
+        assert {cable_shape(k) for k in d.key} == {d.shape}
+
+
+# ---------------------------------------------------------------- the paper's cases
+
+
+def test_paper_cases_are_in_the_family(family, family_designs):
+    index = {d.key: i for i, d in enumerate(family_designs)}
+    found = {}
+    for robot in family.cases:
+        i, why = locate(family, robot, index)
+        assert i is not None, (robot.name, why)
+        found[robot.name] = i
+        # the same robot: what the kernels see agrees, whatever the names
+        assert _signature(robot) == _signature(design_robot(family, family_designs[i]))
+    assert len(set(found.values())) == 6  # six different robots (3 and 6 are congruent, not equal)
+    shapes = {name: family_designs[i].shape for name, i in found.items()}
+    assert shapes == {
+        "case1": "three-segment",
+        "case2": "superposed",
+        "case3": "classic",
+        "case4": "three-segment",
+        "case5": "superposed",
+        "case6": "classic",
+    }
+    congruent = congruent_designs(family, family_designs)
+    assert congruent[found["case3"]] == congruent[found["case6"]]
+    assert congruent[found["case2"]] == congruent[found["case5"]]
+    assert congruent[found["case1"]] != congruent[found["case4"]]
+
+
+def test_isosceles_routes_are_one_cable(family, family_designs):
+    # Case 1's cable 1 is [B1=A2, P, E1=A4, M1=A3, P]; [A4, P, A2, A3, P] leaves |A2 A3| = |A4 A3|
+    # passive: the same cable, one design
+    index = {d.key: i for i, d in enumerate(family_designs)}
+    case1 = next(r for r in family.cases if r.name == "case1")
+    swapped = parse_robot(
+        case1.source.replace("[B1, P, E1, M1, P]", "[E1, P, B1, M1, P]")
+        .replace("[B2, P, E2, M2, P]", "[E2, P, B2, M2, P]")
+        .replace("[B3, P, E3, M3, P]", "[E3, P, B3, M3, P]")
+    )
+    assert locate(family, swapped, index) == locate(family, case1, index)
+
+
+@pytest.mark.parametrize(
+    ("change", "why"),
+    [
+        (("tension: {min: 0.1, max: 1.0}", "tension: {min: 0.1, max: 2.0}"), "tension"),
+        (("M1: [0, 1]", "M1: [0, 0.9]"), "not one of the family's anchors"),
+        (("  - [B3, P, E3, M3, P]\n", "  - [B3, P, E3, M3, P]\n  - [B3, P]\n"), "4 cables"),
+        (("  - [B3, P, E3, M3, P]", "  - [B3, P]"), "symmetry"),
+    ],
+)
+def test_robots_outside_the_family(family, family_designs, change, why):
+    index = {d.key: i for i, d in enumerate(family_designs)}
+    case1 = next(r for r in family.cases if r.name == "case1")
+    assert change[0] in case1.source
+    i, reason = locate(family, parse_robot(case1.source.replace(*change)), index)
+    assert i is None
+    assert why in reason
+
+
+# ---------------------------------------------------------------- statistics of a design
+
+
+def test_statistics_equal_a_plain_sweep(family, family_designs, tmp_path):
+    # the same kernels and Statistics: the summary of a sweep of the design's robot file is
+    # bitwise the study's, including nan means (an equilateral cable three times: no WCW)
+    study = family.with_grid(23)
+    index = {d.key: i for i, d in enumerate(family_designs)}
+    case1 = locate(study, next(r for r in study.cases if r.name == "case1"), index)[0]
+    empty = next(i for i, d in enumerate(family_designs) if len(set(d.key)) == 1)
+    picks = [0, 5, case1, 100, empty, len(family_designs) - 1]
+    summaries = evaluate_designs(study, [family_designs[i] for i in picks], workers=1)
+    for i, summary in zip(picks, summaries, strict=True):
+        path = tmp_path / f"d{i}.yaml"
+        path.write_text(design_yaml(study, family_designs[i], f"d{i}"))
+        robot = parse_robot(path.read_text(), str(path))
+        direct = geometry_from_robot(design_robot(study, family_designs[i]))
+        for name, value in vars(geometry_from_robot(robot)).items():
+            assert np.array_equal(value, getattr(direct, name)), (i, name)  # every number written exactly
+        plain = run_sweep(robot, tmp_path / f"d{i}.h5", workers=1)
+        for key in SUMMARY_KEYS:
+            assert plain[key] == summary[key] or (math.isnan(plain[key]) and math.isnan(summary[key])), (i, key)
+    assert math.isnan(summaries[picks.index(empty)]["mean_lambda_min"])
+    assert summaries[picks.index(empty)]["n_wcw"] == 0
+
+
+def test_workers_do_not_change_the_summaries(family, family_designs):
+    study = family.with_grid(9)
+    one = evaluate_designs(study, family_designs, workers=1)
+    two = evaluate_designs(study, family_designs, workers=2)
+    assert json.dumps(one) == json.dumps(two)  # nan and all, bitwise
+
+
+def test_progress_counts_points(family, family_designs):
+    study = family.with_grid(5)
+    calls = []
+    evaluate_designs(study, family_designs[:40], workers=1, progress=lambda done, total: calls.append((done, total)))
+    assert calls[0] == (0, 40 * 25)
+    assert calls[-1] == (40 * 25, 40 * 25)
+    assert [c[0] for c in calls] == sorted(c[0] for c in calls)
+
+
+# ---------------------------------------------------------------- the Pareto front
+
+
+def _brute_front(values):
+    n = len(values)
+    return np.array([not any(dominates(values[j], values[i]) for j in range(n) if j != i) for i in range(n)])
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_pareto_front_is_non_dominated_and_dominates_the_rest(seed):
+    rng = np.random.default_rng(seed)
+    values = rng.integers(0, 5, size=(80, 4)).astype(float)  # coarse values: many ties
+    values[rng.random(80) < 0.1, :2] = np.nan  # designs with an empty WCW
+    front = pareto_front(values)
+    assert (front == _brute_front(values)).all()
+    f = np.flatnonzero(front)
+    assert not any(dominates(values[i], values[j]) for i in f for j in f)
+    beaten = dominated_by(values, front)
+    for i in np.flatnonzero(~front):
+        assert front[beaten[i]]
+        assert dominates(values[beaten[i]], values[i])
+    assert (beaten[front] == -1).all()
+
+
+def test_pareto_front_edge_cases():
+    assert pareto_front(np.empty((0, 4))).tolist() == []
+    assert pareto_front(np.ones((3, 4))).all()  # equal designs do not dominate each other
+    nan = np.full((2, 4), np.nan)
+    assert pareto_front(nan).all()
+    v = np.array([[1.0, 1, 1, 1], [np.nan, np.nan, 0, 0]])
+    assert pareto_front(v).tolist() == [True, False]
+
+
+# ---------------------------------------------------------------- the whole study and its file
+
+
+@pytest.fixture(scope="module")
+def family_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("study") / "family.h5"
+    study = load_study(FAMILY).with_grid(21)
+    result = run_study(study, out, workers=2)
+    return study, out, result
+
+
+def test_study_file_contents(family_run, family_designs):
+    study, out, result = family_run
+    data = read_study(out)
+    attrs, d = data["attrs"], data["designs"]
+    assert attrs["format"] == "cdprstiff.study"
+    assert attrs["format_version"] == 1
+    assert attrs["study_yaml"] == FAMILY.read_text()
+    assert attrs["n_designs"] == len(family_designs) == result["n_designs"]
+    assert (attrs["nx"], attrs["ny"], attrs["n_points"]) == (21, 21, 441)
+    assert attrs["objectives"] == list(OBJECTIVES)
+    assert d["routes"].shape == (234, 3)
+    assert d["routes"][0].tolist() == [route_text(study, r) for r in family_designs[0].routes]
+    values = objective_matrix([{k: d[k][i] for k in OBJECTIVES} for i in range(234)])
+    front = d["pareto"].astype(bool)
+    assert (front == pareto_front(values)).all()
+    assert sorted(data["front"].tolist()) == np.flatnonzero(front).tolist()
+    stiff = values[data["front"], 0]
+    assert (np.diff(stiff) <= 0).all()  # stiffest first
+    for i in np.flatnonzero(~front):
+        assert front[d["dominated_by"][i]]
+        assert dominates(values[d["dominated_by"][i]], values[i])
+    assert sorted(c for c in d["case"].tolist() if c) == [f"case{i}" for i in range(1, 7)]
+    assert data["cases"]["name"].tolist() == [f"case{i}" for i in range(1, 7)]
+    assert (data["cases"]["design"] >= 0).all()
+    assert not list(out.parent.glob("*.partial"))
+    with h5py.File(out) as f:
+        assert f["designs/mean_lambda_min"].attrs["units"] == "N/m"
+
+
+def test_study_summaries_match_a_direct_evaluation(family_run, family_designs):
+    study, out, _ = family_run
+    d = read_study(out)["designs"]
+    direct = evaluate_designs(study, family_designs[:12], workers=1)
+    for i, s in enumerate(direct):
+        for key in SUMMARY_KEYS:
+            assert d[key][i] == s[key] or (math.isnan(d[key][i]) and math.isnan(s[key]))
+
+
+def test_failed_write_leaves_no_file(tmp_path):
+    out = tmp_path / "s.h5"
+    with pytest.raises(TypeError):
+        write_study(out, {"bad": object()}, np.zeros((2, 2)), ["A0", "A1"], {}, np.array([0]), {})
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_read_study_of_a_sweep(tmp_path, case1):
+    run_sweep(case1.with_grid(n=5), tmp_path / "sweep.h5")
+    with pytest.raises(ResultFileError, match="a sweep result, not a study"):
+        read_study(tmp_path / "sweep.h5")
+
+
+# ---------------------------------------------------------------- the study file's errors
+
+BAD = {
+    "unknown key": ({"symetry": 2}, "symetry", "did you mean 'symmetry'"),
+    "missing anchors": ({"anchors": None}, "anchors", "required"),
+    "cables too few": ({"cables": 1}, "cables", "at least 2"),
+    "cables not a number": ({"cables": "three"}, "cables", "integer"),
+    "symmetry off the anchors": ({"symmetry": 3, "cables": 3}, "symmetry", "does not map them onto themselves"),
+    "cables not in groups": ({"cables": 3, "symmetry": 2}, "symmetry", "multiple of the order"),
+    "symmetry zero": ({"symmetry": 0}, "symmetry", ">= 1"),
+    "unknown shape": ({"shapes": ["classic", "three-segmnet"]}, "shapes[1]", "did you mean 'three-segment'"),
+    "unknown pattern": ({"shapes": [["B", "P", "E", "P"]]}, "shapes[0]", "unknown route shape"),
+    "shape twice": ({"shapes": ["classic", ["B", "P"]]}, "shapes[1]", "twice"),
+    "mirror not symmetric": (
+        {"mirror": True, "anchors": {"circle": {"count": 4, "phase": 0.1}}},
+        "mirror",
+        "not symmetric about the x axis",
+    ),
+    "mirror not a bool": ({"mirror": "yes please"}, "mirror", "true or false"),
+    "one anchor": ({"anchors": {"circle": {"count": 1}}}, "anchors.circle.count", "at least 2"),
+    "radius": ({"anchors": {"circle": {"count": 4, "radius": 0}}}, "anchors.circle.radius", "> 0"),
+    "circle key": ({"anchors": {"circle": {"count": 4, "radios": 1}}}, "anchors.circle.radios", "radius"),
+    "same anchor twice": ({"anchors": [[1, 0], [0, 1], [1.0, 0.0]]}, "anchors", "A0 and A2 are the same point"),
+    "anchor not a pair": ({"anchors": [[1, 0], [0, 1, 2]]}, "anchors[1]", "two coordinates"),
+    "anchor named P": ({"anchors": {"P": [1, 0], "B": [0, 1]}}, "anchors.P", "not P"),
+    "bad expression": ({"anchors": [["cos(", 0], [0, 1]]}, "anchors[0][0]", "cannot parse"),
+    "too many designs": ({"max_designs": 5}, "max_designs", "10 designs"),
+    "no route fits": ({"anchors": [[1, 0], [0, 1]], "shapes": ["three-segment"]}, "shapes", "no route"),
+    "tension": ({"tension": {"min": 2, "max": 1}}, "tension", "min < max"),
+    "grid": ({"grid": {"n": 1}}, "grid.n", "at least 2"),
+    "unknown case": ({"cases": ["case9"]}, "cases[0]", "case9"),
+    "name": ({"name": "a b"}, "name", "letters"),
+}
+
+
+@pytest.mark.parametrize("what", sorted(BAD))
+def test_bad_study_file(tmp_path, monkeypatch, what):
+    changes, key, message = BAD[what]
+    data = {**SQUARE, **changes}
+    path = tmp_path / "bad.yaml"
+    path.write_text(yaml.safe_dump({k: v for k, v in data.items() if v is not None}, sort_keys=False))
+    monkeypatch.chdir(tmp_path)
+    result = invoke("study", path, "-o", tmp_path / "out.h5", "-q")
+    assert_one_error_line(result)
+    assert result.stdout == ""
+    assert result.stderr.startswith(f"error: {path}: {key}: "), result.stderr
+    assert message in result.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.yaml"]
+    with pytest.raises(RobotFileError) as err:
+        load_study(path)
+    assert err.value.key == key
+
+
+def test_yaml_errors_name_the_line(tmp_path):
+    path = tmp_path / "s.yaml"
+    path.write_text("name: s\nanchors: [[1, 0], [0, 1]]\ncables: 2\ncables: 3\n")
+    with pytest.raises(RobotFileError, match=r"s\.yaml: cables: duplicate key \(line 4\)"):
+        load_study(path)
+    path.write_text("name: s\nanchors: [[1, 0], [0, 1]\n")
+    with pytest.raises(RobotFileError, match="YAML syntax error"):
+        load_study(path)
+    with pytest.raises(RobotFileError, match="no such file"):
+        load_study(tmp_path / "missing.yaml")
+
+
+def test_defaults():
+    s = parse_study("name: s\nanchors: [[1, 0], [0, 1], [-1, 0]]\ncables: 2\ncases: []\n")
+    assert s.shapes == ("classic", "two-segment", "three-segment", "superposed")
+    assert (s.symmetry, s.mirror) == (1, False)
+    assert (s.grid.nx, s.grid.ny) == (101, 101)  # coarse: a study is many sweeps
+    assert (s.E, s.A, s.tmin, s.tmax, s.force_radius) == (1.0, 0.001, 0.1, 1.0, 0.1)
+    assert s.anchor_names == ("A0", "A1", "A2")
+    named = parse_study("name: s\nanchors: {B: [1, 0], C: [0, 1]}\ncables: 2\ncases: []\n")
+    assert named.anchor_names == ("B", "C")
+    assert [c.name for c in load_study(FAMILY).cases] == [f"case{i}" for i in range(1, 7)]
+
+
+# ---------------------------------------------------------------- the command line
+
+
+def test_cli_study_report_and_plot(tmp_path, monkeypatch):
+    monkeypatch.setenv("MPLBACKEND", "Agg")
+    out = tmp_path / "fam.h5"
+    result = ok("study", FAMILY, "--n", 11, "-o", out, "--workers", 1)
+    assert "234 designs on 11 x 11 points" in result.stdout
+    assert "case1 = design" in result.stdout
+    assert out.exists()
+    report = ok("study", "--report", out)
+    assert "Pareto front" in report.stdout
+    assert "Reference cases:" in report.stdout
+    for i in range(1, 7):
+        assert f"case{i}" in report.stdout
+    assert "on the front" in report.stdout or "dominated by design" in report.stdout
+    as_json = strict_json(ok("study", "--report", out, "--format", "json").stdout)
+    assert len(as_json["front"]) == read_study(out)["attrs"]["n_front"]
+    assert [c["case"] for c in as_json["cases"]] == [f"case{i}" for i in range(1, 7)]
+    csv_lines = ok("study", "--report", out, "--format", "csv").stdout.strip().splitlines()
+    assert csv_lines[0].startswith("design,shape,routes,mean_lambda_min")
+    assert len(csv_lines) == 1 + len(as_json["front"])
+    assert ok("study", "--report", out, "--format", "markdown").stdout.count("**") == 4
+    png = tmp_path / "front.png"
+    ok("study", "--report", out, "--plot", png)
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert not list(tmp_path.glob("*.partial"))
+
+
+def test_cli_default_output(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    path = tmp_path / "sq.yaml"
+    path.write_text(yaml.safe_dump(SQUARE))
+    assert ok("study", path, "-q", "--workers", 1).stdout == ""
+    assert (tmp_path / "results" / "studies" / "square.h5").exists()
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        ((), "give a study file"),
+        ((FAMILY, "--report", "x.h5"), "not both"),
+        (("--report", "x.h5", "--n", 5), "not for --report"),
+        (("--report", "missing.h5"), "missing.h5: no such file"),
+        ((FAMILY, "--format", "xml"), "--format"),
+        (("no_such_study",), "no bundled study"),
+        (("--report", "sweep.h5"), "a sweep result, not a study"),
+        (("--report", "fam.h5", "--plot", "x.gif"), "unknown image format"),
+    ],
+)
+def test_cli_usage_errors(tmp_path, monkeypatch, family_run, case1, args, message):
+    monkeypatch.chdir(tmp_path)
+    run_sweep(case1.with_grid(n=3), tmp_path / "sweep.h5")
+    (tmp_path / "fam.h5").write_bytes(family_run[1].read_bytes())
+    result = invoke("study", *args)
+    assert_one_error_line(result)
+    assert message in result.stderr
+
+
+@pytest.mark.slow
+def test_designs_on_a_dask_cluster(family):
+    distributed = pytest.importorskip("distributed")
+    study = family.with_grid(7)
+    designs = enumerate_designs(study)
+    local = evaluate_designs(study, designs, workers=1)
+    with distributed.LocalCluster(
+        n_workers=1, threads_per_worker=2, processes=False, dashboard_address=None
+    ) as cluster:
+        remote = evaluate_designs(study, designs, scheduler=cluster.scheduler_address)
+    assert json.dumps(remote) == json.dumps(local)
