@@ -15,7 +15,16 @@ Prints one table of measured figures and the issue's targets (PASS/FAIL):
 3. ``cdprstiff sweep case1 --n N -o x.h5`` from process start to exit (best of 3), and the
    fixed costs of the command (interpreter, imports, a 2 x 2 grid);
 4. peak RSS of ``cdprstiff sweep case1 --n 4001``: the main process and the largest worker
-   (VmHWM from /proc, polled), and the whole tree (wait4's ru_maxrss).
+   (VmHWM from /proc, polled), and the whole tree (wait4's ru_maxrss);
+5. the design study of the paper's family (configs/study_paper_family.yaml, 234 designs) at
+   201 x 201: enumeration, ``cdprstiff.study.evaluate_designs`` with 1 and 2 workers (best of
+   R) and ``cdprstiff study ... --n 201`` from process start to exit (best of 3).
+   ``--study-only`` runs this section alone (seconds);
+6. LP wrench feasibility (``--wfw-method lp``, M = 32) for Case 1 on a 201 x 201 grid:
+   iter_chunks with 1 and 2 workers (every grid point one clarabel LP; best of 2), beside
+   cvxpy with a fresh problem per point (the readable reference, on 200 of the points) and
+   cvxpy's import time; and the full model (``--model full``, closed-form tensions) with 2
+   workers. ``--lp-only`` runs this section alone (about a minute).
 
 Everything is written into a temporary directory that is removed at the end. Only the
 standard library, numpy and cdprstiff are used. The full run takes about 1.5 to 3 minutes on
@@ -232,7 +241,13 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="small grids (seconds, not minutes)")
     ap.add_argument("--repeat", type=int, default=None, help="kernel calls per configuration (default 3, quick 2)")
+    ap.add_argument("--study-only", action="store_true", help="only section 5, the design study (seconds)")
+    ap.add_argument("--lp-only", action="store_true", help="only section 6, the LPs and the full model (a minute)")
     args = ap.parse_args(argv)
+    if args.study_only:
+        return study_main(args)
+    if args.lp_only:
+        return lp_main(args)
     q = args.quick
     n_kernel = 501 if q else 2001
     n_e2e = (301, 501) if q else (1001, 2001)
@@ -342,6 +357,12 @@ def main(argv=None) -> int:
         table.add("peak RSS, largest worker", mb(rss["worker"]))
         table.add("peak RSS, largest process of the tree (wait4)", mb(rss["tree"]))
 
+        # 5. design study -------------------------------------------------------
+        study_e2e = study_section(table, cli, tmp, q, repeat)
+
+        # 6. LP wrench feasibility, full model ------------------------------------
+        lp_rate = lp_section(table, q)
+
     table.section("targets")
     table.add(
         "kernel, case1, 2 workers (best; pool start included)",
@@ -362,6 +383,8 @@ def main(argv=None) -> int:
     table.add(f"peak RSS, sweep --n {n_rss}, any process", mb(peak), "< 1 GB", peak < GB)
     table.add("baseline agrees with cdprstiff", "yes" if agrees else "no", "yes", agrees)
     table.add("heavy imports on the sweep path", ", ".join(heavy) or "none", "none", not heavy)
+    study_target(table, study_e2e, q)
+    lp_target(table, lp_rate)
 
     print(table.render())
     if q:
@@ -376,6 +399,159 @@ def main(argv=None) -> int:
     for note in notes:
         print(f"note: {note}")
     print(f"bench took {time.perf_counter() - t_start:.0f} s")
+    return 0
+
+
+# ------------------------------------------------------------------ 5. design study
+
+STUDY = ROOT / "configs" / "study_paper_family.yaml"
+ISSUE_DESIGNS = 1900  # the issue's estimate of the family's size ("about 1,900")
+
+
+def study_section(table: Table, cli: str, tmp: Path, quick: bool, repeat: int) -> float:
+    """The paper's design family at 201 x 201 (101 with --quick); returns the CLI's wall time."""
+    from cdprstiff.study import enumerate_designs, evaluate_designs, load_study
+
+    n = 101 if quick else 201
+    study = load_study(STUDY).with_grid(n)
+    t0 = time.perf_counter()
+    designs = enumerate_designs(study)
+    t_enum = time.perf_counter() - t0
+    points = len(designs) * study.grid.n_points
+    table.section(f"design study: {STUDY.name}, {len(designs)} designs at {n} x {n} (best of {repeat})")
+    table.add("enumerate the distinct designs", f"{t_enum * 1e3:6.1f} ms")
+    best = {}
+    for workers in (1, 2):
+        print(f"  study, evaluate_designs, {workers} worker(s)", file=sys.stderr)
+        times = []
+        for _ in range(repeat):
+            t0 = time.perf_counter()
+            evaluate_designs(study, designs, workers=workers)
+            times.append(time.perf_counter() - t0)
+        best[workers] = min(times)
+        table.add(
+            f"evaluate_designs, {workers} worker" + ("s (pool start included)" if workers > 1 else ", in-process"),
+            f"{best[workers]:6.2f} s  ({len(designs) / best[workers]:.0f} designs/s, "
+            f"{points / best[workers] / 1e6:.2f} M pts/s)",
+        )
+    table.add(
+        f"  extrapolated to the issue's {ISSUE_DESIGNS} designs, 2 workers",
+        f"{best[2] * ISSUE_DESIGNS / len(designs):6.2f} s",
+    )
+    cmd = [cli, "study", str(STUDY), "--n", str(n), "-o", str(tmp / "study.h5"), "-q"]
+    print(f"  cdprstiff study {STUDY.name} --n {n}", file=sys.stderr)
+    wall, _ = timed(cmd, 3, tmp)
+    table.add(f"`cdprstiff study {STUDY.name} --n {n}`, process start to exit", f"{wall:6.2f} s")
+    return wall
+
+
+def study_target(table: Table, wall: float, quick: bool) -> None:
+    n = 101 if quick else 201
+    table.add(f"design study, paper family at {n} x {n}, end to end", f"{wall:6.2f} s", "< 60 s", wall < 60)
+
+
+def study_main(args) -> int:
+    """Only the design study section and its target."""
+    bindir = Path(sys.executable).parent
+    cli = str(bindir / "cdprstiff") if (bindir / "cdprstiff").exists() else shutil.which("cdprstiff")
+    if cli is None:
+        raise SystemExit("the cdprstiff console script is not installed (run `make install`)")
+    table = Table()
+    load_start = os.getloadavg()[0]
+    with tempfile.TemporaryDirectory(prefix="cdprstiff-bench-") as tmpname:
+        wall = study_section(table, cli, Path(tmpname), args.quick, args.repeat or (2 if args.quick else 3))
+    table.section("targets")
+    study_target(table, wall, args.quick)
+    print(table.render())
+    print(f"note: load average (1 min): {load_start:.2f} at the start, {os.getloadavg()[0]:.2f} at the end")
+    return 0
+
+
+# ------------------------------------------------------------------ 6. LP wrench feasibility
+
+LP_TARGET = 5000  # grid points per second, Case 1, 2 workers (issue 4)
+
+
+def lp_run(robot, workers: int, options) -> float:
+    """Wall time of the whole iter_chunks over the robot's grid with ``options``."""
+    geom = geometry_from_robot(robot)
+    xs, ys = robot.grid.xs, robot.grid.ys
+    t0 = time.perf_counter()
+    stats = sweep_mod.Statistics(ys.size, xs.size, sweep_mod.count_keys(options))
+    for chunk in sweep_mod.iter_chunks(geom, xs, ys, workers, CHUNK, options=options):
+        stats.add(chunk)
+    dt = time.perf_counter() - t0
+    summary = stats.summary()
+    if summary.get("n_lp_unsolved") or summary.get("n_qp_unsolved"):
+        print(
+            f"  note: {summary.get('n_lp_unsolved')} LPs, {summary.get('n_qp_unsolved')} QPs not solved",
+            file=sys.stderr,
+        )
+    return dt
+
+
+def lp_section(table: Table, quick: bool) -> float:
+    """LPs per second for Case 1 (1 and 2 workers) beside cvxpy per point; returns the 2-worker rate."""
+    from cdprstiff import solvers
+    from cdprstiff.fields import Options
+    from cdprstiff.kinematics import jacobian_rows
+
+    n = 101 if quick else 201
+    repeat = 2
+    robot = load_robot(CASE1).with_grid(n=n)
+    npts = robot.grid.n_points
+    lp = Options(wfw_method="lp")
+    table.section(f"LP wrench feasibility (M = 32), case1, {n} x {n} grid, iter_chunks in memory (best of {repeat})")
+    rates = {}
+    for workers in (1, 2):
+        print(f"  LP, case1 {n} x {n}, {workers} worker(s)", file=sys.stderr)
+        best = min(lp_run(robot, workers, lp) for _ in range(repeat))
+        rates[workers] = npts / best
+        plural = "s (pool start included)" if workers > 1 else ", in-process"
+        table.add(f"clarabel, one solver updated per point, {workers} worker{plural}", f"{rates[workers]:7.0f} pts/s")
+    # cvxpy, a fresh problem per point, on points spread over the grid (inside and outside the WFW)
+    geom = geometry_from_robot(robot)
+    rng = np.random.default_rng(0)
+    m = 50 if quick else 200
+    px, py = rng.uniform(-1, 1, (2, m))
+    jx, jy, _ = jacobian_rows(geom, px, py)
+    ws = [-np.array([[a[p] for a in jx], [a[p] for a in jy]]) for p in range(m)]
+    print(f"  LP, cvxpy per point, {m} points", file=sys.stderr)
+    solvers.wfw_alpha_cvxpy(ws[0], geom.tmin, geom.tmax, geom.center, geom.radius)  # imports cvxpy
+    t0 = time.perf_counter()
+    for w in ws:
+        solvers.wfw_alpha_cvxpy(w, geom.tmin, geom.tmax, geom.center, geom.radius)
+    cvx = m / (time.perf_counter() - t0)
+    table.add("cvxpy, a fresh problem per point, 1 worker (for comparison)", f"{cvx:7.0f} pts/s")
+    t_py, _ = timed([sys.executable, "-c", "pass"], 3)
+    t_cvx, _ = timed([sys.executable, "-c", "import cvxpy"], 3)
+    table.add("  cvxpy import (paid only where a cvxpy model is solved)", f"{t_cvx - t_py:7.2f} s")
+    # the full model: closed-form tensions for three cables, vectorised like the elastic path
+    nf = 501 if quick else 1001
+    full_robot = load_robot(CASE1).with_grid(n=nf)
+    print(f"  full model, case1 {nf} x {nf}, 2 workers", file=sys.stderr)
+    best = min(lp_run(full_robot, 2, Options(model="full")) for _ in range(repeat))
+    table.add(
+        f"full model (closed-form tensions), case1 {nf} x {nf}, 2 workers", f"{nf * nf / best / 1e6:7.2f} M pts/s"
+    )
+    return rates[2]
+
+
+def lp_target(table: Table, rate: float) -> None:
+    table.add(
+        "LP wrench feasibility, case1, 2 workers", f"{rate:7.0f} pts/s", f">= {LP_TARGET} pts/s", rate >= LP_TARGET
+    )
+
+
+def lp_main(args) -> int:
+    """Only the LP section and its target."""
+    table = Table()
+    load_start = os.getloadavg()[0]
+    rate = lp_section(table, args.quick)
+    table.section("targets")
+    lp_target(table, rate)
+    print(table.render())
+    print(f"note: load average (1 min): {load_start:.2f} at the start, {os.getloadavg()[0]:.2f} at the end")
     return 0
 
 
