@@ -237,7 +237,8 @@ def paper(
     ] = None,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress display.")] = False,
 ) -> None:
-    """Reproduce the paper: sweep Cases 1 to 6, print Tables 3 and 4 beside the published values."""
+    """Reproduce the paper: sweep Cases 1 to 6, print Tables 3 and 4 beside the published values
+    (and Table 3 for the full stiffness model, with the tension term the paper leaves out)."""
     from . import paper as reproduce
     from .bundled import resolve
     from .robot import load_robot
@@ -250,10 +251,18 @@ def paper(
         for case, robot in robots.items():
             show = None if quiet else _Progress(f"sweep {case}")
             summaries[case] = run_sweep(robot.with_grid(n=n), out / f"{case}.h5", workers=nworkers, progress=show)
+        full = {}
+        for case, robot in robots.items():
+            show = None if quiet else _Progress(f"sweep {case} (full model)")
+            full[case] = run_sweep(
+                robot.with_grid(n=n), out / f"{case}_full.h5", workers=nworkers, progress=show, model="full"
+            )
     except CdprError as exc:
         raise _fail(exc) from None
     cells = reproduce.compare(summaries)
     typer.echo(reproduce.render_comparison(cells, n, check=check))
+    typer.echo("")
+    typer.echo(reproduce.render_models(summaries, full, n))
     typer.echo("")
     typer.echo(reproduce.NOTES)
     if converge:
@@ -336,7 +345,9 @@ def point(
     robot: Annotated[str, typer.Argument(help="Robot file (YAML), or the name of a bundled robot such as case1.")],
     x: Annotated[float, typer.Argument(help="x of P [m].")],
     y: Annotated[float, typer.Argument(help="y of P [m].")],
-    model: Annotated[str, typer.Option("--model", help="Stiffness model: elastic (K = J^T D J).")] = "elastic",
+    model: Annotated[
+        str, typer.Option("--model", help="Stiffness model: elastic (K = J^T D J) or full (plus the tension term).")
+    ] = "elastic",
     as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object (nan as null).")] = False,
 ) -> None:
     """Everything at one pose: lengths, J, W, D, K, eigenvalues and vectors, WCW, WFW, margin."""

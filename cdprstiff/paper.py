@@ -160,6 +160,34 @@ def render_comparison(cells: list[Cell], n: int, check: bool = False) -> str:
     return "\n\n".join(out)
 
 
+def render_models(elastic: dict[str, dict], full: dict[str, dict], n: int) -> str:
+    """Table 3 for both stiffness models side by side: K = J^T D J (the paper's) and the full
+    K with the tension term (means over the WCW points with feasible tensions)."""
+    header = ["case"]
+    for key, *_ in STATS[:3]:
+        header += [f"{LABELS[key]} elastic", "full"]
+    header.append("full/elastic min")
+    rows = []
+    for case, e in elastic.items():
+        f = full[case]
+        line = [case]
+        for key, *_ in STATS[:3]:
+            line += [_fmt(key, float(e[key])), _fmt(key, float(f[key]))]
+        ratio = float(f["mean_lambda_min"]) / float(e["mean_lambda_min"])
+        line.append(f"{ratio:.0f}x" if math.isfinite(ratio) else "n/a")
+        rows.append(line)
+    title = (
+        f"Table 3 for both models (grid {n} x {n}): elastic K = J^T D J, as in the paper, and the full\n"
+        "K = J^T D J + sum_i t_i sum_s (I - u_s u_s^T)/l_s at the minimum-norm tension distribution"
+    )
+    note = (
+        "In the paper's normalised units (E = 1 Pa, A = 0.001 m^2, tensions 0.1 to 1 N) the tension\n"
+        "term it leaves out is about t/l ~ 0.1 to 1 N/m, hundreds of times the elastic term; for a steel\n"
+        "cable (E A ~ 1e5 N) the elastic term dominates instead."
+    )
+    return "\n".join([_table(title, header, rows), note])
+
+
 def extrapolate(values: list[float]) -> tuple[float, float | None]:
     """Richardson extrapolation of a statistic on grids whose spacing halves each time.
 

@@ -9,13 +9,13 @@ from typing import Any
 import numpy as np
 
 from .errors import CdprError
-from .fields import evaluate
-from .kinematics import geometry_from_robot, jacobian_rows, singular
+from .fields import Options, evaluate, evaluate_options
+from .kinematics import Geometry, geometry_from_robot, jacobian_rows, singular
 from .robot import END_EFFECTOR, Robot
-from .stiffness import eigenvalues_sym2, elastic_stiffness
+from .stiffness import eigenvalues_sym2, elastic_stiffness, tension_stiffness
 
-# Stiffness models `point` knows. "elastic" is K = J^T D J (the paper's Sect. 4); a model
-# with the tension term adds its entry to _MODELS (a function returning K and the tensions).
+# Stiffness models `point` knows: "elastic" is K = J^T D J (the paper's Sect. 4), "full" adds
+# the tension term at the tension distribution (Eq. 12).
 DEFAULT_MODEL = "elastic"
 
 
@@ -129,13 +129,31 @@ def format_robot(info: dict[str, Any]) -> str:
 # ---------------------------------------------------------------- one pose
 
 
-def _elastic(jx, jy, k) -> tuple[np.ndarray, np.ndarray | None]:
-    """K = J^T D J (paper, Eq. 12 without the tension term); no tensions are needed."""
+def _elastic(geom: Geometry, px, py, jx, jy, k) -> tuple[dict, np.ndarray, np.ndarray | None]:
+    """K = J^T D J (paper, Eq. 12 without the tension term); no tensions are needed.
+
+    Returns the sweep's fields at the point (``fields.evaluate``), K and the tensions (None).
+    """
+    f = {name: v[0] for name, v in evaluate(geom, px, py).items()}
     kxx, kxy, kyy = (v[0] for v in elastic_stiffness(jx, jy, k))
-    return np.array([[kxx, kxy], [kxy, kyy]]), None
+    return f, np.array([[kxx, kxy], [kxy, kyy]]), None
 
 
-_MODELS = {"elastic": _elastic}
+def _full(geom: Geometry, px, py, jx, jy, k) -> tuple[dict, np.ndarray, np.ndarray | None]:
+    """K = J^T D J + sum_i t_i sum_s (I - u_s u_s^T) / l_s at the tension distribution t
+    (the sweep's ``fields.evaluate_options``, so the fields equal a ``--model full`` sweep's)."""
+    options = Options(model="full")
+    specs = options.specs(geom.n_cables)
+    out = {name: np.empty((1, *spec.extra), dtype=spec.dtype) for name, spec in specs.items()}
+    evaluate_options(geom, px, py, options, options.solver_set(geom), out)
+    f = {name: v[0] for name, v in out.items()}
+    t = f["tension"]
+    exx, exy, eyy = (v[0] for v in elastic_stiffness(jx, jy, k))
+    txx, txy, tyy = (float(np.asarray(v).reshape(-1)[0]) for v in tension_stiffness(geom.anchors, geom.mult, px, py, t))
+    return f, np.array([[exx + txx, exy + txy], [exy + txy, eyy + tyy]]), t
+
+
+_MODELS = {"elastic": _elastic, "full": _full}
 MODELS = tuple(_MODELS)
 
 
@@ -163,12 +181,11 @@ def point_report(robot: Robot, x: float, y: float, model: str = DEFAULT_MODEL) -
     geom = geometry_from_robot(robot)
     # shape (1,) rather than scalars: the kernels write into their arrays in place
     px, py = np.array([float(x)]), np.array([float(y)])
-    f = {name: v[0] for name, v in evaluate(geom, px, py).items()}
     with np.errstate(divide="ignore", invalid="ignore"):
         jx, jy, active = jacobian_rows(geom, px, py)
         # the same expression as fields.evaluate, so K agrees with the sweep's eigenvalues
         k = [ea / (la + lp) if lp else ea / la for ea, la, lp in zip(geom.ea, active, geom.passive, strict=True)]
-        stiff, tension = _MODELS[model](jx, jy, k)
+        f, stiff, tension = _MODELS[model](geom, px, py, jx, jy, k)
     is_singular = singular(geom, px, py) is not None
     J = np.array([[a[0], b[0]] for a, b in zip(jx, jy, strict=True)])
     lengths = np.array([v[0] for v in active])

@@ -15,6 +15,7 @@ from cdprstiff import paper
 from cdprstiff.bundled import bundled_names, resolve
 from cdprstiff.cli import app
 from cdprstiff.robot import load_robot
+from cdprstiff.store import read_summary
 
 
 def test_six_cases_are_bundled_and_load():
@@ -104,6 +105,21 @@ def test_paper_check_passes_at_the_default_grid(tmp_path):
     # the printed table carries the published value beside the computed one
     assert "37.6" in result.output
     assert "0.00074" in result.output
+    # and Table 3 of the full model, from its own result files, beside the elastic one
+    assert "Table 3 for both models" in result.output
+    rows = {}
+    for case in paper.CASES:
+        full = read_summary(tmp_path / f"{case}_full.h5")
+        elastic = read_summary(tmp_path / f"{case}.h5")
+        assert (full["model"], elastic["model"]) == ("full", "elastic")
+        # in the paper's units the tension term dominates: t/l ~ 0.1 N/m against EA/l ~ 0.001
+        assert full["mean_lambda_min"] > 50 * elastic["mean_lambda_min"]
+        rows[case] = full
+    # superposing the three segments triples both terms of K, so Case 2 = 3 x Case 3 again
+    assert rows["case2"]["mean_lambda_min"] == pytest.approx(3 * rows["case3"]["mean_lambda_min"], rel=1e-12)
+    table = CliRunner().invoke(app, ["table", str(tmp_path / "case1.h5"), str(tmp_path / "case1_full.h5")])
+    assert table.exit_code == 0, table.output
+    assert "case1 (full)" in table.output
 
 
 def test_paper_check_fails_on_a_coarse_grid(tmp_path):

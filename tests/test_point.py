@@ -156,9 +156,39 @@ def test_point_text():
 
 
 def test_point_unknown_model():
-    result = invoke("point", "case1", "0", "0", "--model", "full")
+    result = invoke("point", "case1", "0", "0", "--model", "rigid")
     assert_one_error_line(result)
     assert "elastic" in result.output
+
+
+@pytest.mark.parametrize("name", ["case1", "case4"])
+def test_point_full_model_equals_a_full_sweep(tmp_path, name):
+    robot = case(name).with_grid(n=9)
+    path = tmp_path / f"{name}.h5"
+    run_sweep(robot, path, workers=1, model="full")
+    fields = store.read_fields(path, (*SCALARS, *FLAGS, "tension"))
+    for i, y in enumerate(fields["y"]):
+        for j, x in enumerate(fields["x"]):
+            report = probe.point_report(robot, float(x), float(y), model="full")
+            assert_agrees(report, fields, i, j)
+            np.testing.assert_array_equal(report["tension"], fields["tension"][i, j])
+            if np.isfinite(report["lambda_min"]):
+                # K printed by point is the one whose eigenvalues the sweep stored
+                lo, hi = np.linalg.eigvalsh(report["K"])
+                assert (lo, hi) == pytest.approx((report["lambda_min"], report["lambda_max"]), rel=1e-9)
+
+
+def test_point_full_model_json_has_tensions():
+    got = strict_json(ok("point", "case1", "0.1", "0.2", "--model", "full", "--json").output)
+    assert got["model"] == "full"
+    t = np.array(got["tension"])
+    assert t.shape == (3,)
+    assert np.all((t >= 0.1 - 1e-9) & (t <= 1.0 + 1e-9))  # within the tension limits
+    J = np.array(got["J"])
+    np.testing.assert_allclose(-J.T @ t, [0.0, 0.0], atol=1e-7)  # W t = force centre
+    # the tension term dominates in the paper's units (E = 1 Pa): K is far above J^T D J
+    elastic = strict_json(ok("point", "case1", "0.1", "0.2", "--json").output)
+    assert got["lambda_min"] > 100 * elastic["lambda_min"]
 
 
 @pytest.mark.parametrize("value", ["nan", "inf", "-inf"])
