@@ -43,6 +43,13 @@ def main(
     """Sweep a robot's workspace (sweep) and tabulate the results (table)."""
 
 
+def _rate(per_second: float) -> str:
+    """12.3 M points/s, or 9.3 k points/s for the solver paths."""
+    if per_second >= 1e6:
+        return f"{per_second / 1e6:.2f} M points/s"
+    return f"{per_second / 1e3:.1f} k points/s"
+
+
 class _Progress:
     """Progress of a sweep on stderr: a rich bar (points per second, ETA) on a terminal, one
     plain line every few seconds otherwise."""
@@ -76,15 +83,14 @@ class _Progress:
             self.start_done, self.t0 = done, now
         rate = (done - self.start_done) / max(now - self.t0, 1e-9)
         if self.bar is not None:
-            self.bar.update(self.task, completed=done, total=total, rate=f"{rate / 1e6:.2f} M points/s")
+            self.bar.update(self.task, completed=done, total=total, rate=_rate(rate))
             if done >= total:
                 self.close()
         elif now - self.last >= self.PLAIN_EVERY and done < total:
             self.last = now
             eta = (total - done) / rate if rate > 0 else float("nan")
             sys.stderr.write(
-                f"{self.label}: {100 * done / total:.1f} % ({done} of {total} points), "
-                f"{rate / 1e6:.2f} M points/s, ETA {eta:.0f} s\n"
+                f"{self.label}: {100 * done / total:.1f} % ({done} of {total} points), {_rate(rate)}, ETA {eta:.0f} s\n"
             )
             sys.stderr.flush()
 

@@ -24,7 +24,9 @@ Prints one table of measured figures and the issue's targets (PASS/FAIL):
    iter_chunks with 1 and 2 workers (every grid point one clarabel LP; best of 2), beside
    cvxpy with a fresh problem per point (the readable reference, on 200 of the points) and
    cvxpy's import time; and the full model (``--model full``, closed-form tensions) with 2
-   workers. ``--lp-only`` runs this section alone (about a minute).
+   workers. ``--lp-only`` runs this section alone (about a minute);
+7. the dask executor (scripts/bench_dask.py): local pool against a local dask cluster of 1
+   and 2 workers, the overhead of a sweep through a running cluster.
 
 Everything is written into a temporary directory that is removed at the end. Only the
 standard library, numpy and cdprstiff are used. The full run takes about 1.5 to 3 minutes on
@@ -363,6 +365,9 @@ def main(argv=None) -> int:
         # 6. LP wrench feasibility, full model ------------------------------------
         lp_rate = lp_section(table, q)
 
+        # 7. dask executor ----------------------------------------------------------
+        dask_section(table, q)
+
     table.section("targets")
     table.add(
         "kernel, case1, 2 workers (best; pool start included)",
@@ -400,6 +405,20 @@ def main(argv=None) -> int:
         print(f"note: {note}")
     print(f"bench took {time.perf_counter() - t_start:.0f} s")
     return 0
+
+
+# ------------------------------------------------------------------ 7. dask executor
+
+
+def dask_section(table: Table, quick: bool) -> None:
+    """The dask.distributed executor against the process pool (scripts/bench_dask.py)."""
+    sys.path.insert(0, str(ROOT / "scripts"))
+    from bench_dask import measure
+
+    n = 501 if quick else 2001
+    table.section(f"dask executor: run_sweep of case1 {n} x {n} with the file (best of 2)")
+    for label, value in measure(n):
+        table.add(label, value)
 
 
 # ------------------------------------------------------------------ 5. design study
