@@ -92,7 +92,7 @@ def plot_result(result: Path, field: str = "lambda_min", out: Path | None = None
     handles = _panel(fig, ax, res, field, robot=robot)
     ax.set_title(f"{res.robot.name}: {LABELS.get(field, field)}")
     _legend(fig, handles)
-    return _save(fig, out, fmt)
+    return save_figure(fig, out, fmt)
 
 
 def plot_robot(robot: Robot, out: Path, pose: tuple[float, float] | None = None) -> Path:
@@ -111,7 +111,7 @@ def plot_robot(robot: Robot, out: Path, pose: tuple[float, float] | None = None)
     _axes(ax, robot)
     ax.set_title(f"{robot.name}" + (f": {robot.description}" if robot.description else ""), fontsize=10)
     _legend(fig, handles)
-    return _save(fig, out, fmt)
+    return save_figure(fig, out, fmt)
 
 
 def paper_figures(results_dir: Path, out_dir: Path, fmt: str = "png") -> list[Path]:
@@ -152,7 +152,7 @@ def paper_figures(results_dir: Path, out_dir: Path, fmt: str = "png") -> list[Pa
             axes[0].set_title(f"Figure {number}: {title}", fontsize=10)
         _legend(fig, handles)
         out_dir.mkdir(parents=True, exist_ok=True)
-        written.append(_save(fig, out_dir / f"{stem}.{fmt}", fmt))
+        written.append(save_figure(fig, out_dir / f"{stem}.{fmt}", fmt))
     return written
 
 
@@ -181,15 +181,16 @@ def _load(path: Path, names: tuple[str, ...]) -> _Result:
     return _Result(path, robot, data["x"], data["y"], {n: data[n] for n in need})
 
 
-def _save(fig: Figure, out: Path, fmt: str) -> Path:
-    """Write the figure into a temporary file that is moved into place only when whole."""
+def save_figure(fig: Figure, out: Path, fmt: str, dpi: float = DPI) -> Path:
+    """Write the figure (``fmt`` png, pdf or svg) into a temporary file that is moved into
+    place only when whole."""
     out = Path(out)
     if out.is_dir():
         raise CdprError(f"{out}: is a directory; give a file name")
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_name(out.name + ".partial")
     try:
-        fig.savefig(tmp, format=fmt, dpi=DPI, metadata=_metadata(fmt))
+        fig.savefig(tmp, format=fmt, dpi=dpi, metadata=_metadata(fmt))
         os.replace(tmp, out)
     except OSError as exc:
         raise CdprError(f"{out}: cannot write: {exc.strerror or exc}") from None

@@ -242,7 +242,8 @@ class SweepWriter:
             self.file = None
 
 
-def _open(path: Path) -> h5py.File:
+def _open(path: Path, fmt: str = FORMAT, version: int = FORMAT_VERSION) -> h5py.File:
+    """Open a cdprstiff file of format ``fmt`` for reading; ResultFileError if it is not one."""
     path = Path(path)
     if not path.exists():
         raise ResultFileError(f"{path}: no such file")
@@ -250,13 +251,17 @@ def _open(path: Path) -> h5py.File:
         f = h5py.File(path, "r")
     except OSError:
         raise ResultFileError(f"{path}: not an HDF5 file") from None
-    if f.attrs.get("format") != FORMAT:
+    found = _plain(f.attrs.get("format"))
+    if found != fmt:
         f.close()
-        raise ResultFileError(f"{path}: not a cdprstiff sweep result (attribute 'format' is not {FORMAT!r})")
-    version = int(f.attrs.get("format_version", 0))
-    if version > FORMAT_VERSION:
+        if fmt == FORMAT:
+            raise ResultFileError(f"{path}: not a cdprstiff sweep result (attribute 'format' is not {FORMAT!r})")
+        what = "a sweep result" if found == FORMAT else f"not a cdprstiff study (attribute 'format' is {found!r})"
+        raise ResultFileError(f"{path}: {what}, not a study; make one with `cdprstiff study STUDY.yaml`")
+    found_version = int(f.attrs.get("format_version", 0))
+    if found_version > version:
         f.close()
-        raise ResultFileError(f"{path}: format_version {version} is newer than this cdprstiff reads")
+        raise ResultFileError(f"{path}: format_version {found_version} is newer than this cdprstiff reads")
     return f
 
 
@@ -376,26 +381,6 @@ def write_study(
         raise
 
 
-def _open_study(path: Path) -> h5py.File:
-    path = Path(path)
-    if not path.exists():
-        raise ResultFileError(f"{path}: no such file")
-    try:
-        f = h5py.File(path, "r")
-    except OSError:
-        raise ResultFileError(f"{path}: not an HDF5 file") from None
-    fmt = _plain(f.attrs.get("format"))
-    if fmt != STUDY_FORMAT:
-        f.close()
-        what = "a sweep result" if fmt == FORMAT else f"not a cdprstiff study (attribute 'format' is {fmt!r})"
-        raise ResultFileError(f"{path}: {what}, not a study; make one with `cdprstiff study STUDY.yaml`")
-    version = int(f.attrs.get("format_version", 0))
-    if version > STUDY_FORMAT_VERSION:
-        f.close()
-        raise ResultFileError(f"{path}: format_version {version} is newer than this cdprstiff reads")
-    return f
-
-
 def _read(ds: h5py.Dataset) -> np.ndarray:
     return ds.asstr()[...] if h5py.check_string_dtype(ds.dtype) else ds[...]
 
@@ -403,7 +388,7 @@ def _read(ds: h5py.Dataset) -> np.ndarray:
 def read_study(path: Path) -> dict[str, Any]:
     """A study file in memory: ``attrs`` (plain values; text arrays as lists), ``anchors``,
     ``anchor_names``, ``designs`` and ``cases`` (dicts of columns), ``front``, ``file``."""
-    with _open_study(path) as f:
+    with _open(path, STUDY_FORMAT, STUDY_FORMAT_VERSION) as f:
         try:
             attrs = {}
             for key, value in f.attrs.items():

@@ -55,7 +55,6 @@ which R fixes: (694 - 4) / 3 + 4 = 234 designs.
 from __future__ import annotations
 
 import math
-import os
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from functools import partial
@@ -908,15 +907,6 @@ def plot_study(data: dict[str, Any], out: Path) -> Path:
         f"({attrs['nx']} x {attrs['ny']} grid)",
         fontsize=11,
     )
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(out.name + ".partial")
-    try:
-        # no creation date: the same study gives the same file
-        metadata = {"png": {"Software": "cdprstiff"}, "pdf": {"CreationDate": None}, "svg": {"Date": None}}[fmt]
-        fig.savefig(tmp, format=fmt, metadata=metadata)
-        os.replace(tmp, out)
-    except OSError as exc:
-        raise CdprError(f"{out}: cannot write: {exc.strerror or exc}") from None
-    finally:
-        tmp.unlink(missing_ok=True)
-    return out
+    from .plot import save_figure
+
+    return save_figure(fig, out, fmt, dpi=150)

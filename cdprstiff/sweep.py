@@ -75,17 +75,21 @@ def evaluate_rows(
     for b0 in range(0, rows, step):
         b1 = min(b0 + step, rows)
         evaluate(geom, px, ys[r0 + b0 : r0 + b1, None], out={name: v[b0:b1] for name, v in fields.items()})
-    wcw = fields["wcw"].view(bool)
+    return _chunk(r0, r1, fields, fields["wcw"].view(bool))
+
+
+def _chunk(r0: int, r1: int, fields: dict[str, np.ndarray], mask: np.ndarray, counts: dict | None = None) -> Chunk:
+    """A Chunk with its per-row statistics; the stiffness means run over the points of ``mask``."""
     # Per-row sums: a row's sum does not depend on how rows are chunked, so the final
     # statistics (an exact fsum over rows) are bitwise the same for any chunk size.
-    sums = {name: np.where(wcw, fields[name], 0.0).sum(axis=1) for name in STAT_FIELDS}
     return Chunk(
         r0=r0,
         r1=r1,
         fields=fields,
-        n_wcw=np.count_nonzero(wcw, axis=1),
+        n_wcw=np.count_nonzero(fields["wcw"], axis=1),
         n_wfw=np.count_nonzero(fields["wfw"], axis=1),
-        sums=sums,
+        sums={name: np.where(mask, fields[name], 0.0).sum(axis=1) for name in STAT_FIELDS},
+        counts={k: v.astype(np.int64) for k, v in (counts or {}).items()},
     )
 
 
@@ -109,7 +113,6 @@ def _evaluate_rows_options(geom, xs, ys, r0, r1, out, options: Options, solvers)
         evaluate_options(geom, px, ys[r0 + b0 : r0 + b1, None], options, solvers, block)
     wcw = fields["wcw"].view(bool)
     mask = wcw & fields["tension_feasible"].view(bool) if options.model == "full" else wcw
-    sums = {name: np.where(mask, fields[name], 0.0).sum(axis=1) for name in STAT_FIELDS}
     unsolved = fields["unsolved"]
     counts = {"n_mean": np.count_nonzero(mask, axis=1)}
     if options.wfw_method == "lp":
@@ -118,15 +121,7 @@ def _evaluate_rows_options(geom, xs, ys, r0, r1, out, options: Options, solvers)
     if options.model == "full":
         counts["n_qp_unsolved"] = np.count_nonzero(unsolved & 2, axis=1)
         counts["n_tension_feasible"] = np.count_nonzero(fields["tension_feasible"], axis=1)
-    return Chunk(
-        r0=r0,
-        r1=r1,
-        fields=fields,
-        n_wcw=np.count_nonzero(wcw, axis=1),
-        n_wfw=np.count_nonzero(fields["wfw"], axis=1),
-        sums=sums,
-        counts={k: v.astype(np.int64) for k, v in counts.items()},
-    )
+    return _chunk(r0, r1, fields, mask, counts)
 
 
 def count_keys(options: Options | None) -> tuple[str, ...]:

@@ -534,13 +534,16 @@ def test_cli_usage_errors(tmp_path, monkeypatch, family_run, case1, args, messag
 
 
 @pytest.mark.slow
+# distributed's own servers leave sockets for the garbage collector
+@pytest.mark.filterwarnings("ignore::ResourceWarning")
+@pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")
 def test_designs_on_a_dask_cluster(family):
     distributed = pytest.importorskip("distributed")
     study = family.with_grid(7)
     designs = enumerate_designs(study)
     local = evaluate_designs(study, designs, workers=1)
     with distributed.LocalCluster(
-        n_workers=1, threads_per_worker=2, processes=False, dashboard_address=None
+        n_workers=1, threads_per_worker=2, processes=False, dashboard_address=":0"
     ) as cluster:
         remote = evaluate_designs(study, designs, scheduler=cluster.scheduler_address)
     assert json.dumps(remote) == json.dumps(local)
