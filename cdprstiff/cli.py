@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import signal
 import sys
 import time
 from glob import glob
@@ -50,19 +51,38 @@ def _rate(per_second: float) -> str:
     return f"{per_second / 1e3:.1f} k points/s"
 
 
+# Set by the SIGINT handler of the console script. Python drops a KeyboardInterrupt raised
+# while a weakref callback or __del__ runs; the flag is seen at the next chunk all the same.
+_INTERRUPTED = False
+
+
+def _on_sigint(signum, frame) -> None:
+    global _INTERRUPTED
+    _INTERRUPTED = True
+    raise KeyboardInterrupt
+
+
+def _unraisable(info) -> None:
+    # a dropped Ctrl-C is not lost (see _INTERRUPTED): do not print it as a traceback
+    if not issubclass(info.exc_type, KeyboardInterrupt):
+        sys.__unraisablehook__(info)
+
+
 class _Progress:
     """Progress of a sweep on stderr: a rich bar (points per second, ETA) on a terminal, one
-    plain line every few seconds otherwise."""
+    plain line every few seconds otherwise, nothing with ``quiet``. Called after every chunk,
+    it is also where a Ctrl-C that Python dropped is raised."""
 
     PLAIN_EVERY = 5.0  # s
 
-    def __init__(self, label: str) -> None:
+    def __init__(self, label: str, quiet: bool = False) -> None:
         self.label = label
+        self.quiet = quiet
         self.t0 = time.perf_counter()
         self.last = self.t0
         self.start_done: int | None = None
         self.bar = None
-        if sys.stderr.isatty():
+        if sys.stderr.isatty() and not quiet:
             from rich.console import Console
             from rich.progress import BarColumn, Progress, TaskProgressColumn, TextColumn, TimeRemainingColumn
 
@@ -78,6 +98,10 @@ class _Progress:
             self.bar.start()
 
     def __call__(self, done: int, total: int) -> None:
+        if _INTERRUPTED:
+            raise KeyboardInterrupt
+        if self.quiet:
+            return
         now = time.perf_counter()
         if self.start_done is None:  # points already done by a resumed run do not count
             self.start_done, self.t0 = done, now
@@ -163,7 +187,7 @@ def sweep(
         if resume and not partial_path(out).exists():
             typer.echo(f"note: no {partial_path(out)} to resume; starting from the beginning", err=True)
             resume = False
-        show = None if quiet else _Progress(f"sweep {model.name}")
+        show = _Progress(f"sweep {model.name}", quiet)
         summary = run_sweep(
             model,
             out,
@@ -255,11 +279,11 @@ def paper(
         robots = {case: load_robot(resolve(case)) for case in reproduce.CASES}
         summaries = {}
         for case, robot in robots.items():
-            show = None if quiet else _Progress(f"sweep {case}")
+            show = _Progress(f"sweep {case}", quiet)
             summaries[case] = run_sweep(robot.with_grid(n=n), out / f"{case}.h5", workers=nworkers, progress=show)
         full = {}
         for case, robot in robots.items():
-            show = None if quiet else _Progress(f"sweep {case} (full model)")
+            show = _Progress(f"sweep {case} (full model)", quiet)
             full[case] = run_sweep(
                 robot.with_grid(n=n), out / f"{case}_full.h5", workers=nworkers, progress=show, model="full"
             )
@@ -421,7 +445,7 @@ def study(
             report = output if output is not None else Path("results") / "studies" / f"{spec.name}.h5"
             if report.is_dir():
                 raise CdprError(f"{report}: is a directory; give a file name with -o")
-            show = None if quiet else _Progress(f"study {spec.name}")
+            show = _Progress(f"study {spec.name}", quiet)
             result = run_study(spec, report, workers=workers or default_workers(), progress=show, scheduler=scheduler)
             if show:
                 show.close()
@@ -459,4 +483,6 @@ def study(
 
 def run() -> None:
     """Console-script entry point."""
+    signal.signal(signal.SIGINT, _on_sigint)
+    sys.unraisablehook = _unraisable
     app()

@@ -153,12 +153,12 @@ def _wait_for_progress(out: Path, proc: subprocess.Popen, fraction: float, timeo
 
 @pytest.mark.slow
 def test_sigkill_halfway_then_resume_equals_a_clean_run(tmp_path):
-    n = 1601
+    n = 2001  # a second or so in one process: time to catch it halfway
     out = tmp_path / "k.h5"
     proc = _start_sweep(out, n)
     _wait_for_progress(out, proc, 0.4)
     proc.kill()
-    proc.wait()
+    proc.communicate()
     assert not out.exists()
     with h5py.File(partial_path(out)) as f:
         done = f[PROGRESS]["chunk_done"][...]
@@ -173,7 +173,7 @@ def test_sigkill_halfway_then_resume_equals_a_clean_run(tmp_path):
 @pytest.mark.slow
 def test_sigint_exits_with_a_message_on_how_to_resume(tmp_path):
     out = tmp_path / "i.h5"
-    proc = _start_sweep(out, 1601)
+    proc = _start_sweep(out, 2001)
     _wait_for_progress(out, proc, 0.2)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
