@@ -93,11 +93,12 @@ class Robot:
 
     def with_grid(self, n: int | None = None, nx: int | None = None, ny: int | None = None) -> Robot:
         """The same robot on a grid with another number of points (same extent)."""
-        for label, value in (("n", n), ("nx", nx), ("ny", ny)):
-            if value is not None and value < 2:
-                raise RobotFileError(self.path, f"--{label}", f"a grid needs at least 2 points, got {value}")
         gx = nx if nx is not None else (n if n is not None else self.grid.nx)
         gy = ny if ny is not None else (n if n is not None else self.grid.ny)
+        problem = _grid_size_problem(gx, gy)
+        if problem:
+            label = "--n" if n is not None else ("--nx" if nx is not None else "--ny")
+            raise RobotFileError(self.path, label, problem)
         return replace(self, grid=replace(self.grid, nx=gx, ny=gy))
 
 
@@ -105,10 +106,11 @@ class Robot:
 
 
 class _Map(dict):
-    """A mapping that remembers the line of each key (1-based)."""
+    """A mapping that remembers the line of each key (1-based) and the text of its scalar values."""
 
     line: int | None = None
     lines: dict[str, int]
+    texts: dict[str, str]
 
 
 class _Seq(list):
@@ -120,7 +122,10 @@ class _Seq(list):
 
 
 def _load_yaml(text: str, path: str) -> Any:
-    loader = yaml.SafeLoader(text)
+    try:
+        loader = yaml.SafeLoader(text)
+    except yaml.YAMLError as exc:  # the reader checks the characters at once (e.g. a NUL)
+        raise RobotFileError(path, None, f"YAML error: {' '.join(str(exc).split())}") from None
     try:
         node = loader.get_single_node()
         if node is None:
@@ -131,7 +136,7 @@ def _load_yaml(text: str, path: str) -> Any:
         problem = (exc.problem or exc.context or "invalid YAML").strip()
         raise RobotFileError(path, None, f"YAML syntax error: {problem}", mark.line + 1 if mark else None) from None
     except yaml.YAMLError as exc:
-        raise RobotFileError(path, None, f"YAML error: {exc}") from None
+        raise RobotFileError(path, None, f"YAML error: {' '.join(str(exc).split())}") from None
     finally:
         loader.dispose()
 
@@ -158,7 +163,7 @@ def _construct(loader: yaml.SafeLoader, node: yaml.Node, path: str, key: str, do
     try:
         if isinstance(node, yaml.MappingNode):
             out: Any = _Map()
-            out.line, out.lines = line, {}
+            out.line, out.lines, out.texts = line, {}, {}
             for key_node, value_node in node.value:
                 name = _key_text(loader, key_node)
                 where = f"{key}.{name}" if key else name
@@ -166,6 +171,8 @@ def _construct(loader: yaml.SafeLoader, node: yaml.Node, path: str, key: str, do
                     raise RobotFileError(path, where, "duplicate key", key_node.start_mark.line + 1)
                 out[name] = _construct(loader, value_node, path, where, done, busy)
                 out.lines[name] = key_node.start_mark.line + 1
+                if isinstance(value_node, yaml.ScalarNode):
+                    out.texts[name] = value_node.value
         elif isinstance(node, yaml.SequenceNode):
             out = _Seq(_construct(loader, item, path, f"{key}[{i}]", done, busy) for i, item in enumerate(node.value))
             out.line, out.lines = line, [item.start_mark.line + 1 for item in node.value]
@@ -217,7 +224,10 @@ class _Checker:
         if isinstance(value, bool) or value is None:
             self.fail(key, f"expected a number, got {value!r}", line)
         if isinstance(value, int | float):
-            result = float(value)
+            try:
+                result = float(value)
+            except OverflowError:
+                self.fail(key, f"a number of {len(str(abs(value)))} digits is too large", line)
         elif isinstance(value, str):
             try:
                 result = evaluate(value)
@@ -255,7 +265,8 @@ def read_input(path: str | Path, what: str = "robot file") -> str:
     """The text of an input file; RobotFileError (naming the file) when it cannot be read."""
     shown = str(path)
     try:
-        return Path(path).read_text(encoding="utf-8")
+        # bytes, then decoded: the text is kept exactly as in the file (CRLF included)
+        return Path(path).read_bytes().decode("utf-8")
     except FileNotFoundError:
         raise RobotFileError(shown, None, "no such file") from None
     except IsADirectoryError:
@@ -288,12 +299,11 @@ def parse_robot(text: str, path: str = "<robot>") -> Robot:
 
     if "name" not in data:
         c.fail("name", "required key is missing", 1)
-    name = data["name"]
-    if isinstance(name, int) and not isinstance(name, bool):
-        name = str(name)
+    # name and description as written: YAML would read `007` as 7 and `yes` as True
+    name = data.texts.get("name", data["name"])
     if not isinstance(name, str) or not _NAME.match(name):
         c.fail("name", f"must be letters, digits, _ and - only, got {name!r}", line(data, "name"))
-    description = data.get("description", "") or ""
+    description = data.texts.get("description", data.get("description", "")) or ""
     if not isinstance(description, str):
         c.fail("description", "must be text", line(data, "description"))
 
@@ -444,17 +454,39 @@ def _grid(c: _Checker, data: _Map) -> Grid:
         lo, hi = (-1.0, 1.0) if k not in raw else c.pair(raw[k], f"grid.{k}", c.line_of(raw, k), "[min, max]")
         if not lo < hi:
             c.fail(f"grid.{k}", f"needs min < max, got [{lo:g}, {hi:g}]", c.line_of(raw, k))
+        if not math.isfinite(hi - lo):
+            c.fail(f"grid.{k}", f"the extent [{lo:g}, {hi:g}] is too large", c.line_of(raw, k))
         ranges[k] = (lo, hi)
     counts = {}
     n = DEFAULT_GRID_N
     if "n" in raw:
         n = c.integer(raw["n"], "grid.n", c.line_of(raw, "n"))
-        if n < 2:
-            c.fail("grid.n", f"a grid needs at least 2 points per axis, got {n}", c.line_of(raw, "n"))
+        problem = _grid_size_problem(n, n)
+        if problem:
+            c.fail("grid.n", problem, c.line_of(raw, "n"))
     for k in ("nx", "ny"):
         counts[k] = n
         if k in raw:
             counts[k] = c.integer(raw[k], f"grid.{k}", c.line_of(raw, k))
-            if counts[k] < 2:
-                c.fail(f"grid.{k}", f"a grid needs at least 2 points per axis, got {counts[k]}", c.line_of(raw, k))
+            problem = _grid_size_problem(counts[k], 2)
+            if problem:
+                c.fail(f"grid.{k}", problem, c.line_of(raw, k))
+    problem = _grid_size_problem(counts["nx"], counts["ny"])
+    if problem:
+        c.fail("grid", problem, c.line_of(data, "grid"))
     return Grid(ranges["x"], ranges["y"], counts["nx"], counts["ny"])
+
+
+MAX_AXIS = 10_000_000  # grid points per axis
+MAX_POINTS = 2**36  # about 7e10 grid points, a 2 TB result file
+
+
+def _grid_size_problem(nx: int, ny: int) -> str | None:
+    """What is wrong with a grid of nx x ny points, or None."""
+    if min(nx, ny) < 2:
+        return f"a grid needs at least 2 points per axis, got {min(nx, ny)}"
+    if max(nx, ny) > MAX_AXIS:
+        return f"at most {MAX_AXIS} points per axis, got {max(nx, ny)}"
+    if nx * ny > MAX_POINTS:
+        return f"at most {MAX_POINTS} grid points, got {nx} x {ny}"
+    return None

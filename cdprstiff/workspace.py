@@ -13,6 +13,8 @@ import numpy as np
 # whose two unit vectors cancel up to rounding and leave a column of noise (about 1e-16)
 # that must not count as a direction. Columns are sums of unit vectors, so O(1).
 ZERO_COLUMN = 1e-12
+# Columns whose crosses are below this, relative to the products of their lengths, are parallel.
+PARALLEL_RTOL = 1e-12
 
 
 def column_norms(jx, jy):
@@ -122,4 +124,37 @@ def capacity_margin(jx, jy, a, norms, nonzero, tmin, tmax, center, radius) -> np
         # a zero column spans no facet: nan there, which fmin skips
         mj = np.where(nonzero[j], mj, np.nan)
         margin = mj if margin is None else np.fmin(margin, mj)
+    # Where every non-zero column is parallel, Z is a segment: besides the two sides its
+    # ends bound it too (a far centre force on the segment's line is out of reach). Parallel
+    # to rounding: m u x u' is not exactly zero when m != 1. A bound of the column norms
+    # first keeps the exact test off the hot path.
+    if absa:
+        crosses = sum(absa.values())
+        pairs = [(j, i) for j, i in absa]
+        bound = sum(float(np.max(norms[j])) * float(np.max(norms[i])) for j, i in pairs)
+        maybe = crosses <= PARALLEL_RTOL * bound
+        if np.any(maybe):
+            flat = maybe & (crosses <= PARALLEL_RTOL * sum(norms[j] * norms[i] for j, i in pairs))
+            ends = _segment_ends(jx, jy, norms, nonzero, tmin, tmax, cx, cy)
+            margin = np.where(flat, np.fmin(margin, ends), margin)
     return margin - radius
+
+
+def _segment_ends(jx, jy, norms, nonzero, tmin, tmax, cx, cy) -> np.ndarray:
+    """h(+/-d) -/+ d.c0 along the direction d of the longest column, the smaller of the two:
+    the margin of the two ends of Z where Z is a segment along d (before subtracting r)."""
+    best = np.zeros(np.shape(norms[0]))
+    dx = np.zeros_like(best)
+    dy = np.zeros_like(best)
+    for ax, ay, nj, nz in zip(jx, jy, norms, nonzero, strict=True):
+        take = nz & (nj > best)
+        dx = np.where(take, -ax / np.where(take, nj, 1.0), dx)  # w_j = -J_j
+        dy = np.where(take, -ay / np.where(take, nj, 1.0), dy)
+        best = np.where(take, nj, best)
+    hp = hm = 0.0
+    for ax, ay, lo, hi in zip(jx, jy, tmin, tmax, strict=True):
+        s = -(ax * dx + ay * dy)  # d.w_i
+        hp = hp + np.maximum(s * lo, s * hi)
+        hm = hm + np.maximum(-s * lo, -s * hi)
+    along = dx * cx + dy * cy
+    return np.where(best > 0, np.minimum(hp - along, hm + along), np.nan)

@@ -122,12 +122,25 @@ def support(w: np.ndarray, tmin, tmax, c: np.ndarray) -> float:
 
 
 def margin_facets(w: np.ndarray, tmin, tmax, center, radius) -> float:
-    """Capacity margin: min over the facet normals +/- perp(w_j)/|w_j| of h(c) - c.c0, minus r."""
+    """Capacity margin: min over the facet normals +/- perp(w_j)/|w_j| of h(c) - c.c0, minus r.
+
+    When all non-zero columns are parallel (to 1e-12 relative) Z is a segment, and the
+    directions along it bound it too (its two ends).
+    """
     center = np.asarray(center, dtype=float)
     values = []
-    for j in nonzero_columns(w):
+    cols = nonzero_columns(w)
+    for j in cols:
         perp = np.array([-w[1, j], w[0, j]]) / math.hypot(*w[:, j])
         for c in (perp, -perp):
+            values.append(support(w, tmin, tmax, c) - float(c @ center))
+
+    def parallel(i, j):
+        return abs(w[0, i] * w[1, j] - w[1, i] * w[0, j]) <= 1e-12 * math.hypot(*w[:, i]) * math.hypot(*w[:, j])
+
+    if cols and all(parallel(i, j) for i in cols for j in cols):
+        along = w[:, cols[0]] / math.hypot(*w[:, cols[0]])
+        for c in (along, -along):
             values.append(support(w, tmin, tmax, c) - float(c @ center))
     if not values:
         # Z is the origin alone: the disk fits only if it is the origin

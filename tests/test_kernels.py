@@ -19,6 +19,7 @@ from hypothesis import strategies as st
 
 from cdprstiff.fields import FIELDS, evaluate
 from cdprstiff.kinematics import geometry_from_robot, jacobian
+from cdprstiff.robot import parse_robot
 from cdprstiff.stiffness import elastic_stiffness
 from cdprstiff.sweep import run_sweep
 
@@ -513,3 +514,23 @@ def test_random_robots_equal_reference(robot, seed):
             assert bool(got["wfw"][m]) == (hull >= 0)
         # the margin's value: a min over facets of the support function, rounding ~1e-15 / |w_j|
         assert margin == pytest.approx(want["wfw_margin"], abs=1e-8)
+
+
+def test_segment_zonotope_is_bounded_at_its_ends():
+    # Two cables pulling along the x axis: on the row y = 0 every column of W is parallel and
+    # the available forces are the segment [-0.9, 0.9] x {0} (t in [0.1, 1]). A point force
+    # far along that line is out of reach although it lies on both "facets".
+    text = (
+        "name: line\npoints: {A: [-1, 0], B: [1, 0]}\ncables: [[A, P], [B, P]]\n"
+        "tension: {min: 0.1, max: 1.0}\nforce: {radius: 0, center: [5, 0]}\n"
+    )
+    robot = parse_robot(text)
+    px = np.array([-0.5, 0.0, 0.5])
+    got = evaluate(geometry_from_robot(robot), px, np.zeros(3))
+    assert not got["wfw"].any()
+    np.testing.assert_allclose(got["wfw_margin"], 0.9 - 5.0)  # to the segment's far end
+    # a centre force inside the segment is available: margin 0 (r = 0, on the line)
+    inside = parse_robot(text.replace("center: [5, 0]", "center: [0.5, 0]"))
+    got = evaluate(geometry_from_robot(inside), px, np.zeros(3))
+    assert got["wfw"].all()
+    np.testing.assert_array_equal(got["wfw_margin"], 0.0)

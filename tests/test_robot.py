@@ -430,3 +430,50 @@ def test_parse_robot_keeps_the_source():
     robot = parse_robot(MINIMAL_YAML, "mem.yaml")
     assert robot.source == MINIMAL_YAML
     assert robot.path == "mem.yaml"
+
+
+@pytest.mark.parametrize(
+    ("change", "key"),
+    [
+        ("cable: {E: 1" + "0" * 400 + "}", "cable.E"),  # an integer too large for a float
+        ("grid: {n: 100000000000000000000000}", "grid.n"),
+        ("grid: {nx: 1000000000000, ny: 2}", "grid.nx"),
+        ("grid: {x: [-1.0e+308, 1.7e+308], n: 5}", "grid.x"),  # the extent overflows
+    ],
+)
+def test_numbers_too_large_are_errors_not_tracebacks(write_yaml, change, key):
+    text = edit("grid: {n: 5}", change) if change.startswith("grid") else MINIMAL_YAML + change + "\n"
+    path = write_yaml(text)
+    with pytest.raises(RobotFileError) as info:
+        load_robot(path)
+    assert info.value.key == key
+
+
+def test_control_characters_are_a_yaml_error(tmp_path):
+    path = tmp_path / "nul.yaml"
+    path.write_bytes(b"name: a\x00\n")
+    with pytest.raises(RobotFileError, match="YAML error") as info:
+        load_robot(path)
+    assert "\n" not in str(info.value)  # one line
+
+
+@pytest.mark.parametrize("name", ["007", "12_3", "yes", "on", "null"])
+def test_name_is_kept_as_written(write_yaml, name):
+    text = MINIMAL_YAML.replace("name: tiny", f"name: {name}")
+    assert load_robot(write_yaml(text)).name == name
+
+
+def test_description_is_kept_as_written(write_yaml):
+    text = MINIMAL_YAML.replace("name: tiny", "name: tiny\ndescription: 2020-01-01")
+    assert load_robot(write_yaml(text)).description == "2020-01-01"
+
+
+def test_source_text_is_kept_byte_for_byte(tmp_path):
+    path = tmp_path / "crlf.yaml"
+    path.write_bytes(MINIMAL_YAML.replace("\n", "\r\n").encode())
+    assert load_robot(path).source == MINIMAL_YAML.replace("\n", "\r\n")
+
+
+def test_with_grid_rejects_a_huge_grid(case1):
+    with pytest.raises(RobotFileError, match="at most"):
+        case1.with_grid(n=100_000_000_000)
