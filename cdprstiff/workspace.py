@@ -126,15 +126,15 @@ def capacity_margin(jx, jy, a, norms, nonzero, tmin, tmax, center, radius) -> np
         margin = mj if margin is None else np.fmin(margin, mj)
     # Where every non-zero column is parallel, Z is a segment: besides the two sides its
     # ends bound it too (a far centre force on the segment's line is out of reach). Parallel
-    # to rounding: m u x u' is not exactly zero when m != 1. A bound of the column norms
-    # first keeps the exact test off the hot path.
+    # to rounding: m u x u' is not exactly zero when m != 1. The crosses with column 0 alone,
+    # against a bound of the norms, first keep the full test off the hot path.
     if absa:
-        crosses = sum(absa.values())
-        pairs = [(j, i) for j, i in absa]
-        bound = sum(float(np.max(norms[j])) * float(np.max(norms[i])) for j, i in pairs)
-        maybe = crosses <= PARALLEL_RTOL * bound
+        first = [(0, i) for i in range(1, n)]
+        bound = float(np.max(norms[0])) * sum(float(np.max(norms[i])) for _, i in first)
+        maybe = (sum(absa[key] for key in first) <= PARALLEL_RTOL * bound) | ~nonzero[0]
         if np.any(maybe):
-            flat = maybe & (crosses <= PARALLEL_RTOL * sum(norms[j] * norms[i] for j, i in pairs))
+            crosses = sum(absa.values())
+            flat = maybe & (crosses <= PARALLEL_RTOL * sum(norms[j] * norms[i] for j, i in absa))
             ends = _segment_ends(jx, jy, norms, nonzero, tmin, tmax, cx, cy)
             margin = np.where(flat, np.fmin(margin, ends), margin)
     return margin - radius
