@@ -267,8 +267,7 @@ def paper(
     ] = None,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress display.")] = False,
 ) -> None:
-    """Reproduce the paper: sweep Cases 1 to 6, print Tables 3 and 4 beside the published values
-    (and Table 3 for the full stiffness model, with the tension term the paper leaves out)."""
+    """Reproduce the paper: sweep Cases 1 to 6; Tables 3 and 4 beside the published values."""
     from . import paper as reproduce
     from .bundled import resolve
     from .robot import load_robot

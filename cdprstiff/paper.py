@@ -48,8 +48,8 @@ Known differences from the paper:
   very near an anchor (n = 1001 puts one 25 um from B1 of Cases 1 to 3 and raises the
   Case 2 and 3 max by 8 %). The min and ratio columns agree to the printed digits. Run
   `cdprstiff paper --converge` to see which digits are settled.
-- Stiffness is K = J^T D J with k_i = E A / (whole cable length), as in the paper (the
-  tension term is left out there).
+- Tables 3 and 4 use K = J^T D J with k_i = E A / (whole cable length), as the paper does;
+  the table of both models shows the tension term it leaves out.
 Tolerances of --check: stiffness within 7 % of the printed value beyond its rounding (half a
 unit in the last printed digit); coverage within 1 percentage point."""
 
