@@ -151,6 +151,11 @@ class SweepWriter:
             d = f.create_dataset(name, shape=shape, dtype=spec.dtype, fillvalue=fill, fill_time="never", dcpl=dcpl)
             d.dims[0].attach_scale(f["y"])
             d.dims[1].attach_scale(f["x"])
+            if spec.extra:  # per-cable fields (tension): a third axis, cable 1 ... n
+                if "cable" not in f:
+                    c = f.create_dataset("cable", data=np.arange(1, spec.extra[0] + 1, dtype=np.int64))
+                    c.make_scale("cable")
+                d.dims[2].attach_scale(f["cable"])
             d.attrs["units"] = spec.units
             d.attrs["long_name"] = spec.long_name
             self.datasets[name] = d

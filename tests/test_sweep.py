@@ -146,6 +146,20 @@ def test_xarray_opens_it_with_coordinates(case1, tmp_path):
         assert ds.attrs["format"] == "cdprstiff.sweep"
 
 
+@pytest.mark.parametrize("options", [{"model": "full"}, {"wfw_method": "lp"}])
+def test_xarray_opens_the_files_of_the_other_models(case1, tmp_path, options):
+    xr = pytest.importorskip("xarray")
+    out = tmp_path / "c1.h5"
+    run_sweep(case1.with_grid(nx=9, ny=7), out, workers=1, **options)
+    with xr.open_dataset(out, engine="h5netcdf") as ds:
+        assert ds["lambda_min"].dims == ("y", "x")
+        if "model" in options:  # the tensions have a third axis, the cables
+            assert ds["tension"].dims == ("y", "x", "cable")
+            np.testing.assert_array_equal(ds["cable"].values, [1, 2, 3])
+        else:
+            assert ds["wfw_alpha"].dims == ("y", "x")
+
+
 @pytest.mark.parametrize("name_grid", [("case1", 101), ("case4", 64)])
 def test_summary_equals_statistics_of_the_stored_fields(cases, tmp_path, name_grid):
     name, n = name_grid
