@@ -74,3 +74,28 @@ def assert_one_error_line(result) -> None:
     lines = result.output.strip().splitlines()
     assert len(lines) == 1, result.output
     assert lines[0].startswith("error: ")
+
+
+# ---------------------------------------------------------------- result files
+
+
+def read_file(path):
+    """Every dataset of a result file, its root attributes and its summary attributes."""
+    import h5py
+
+    with h5py.File(path, "r") as f:
+        data = {name: f[name][...] for name in f if isinstance(f[name], h5py.Dataset)}
+        return data, dict(f.attrs), dict(f["summary"].attrs)
+
+
+def assert_same_results(got_path, want_path) -> None:
+    """The same datasets, bitwise (dtype included, NaN where NaN), and the same summary."""
+    import numpy as np
+
+    got, _, got_s = read_file(got_path)
+    want, _, want_s = read_file(want_path)
+    assert got.keys() == want.keys()
+    for name in want:
+        assert got[name].dtype == want[name].dtype, name
+        assert np.array_equal(got[name], want[name], equal_nan=True), name
+    assert got_s == want_s

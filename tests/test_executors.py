@@ -12,26 +12,17 @@ import time
 from pathlib import Path
 
 import h5py
-import numpy as np
 import pytest
+from helpers import assert_same_results
 from typer.testing import CliRunner
 
 from cdprstiff import cli, sweep
 from cdprstiff.bundled import resolve
 from cdprstiff.errors import SweepError
-from cdprstiff.fields import FIELDS
 from cdprstiff.robot import load_robot
 from cdprstiff.store import PROGRESS, partial_path
 
 BIN = Path(sys.executable).parent
-
-
-def _same_results(a: Path, b: Path) -> None:
-    """Every field and the summary bitwise equal (NaN where NaN)."""
-    with h5py.File(a) as fa, h5py.File(b) as fb:
-        for name in (*FIELDS, "x", "y"):
-            assert np.array_equal(fa[name][...], fb[name][...], equal_nan=True), name
-        assert dict(fa["summary"].attrs) == dict(fb["summary"].attrs)
 
 
 @pytest.fixture(scope="module")
@@ -80,7 +71,7 @@ def test_failing_chunk_keeps_partial_and_resume_completes(tmp_path, monkeypatch,
         assert 0 < done.sum() < done.size
     sweep.run_sweep(_robot(), out, workers=2, resume=True)
     assert not partial_path(out).exists()
-    _same_results(out, reference)
+    assert_same_results(out, reference)
 
 
 def test_cli_reports_failed_chunk_with_exit_1(tmp_path, monkeypatch):
@@ -123,7 +114,7 @@ def test_resume_without_partial_starts_over(tmp_path, reference):
     result = CliRunner().invoke(cli.app, ["sweep", "case1", "--n", "301", "-o", str(out), "--resume", "-q"])
     assert result.exit_code == 0, result.output
     assert "starting from the beginning" in result.output
-    _same_results(out, reference)
+    assert_same_results(out, reference)
 
 
 # ---------------------------------------------------------------- killed and interrupted processes
@@ -167,7 +158,7 @@ def test_sigkill_halfway_then_resume_equals_a_clean_run(tmp_path):
     assert result.exit_code == 0, result.output
     clean = tmp_path / "clean.h5"
     sweep.run_sweep(load_robot(resolve("case1")).with_grid(n=n), clean, workers=2)
-    _same_results(out, clean)
+    assert_same_results(out, clean)
 
 
 @pytest.mark.slow
@@ -260,7 +251,7 @@ def test_sweep_on_a_dask_cluster_equals_the_local_run(tmp_path, dask_cluster, re
     args = ["sweep", "case1", "--n", "301", "--chunk-size", "9000", "-o", str(out), "--scheduler", dask_cluster]
     result = CliRunner().invoke(cli.app, [*args, "-q"])
     assert result.exit_code == 0, result.output
-    _same_results(out, reference)
+    assert_same_results(out, reference)
 
 
 @DASK_WARNINGS[0]
@@ -269,7 +260,7 @@ def test_local_dask_executor_equals_the_local_run(tmp_path, reference):
     pytest.importorskip("distributed")
     out = tmp_path / "l.h5"
     sweep.run_sweep(_robot(), out, workers=2, executor="dask")
-    _same_results(out, reference)
+    assert_same_results(out, reference)
 
 
 @DASK_WARNINGS[0]

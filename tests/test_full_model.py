@@ -15,7 +15,7 @@ import h5py
 import numpy as np
 import pytest
 import reference as ref
-from helpers import CONFIGS, case, robot_from
+from helpers import CONFIGS, assert_same_results, case, read_file, robot_from
 from typer.testing import CliRunner
 
 from cdprstiff.cli import app
@@ -210,12 +210,6 @@ def test_closed_form_leaves_rank_deficient_points_undecided():
 # ---------------------------------------------------------------- the full model in a sweep
 
 
-def read_file(path):
-    with h5py.File(path, "r") as f:
-        data = {name: f[name][...] for name in f if isinstance(f[name], h5py.Dataset)}
-        return data, dict(f.attrs), dict(f["summary"].attrs)
-
-
 FOUR = {
     "name": "four",
     "points": {"B1": [1, 1], "B2": [-1, 1], "B3": [-1, -1], "B4": [1, -1], "E1": [0, 1.2]},
@@ -237,12 +231,7 @@ def full_reference(request, tmp_path_factory):
 def test_full_sweep_is_bitwise_identical_for_any_workers_and_chunks(full_reference, tmp_path, workers, chunk_size):
     robot, ref_path, ref_summary = full_reference
     summary = run_sweep(robot, tmp_path / "x.h5", workers=workers, chunk_size=chunk_size, model="full")
-    want, _, want_s = read_file(ref_path)
-    got, _, got_s = read_file(tmp_path / "x.h5")
-    assert got.keys() == want.keys()
-    for name in want:
-        assert np.array_equal(got[name], want[name], equal_nan=True), name
-    assert got_s == want_s
+    assert_same_results(tmp_path / "x.h5", ref_path)
     assert summary == ref_summary
 
 

@@ -16,7 +16,7 @@ import sys
 import h5py
 import numpy as np
 import pytest
-from helpers import CASES, CONFIGS, case, robot_from
+from helpers import CASES, CONFIGS, assert_same_results, case, read_file, robot_from
 from typer.testing import CliRunner
 
 from cdprstiff import solvers
@@ -225,12 +225,6 @@ def test_a_missing_clarabel_is_a_clear_error(monkeypatch):
 # ---------------------------------------------------------------- the LP in a sweep
 
 
-def read_file(path):
-    with h5py.File(path, "r") as f:
-        data = {name: f[name][...] for name in f if isinstance(f[name], h5py.Dataset)}
-        return data, dict(f.attrs), dict(f["summary"].attrs)
-
-
 @pytest.fixture(scope="module")
 def lp_reference(tmp_path_factory):
     # nx != ny and a grid through the anchors B2, E3 and M1: singular points
@@ -244,13 +238,7 @@ def lp_reference(tmp_path_factory):
 def test_lp_sweep_is_bitwise_identical_for_any_workers_and_chunks(lp_reference, tmp_path, workers, chunk_size):
     robot, ref_path, ref_summary = lp_reference
     summary = run_sweep(robot, tmp_path / "x.h5", workers=workers, chunk_size=chunk_size, wfw_method="lp")
-    want, _, want_s = read_file(ref_path)
-    got, _, got_s = read_file(tmp_path / "x.h5")
-    assert got.keys() == want.keys()
-    for name in want:
-        assert got[name].dtype == want[name].dtype, name
-        assert np.array_equal(got[name], want[name], equal_nan=True), name
-    assert got_s == want_s
+    assert_same_results(tmp_path / "x.h5", ref_path)
     assert summary == ref_summary
 
 
