@@ -262,16 +262,21 @@ def _draw_stiffness(fig: Figure, ax, res: _Result, field: str) -> None:
     if hi - lo > 3 * (top - lo) > 0:
         hi, extend = top, "max"
     norm = mcolors.Normalize(*_span(lo, hi))
-    image = ax.imshow(
+    image = _field_image(ax, res, values, "viridis", norm)
+    bar = fig.colorbar(image, ax=ax, shrink=0.8, extend=extend)
+    bar.set_label(f"{LABELS.get(field, field)}{_units(field)}")
+
+
+def _field_image(ax, res: _Result, values: np.ndarray, cmap: str, norm):
+    """A field on the grid, one pixel per grid point, NaN left blank."""
+    return ax.imshow(
         np.ma.masked_invalid(values),
         origin="lower",
         extent=_extent(res.x, res.y),
-        cmap="viridis",
+        cmap=cmap,
         norm=norm,
         interpolation="nearest",
     )
-    bar = fig.colorbar(image, ax=ax, shrink=0.8, extend=extend)
-    bar.set_label(f"{LABELS.get(field, field)}{_units(field)}")
 
 
 def _draw_margin(fig: Figure, ax, res: _Result) -> None:
@@ -284,14 +289,7 @@ def _draw_margin(fig: Figure, ax, res: _Result) -> None:
     else:  # one sign only: still white at zero, so that the colour tells the sign
         top = max(abs(lo), abs(hi)) or 1.0
         norm = mcolors.Normalize(-top, top)
-    image = ax.imshow(
-        np.ma.masked_invalid(values),
-        origin="lower",
-        extent=_extent(res.x, res.y),
-        cmap="RdBu",
-        norm=norm,
-        interpolation="nearest",
-    )
+    image = _field_image(ax, res, values, "RdBu", norm)
     bar = fig.colorbar(image, ax=ax, shrink=0.8)
     bar.set_label(f"{LABELS[MARGIN_FIELD]}{_units(MARGIN_FIELD)}, >= 0 in the WFW")
 
