@@ -13,7 +13,7 @@ import typer
 
 from . import __version__
 from .errors import CdprError
-from .paper import DEFAULT_N as PAPER_N
+from .views.paper import DEFAULT_N as PAPER_N
 
 app = typer.Typer(
     name="cdprstiff",
@@ -167,11 +167,11 @@ def sweep(
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress display and no summary.")] = False,
 ) -> None:
     """Sweep a robot's grid: stiffness eigenvalues, WCW, WFW and capacity margin, to HDF5."""
-    from .bundled import resolve
-    from .executors import EXECUTORS
-    from .robot import load_robot
-    from .store import partial_path
-    from .sweep import default_workers, run_sweep
+    from .robot.bundled import resolve
+    from .robot.schema import load_robot
+    from .run.executors import EXECUTORS
+    from .run.store import partial_path
+    from .run.sweep import default_workers, run_sweep
 
     show = None
     out: Path | None = None
@@ -221,7 +221,7 @@ def sweep(
             f"mean max {summary['mean_lambda_max']:.4g} N/m, mean ratio {summary['mean_ratio']:.4g}"
         )
         if "n_mean" in summary:
-            from .report import solver_note
+            from .views.report import solver_note
 
             typer.echo(solver_note(summary))
 
@@ -232,8 +232,8 @@ def table(
     fmt: Annotated[str, typer.Option("--format", "-f", help="text, markdown, csv, json or latex.")] = "text",
 ) -> None:
     """Print the paper's Table 3 (mean min, max, ratio over the WCW) and Table 4 (coverage)."""
-    from .report import FORMATS, render
-    from .store import read_summary
+    from .run.store import read_summary
+    from .views.report import FORMATS, render
 
     try:
         if fmt not in FORMATS:
@@ -268,10 +268,10 @@ def paper(
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress display.")] = False,
 ) -> None:
     """Reproduce the paper: sweep Cases 1 to 6; Tables 3 and 4 beside the published values."""
-    from . import paper as reproduce
-    from .bundled import resolve
-    from .robot import load_robot
-    from .sweep import default_workers, run_sweep
+    from .robot.bundled import resolve
+    from .robot.schema import load_robot
+    from .run.sweep import default_workers, run_sweep
+    from .views import paper as reproduce
 
     nworkers = workers or default_workers()
     try:
@@ -298,7 +298,7 @@ def paper(
         typer.echo("")
         typer.echo(reproduce.render_convergence(reproduce.convergence(robots, nworkers)))
     if figures:
-        from .plot import paper_figures
+        from .views.plot import paper_figures
 
         try:
             paths = paper_figures(out, out)
@@ -334,7 +334,7 @@ def plot(
     robot: Annotated[bool, typer.Option("--robot/--no-robot", help="Draw the robot on top.")] = True,
 ) -> None:
     """Draw a field of a result: stiffness over the WCW, or the workspaces, with the robot."""
-    from . import plot as figures
+    from .views import plot as figures
 
     try:
         out = figures.plot_result(result, field, output, robot=robot)
@@ -351,14 +351,14 @@ def show(
     ] = None,
 ) -> None:
     """Validate a robot file and print it: points, cable routes, material and tension data, grid."""
-    from .bundled import resolve
-    from .probe import describe_robot, format_robot
-    from .robot import load_robot
+    from .robot.bundled import resolve
+    from .robot.schema import load_robot
+    from .views.probe import describe_robot, format_robot
 
     try:
         model = load_robot(resolve(robot))
         if plot_file is not None:
-            from .plot import plot_robot
+            from .views.plot import plot_robot
 
             plot_robot(model, plot_file)
     except CdprError as exc:
@@ -380,9 +380,9 @@ def point(
     as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object (nan as null).")] = False,
 ) -> None:
     """Everything at one pose: lengths, J, W, D, K, eigenvalues and vectors, WCW, WFW, margin."""
-    from .bundled import resolve
-    from .probe import format_point, point_report, to_json
-    from .robot import load_robot
+    from .robot.bundled import resolve
+    from .robot.schema import load_robot
+    from .views.probe import format_point, point_report, to_json
 
     try:
         report = point_report(load_robot(resolve(robot)), x, y, model)
@@ -422,8 +422,8 @@ def study(
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress display and no summary.")] = False,
 ) -> None:
     """Sweep every distinct design of a family; the Pareto front of stiffness against workspace."""
-    from .report import STUDY_FORMATS, render_study
-    from .store import read_study
+    from .run.store import read_study
+    from .views.report import STUDY_FORMATS, render_study
 
     show = None
     try:
@@ -435,8 +435,8 @@ def study(
             raise CdprError("-o, --n, --workers and --scheduler are for running a study, not for --report")
         result = None
         if study_file is not None:
-            from .study import load_study, resolve_study, run_study
-            from .sweep import default_workers
+            from .run.study import load_study, resolve_study, run_study
+            from .run.sweep import default_workers
 
             spec = load_study(resolve_study(study_file))
             if n is not None:
@@ -450,7 +450,7 @@ def study(
                 show.close()
         data = read_study(report) if result is None or plot_file is not None else None
         if plot_file is not None:
-            from .study import plot_study
+            from .run.study import plot_study
 
             plot_study(data, plot_file)
     except KeyboardInterrupt:

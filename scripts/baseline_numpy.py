@@ -167,7 +167,7 @@ def check(fields, summary, path) -> tuple[list[str], dict[str, int]]:
     cross products keep), or a capacity margin within 1e-9 N of 0. The mean stiffnesses are
     compared over cdprstiff's WCW points, so ties do not enter them.
     """
-    from cdprstiff.store import read_fields, read_summary
+    from cdprstiff.run.store import read_fields, read_summary
 
     ref = read_summary(path)
     theirs = read_fields(path)

@@ -4,7 +4,7 @@
 
 Prints one table of measured figures and the issue's targets (PASS/FAIL):
 
-1. kernel throughput: wall clock around the whole ``cdprstiff.sweep.iter_chunks`` over a
+1. kernel throughput: wall clock around the whole ``cdprstiff.run.sweep.iter_chunks`` over a
    grid, in memory, no file (K, eigenvalues, WCW, WFW and margin, plus the per-row
    statistics), for Case 1 and synthetic robots of 6 and 12 three-differential cables, with
    1 and 2 workers. With 2 workers each call starts and stops its own process pool, and that
@@ -17,7 +17,7 @@ Prints one table of measured figures and the issue's targets (PASS/FAIL):
 4. peak RSS of ``cdprstiff sweep case1 --n 4001``: the main process and the largest worker
    (VmHWM from /proc, polled), and the whole tree (wait4's ru_maxrss);
 5. the design study of the paper's family (configs/study_paper_family.yaml, 234 designs) at
-   201 x 201: enumeration, ``cdprstiff.study.evaluate_designs`` with 1 and 2 workers (best of
+   201 x 201: enumeration, ``cdprstiff.run.study.evaluate_designs`` with 1 and 2 workers (best of
    R) and ``cdprstiff study ... --n 201`` from process start to exit (best of 3).
    ``--study-only`` runs this section alone (seconds);
 6. LP wrench feasibility (``--wfw-method lp``, M = 32) for Case 1 on a 201 x 201 grid:
@@ -48,9 +48,9 @@ from pathlib import Path
 
 import numpy as np
 
-from cdprstiff import sweep as sweep_mod
-from cdprstiff.kinematics import geometry_from_robot
+from cdprstiff.kernels.kinematics import geometry_from_robot
 from cdprstiff.robot import load_robot, parse_robot
+from cdprstiff.run import sweep as sweep_mod
 
 ROOT = Path(__file__).resolve().parent.parent
 CASE1 = ROOT / "configs" / "case1.yaml"
@@ -429,7 +429,7 @@ ISSUE_DESIGNS = 1900  # the issue's estimate of the family's size ("about 1,900"
 
 def study_section(table: Table, cli: str, tmp: Path, quick: bool, repeat: int) -> float:
     """The paper's design family at 201 x 201 (101 with --quick); returns the CLI's wall time."""
-    from cdprstiff.study import enumerate_designs, evaluate_designs, load_study
+    from cdprstiff.run.study import enumerate_designs, evaluate_designs, load_study
 
     n = 101 if quick else 201
     study = load_study(STUDY).with_grid(n)
@@ -511,9 +511,9 @@ def lp_run(robot, workers: int, options) -> float:
 
 def lp_section(table: Table, quick: bool) -> float:
     """LPs per second for Case 1 (1 and 2 workers) beside cvxpy per point; returns the 2-worker rate."""
-    from cdprstiff import solvers
-    from cdprstiff.fields import Options
-    from cdprstiff.kinematics import jacobian_rows
+    from cdprstiff.kernels import solvers
+    from cdprstiff.kernels.fields import Options
+    from cdprstiff.kernels.kinematics import jacobian_rows
 
     n = 101 if quick else 201
     repeat = 2

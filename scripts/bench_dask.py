@@ -19,9 +19,9 @@ import tempfile
 import time
 from pathlib import Path
 
-from cdprstiff.bundled import resolve
 from cdprstiff.robot import load_robot
-from cdprstiff.sweep import run_sweep
+from cdprstiff.robot.bundled import resolve
+from cdprstiff.run.sweep import run_sweep
 
 BIN = Path(sys.executable).parent
 

@@ -11,7 +11,7 @@ import pytest
 from helpers import MINIMAL_YAML, invoke, ok, strict_json
 
 from cdprstiff import __version__
-from cdprstiff.store import read_summary
+from cdprstiff.run.store import read_summary
 
 JSON_KEYS = [
     "name",

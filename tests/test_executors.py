@@ -16,11 +16,12 @@ import pytest
 from helpers import assert_same_results
 from typer.testing import CliRunner
 
-from cdprstiff import cli, sweep
-from cdprstiff.bundled import resolve
+from cdprstiff import cli
 from cdprstiff.errors import SweepError
 from cdprstiff.robot import load_robot
-from cdprstiff.store import PROGRESS, partial_path
+from cdprstiff.robot.bundled import resolve
+from cdprstiff.run import sweep
+from cdprstiff.run.store import PROGRESS, partial_path
 
 BIN = Path(sys.executable).parent
 

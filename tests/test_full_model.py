@@ -19,12 +19,12 @@ from helpers import CONFIGS, assert_same_results, case, read_file, robot_from
 from typer.testing import CliRunner
 
 from cdprstiff.cli import app
-from cdprstiff.fields import Options, evaluate_options
-from cdprstiff.kinematics import geometry_from_robot, jacobian_rows
+from cdprstiff.kernels.fields import Options, evaluate_options
+from cdprstiff.kernels.kinematics import geometry_from_robot, jacobian_rows
+from cdprstiff.kernels.stiffness import eigenvalues_sym2, elastic_stiffness, min_norm_tensions_3, tension_stiffness
+from cdprstiff.kernels.workspace import column_crosses
 from cdprstiff.robot import parse_robot
-from cdprstiff.stiffness import eigenvalues_sym2, elastic_stiffness, min_norm_tensions_3, tension_stiffness
-from cdprstiff.sweep import run_sweep
-from cdprstiff.workspace import column_crosses
+from cdprstiff.run.sweep import run_sweep
 
 # Robots of every route kind (as in test_kernels), n from 2 to 4.
 ROUTES = {

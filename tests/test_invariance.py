@@ -14,9 +14,9 @@ import numpy as np
 import pytest
 from helpers import CASES, case, robot_from
 
-from cdprstiff.fields import evaluate
-from cdprstiff.kinematics import geometry_from_robot
-from cdprstiff.sweep import run_sweep
+from cdprstiff.kernels.fields import evaluate
+from cdprstiff.kernels.kinematics import geometry_from_robot
+from cdprstiff.run.sweep import run_sweep
 
 N = 129  # 2^7 + 1: an exactly symmetric grid, odd so that the axes are grid lines
 

@@ -17,11 +17,11 @@ from helpers import CASES, case, robot_from
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from cdprstiff.fields import FIELDS, evaluate
-from cdprstiff.kinematics import geometry_from_robot, jacobian
+from cdprstiff.kernels.fields import FIELDS, evaluate
+from cdprstiff.kernels.kinematics import geometry_from_robot, jacobian
+from cdprstiff.kernels.stiffness import elastic_stiffness
 from cdprstiff.robot import parse_robot
-from cdprstiff.stiffness import elastic_stiffness
-from cdprstiff.sweep import run_sweep
+from cdprstiff.run.sweep import run_sweep
 
 # A mixed robot with every kind of route of issue 2, passive segments and per-cable data.
 MIXED = {

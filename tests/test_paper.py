@@ -11,11 +11,11 @@ import math
 import pytest
 from typer.testing import CliRunner
 
-from cdprstiff import paper
-from cdprstiff.bundled import bundled_names, resolve
 from cdprstiff.cli import app
 from cdprstiff.robot import load_robot
-from cdprstiff.store import read_summary
+from cdprstiff.robot.bundled import bundled_names, resolve
+from cdprstiff.run.store import read_summary
+from cdprstiff.views import paper
 
 
 def test_six_cases_are_bundled_and_load():

@@ -11,7 +11,7 @@ import math
 import pytest
 from helpers import CASES
 
-from cdprstiff.sweep import run_sweep
+from cdprstiff.run.sweep import run_sweep
 
 
 @pytest.fixture(scope="module")

@@ -19,10 +19,10 @@ import yaml
 from helpers import MINIMAL_YAML, assert_one_error_line, case, invoke, ok, robot_from
 from PIL import Image
 
-from cdprstiff import plot
 from cdprstiff.errors import CdprError, ResultFileError
-from cdprstiff.fields import FIELDS
-from cdprstiff.sweep import run_sweep
+from cdprstiff.kernels.fields import FIELDS
+from cdprstiff.run.sweep import run_sweep
+from cdprstiff.views import plot
 
 N = 41  # grid points per axis: enough for contours, fast to sweep and draw
 ONE = (round(plot.SIZE[0] * plot.DPI), round(plot.SIZE[1] * plot.DPI))
@@ -164,7 +164,7 @@ def test_plot_missing_or_foreign_file(tmp_path):
 
 def test_the_robot_comes_from_the_result_file(results, tmp_path):
     from cdprstiff.robot import parse_robot
-    from cdprstiff.store import read_robot_yaml
+    from cdprstiff.run.store import read_robot_yaml
 
     assert parse_robot(read_robot_yaml(results / "case4.h5")).points == case("case4").points
     shutil.copy(results / "case1.h5", tmp_path / "bare.h5")

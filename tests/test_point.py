@@ -11,9 +11,10 @@ import reference as ref
 import yaml
 from helpers import MINIMAL_YAML, assert_one_error_line, case, invoke, ok, robot_from, strict_json
 
-from cdprstiff import probe, store
 from cdprstiff.errors import CdprError
-from cdprstiff.sweep import run_sweep
+from cdprstiff.run import store
+from cdprstiff.run.sweep import run_sweep
+from cdprstiff.views import probe
 
 # point_report takes its scalar fields from the sweep's own kernel on the same coordinates,
 # so they agree to rounding (in practice bitwise); 1e-12 leaves room for nothing else.

@@ -19,17 +19,17 @@ import pytest
 from helpers import CASES, CONFIGS, assert_same_results, case, read_file, robot_from
 from typer.testing import CliRunner
 
-from cdprstiff import solvers
 from cdprstiff.cli import app
 from cdprstiff.errors import CdprError
-from cdprstiff.fields import evaluate
-from cdprstiff.kinematics import geometry_from_robot, jacobian_rows
-from cdprstiff.report import render, solver_note
-from cdprstiff.solvers import INFEASIBLE, SOLVED, UNSOLVED, SolverError, TensionQP, WfwLP
-from cdprstiff.stiffness import min_norm_tensions_3
-from cdprstiff.store import read_summary
-from cdprstiff.sweep import run_sweep
-from cdprstiff.workspace import column_crosses
+from cdprstiff.kernels import solvers
+from cdprstiff.kernels.fields import evaluate
+from cdprstiff.kernels.kinematics import geometry_from_robot, jacobian_rows
+from cdprstiff.kernels.solvers import INFEASIBLE, SOLVED, UNSOLVED, SolverError, TensionQP, WfwLP
+from cdprstiff.kernels.stiffness import min_norm_tensions_3
+from cdprstiff.kernels.workspace import column_crosses
+from cdprstiff.run.store import read_summary
+from cdprstiff.run.sweep import run_sweep
+from cdprstiff.views.report import render, solver_note
 
 M = 32
 N_GRID = 101
@@ -304,18 +304,18 @@ def test_the_plain_sweep_imports_no_solver(tmp_path):
     code = (
         "import sys\n"
         "from cdprstiff.robot import load_robot\n"
-        "from cdprstiff.sweep import run_sweep\n"
+        "from cdprstiff.run.sweep import run_sweep\n"
         f"run_sweep(load_robot({str(CONFIGS / 'case1.yaml')!r}).with_grid(n=11), {str(tmp_path / 'a.h5')!r})\n"
-        "print(sorted({'cvxpy', 'clarabel', 'scipy', 'cdprstiff.solvers'} & set(sys.modules)))\n"
+        "print(sorted({'cvxpy', 'clarabel', 'scipy', 'cdprstiff.kernels.solvers'} & set(sys.modules)))\n"
     )
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert proc.stdout.strip() == "[]"
 
 
 def test_resuming_with_other_options_is_refused(tmp_path):
-    from cdprstiff import store
-    from cdprstiff.fields import Options
-    from cdprstiff.sweep import count_keys
+    from cdprstiff.run import store
+    from cdprstiff.kernels.fields import Options
+    from cdprstiff.run.sweep import count_keys
 
     robot = case("case1").with_grid(n=11)
     run_sweep(robot, tmp_path / "lp.h5", workers=1, wfw_method="lp", polygon=8)

@@ -14,10 +14,10 @@ import yaml
 from helpers import CONFIGS, assert_one_error_line, invoke, ok, strict_json
 
 from cdprstiff.errors import ResultFileError, RobotFileError
-from cdprstiff.kinematics import geometry_from_robot
+from cdprstiff.kernels.kinematics import geometry_from_robot
 from cdprstiff.robot import Cable, Robot, parse_robot
-from cdprstiff.store import read_study, write_study
-from cdprstiff.study import (
+from cdprstiff.run.store import read_study, write_study
+from cdprstiff.run.study import (
     OBJECTIVES,
     SUMMARY_KEYS,
     Study,
@@ -38,7 +38,7 @@ from cdprstiff.study import (
     route_text,
     run_study,
 )
-from cdprstiff.sweep import run_sweep
+from cdprstiff.run.sweep import run_sweep
 
 FAMILY = CONFIGS / "study_paper_family.yaml"
 # Four anchors on the unit circle at 0, 90, 180 and 270 degrees (A0 ... A3), counted by hand below.

@@ -11,9 +11,9 @@ import pytest
 from helpers import robot_from
 
 from cdprstiff import __version__
-from cdprstiff.fields import evaluate
-from cdprstiff.kinematics import geometry_from_robot
-from cdprstiff.sweep import run_sweep
+from cdprstiff.kernels.fields import evaluate
+from cdprstiff.kernels.kinematics import geometry_from_robot
+from cdprstiff.run.sweep import run_sweep
 
 FIELD_DTYPES = {
     "lambda_min": np.float64,

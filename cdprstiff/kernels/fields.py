@@ -136,7 +136,7 @@ class Options:
 
     def check(self) -> None:
         """Raise CdprError for an unknown method or model or a polygon of fewer than 3 vertices."""
-        from .errors import CdprError
+        from ..errors import CdprError
 
         if self.wfw_method not in WFW_METHODS:
             raise CdprError(f"--wfw-method: unknown method {self.wfw_method!r}; choose one of {', '.join(WFW_METHODS)}")

@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from .errors import RobotFileError
+from ..errors import RobotFileError
 from .expr import ExpressionError, evaluate
 
 END_EFFECTOR = "P"

@@ -9,7 +9,7 @@ from importlib import resources
 
 import yaml
 
-from .robot import Robot
+from ..robot.schema import Robot
 
 CASES = tuple(f"case{i}" for i in range(1, 7))
 # Table 4 to a few tenths of a point in about a second for the six cases. Not 1001: that grid
@@ -212,8 +212,8 @@ def convergence(robots: dict[str, Robot], workers: int, ns: tuple[int, ...] = CO
 
     Returns {case: {summary key: [value at each n]}}.
     """
-    from .kinematics import geometry_from_robot
-    from .sweep import DEFAULT_CHUNK, Statistics, iter_chunks
+    from ..kernels.kinematics import geometry_from_robot
+    from ..run.sweep import DEFAULT_CHUNK, Statistics, iter_chunks
 
     out: dict[str, dict[str, list[float]]] = {}
     for case, robot in robots.items():

@@ -18,10 +18,10 @@ from typing import Any
 import h5py
 import numpy as np
 
-from . import __version__
-from .errors import ResultFileError
-from .fields import FIELDS
-from .robot import Robot
+from .. import __version__
+from ..errors import ResultFileError
+from ..kernels.fields import FIELDS
+from ..robot.schema import Robot
 
 FORMAT = "cdprstiff.sweep"
 FORMAT_VERSION = 1

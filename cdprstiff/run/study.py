@@ -64,9 +64,9 @@ from typing import Any
 
 import numpy as np
 
-from .errors import CdprError, RobotFileError
-from .kinematics import Geometry, geometry_from_robot
-from .robot import (
+from ..errors import CdprError, RobotFileError
+from ..kernels.kinematics import Geometry, geometry_from_robot
+from ..robot.schema import (
     _NAME,
     DEFAULT_TENSION,
     END_EFFECTOR,
@@ -181,7 +181,7 @@ def load_study(path: str | Path) -> Study:
 
 def resolve_study(name: str) -> Path:
     """A study argument as a path: an existing file, else a bundled study's name."""
-    from .bundled import resolve
+    from ..robot.bundled import resolve
 
     return resolve(name, kind="study")
 
@@ -371,7 +371,7 @@ def _shapes(c: _Checker, data: _Map) -> tuple[str, ...]:
 
 
 def _cases(c: _Checker, data: _Map, path: str) -> tuple[Robot, ...]:
-    from .bundled import resolve
+    from ..robot.bundled import resolve
 
     raw = data.get("cases", list(DEFAULT_CASES))
     line = c.line_of(data, "cases")
@@ -787,7 +787,8 @@ def run_study(
     Returns the numbers the CLI prints: ``n_designs``, ``n_front`` and ``cases``
     [(name, design number or None, on the front, dominating design number or None, why not)].
     """
-    from . import __version__, store
+    from .. import __version__
+    from . import store
 
     designs = enumerate_designs(study)
     summaries = evaluate_designs(study, designs, workers=workers, progress=progress, scheduler=scheduler)
@@ -866,7 +867,7 @@ def plot_study(data: dict[str, Any], out: Path) -> Path:
     by mean ratio) and the reference cases; written to ``out`` (.png, .pdf or .svg)."""
     from matplotlib.figure import Figure
 
-    from .report import case_placements
+    from ..views.report import case_placements
 
     out = Path(out)
     fmt = out.suffix.lower().lstrip(".")
@@ -907,6 +908,6 @@ def plot_study(data: dict[str, Any], out: Path) -> Path:
         f"({attrs['nx']} x {attrs['ny']} grid)",
         fontsize=11,
     )
-    from .plot import save_figure
+    from ..views.plot import save_figure
 
     return save_figure(fig, out, fmt, dpi=150)

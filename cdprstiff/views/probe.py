@@ -8,11 +8,11 @@ from typing import Any
 
 import numpy as np
 
-from .errors import CdprError
-from .fields import Options, evaluate, evaluate_options
-from .kinematics import Geometry, geometry_from_robot, jacobian_rows, singular
-from .robot import END_EFFECTOR, Robot
-from .stiffness import eigenvalues_sym2, elastic_stiffness, tension_stiffness
+from ..errors import CdprError
+from ..kernels.fields import Options, evaluate, evaluate_options
+from ..kernels.kinematics import Geometry, geometry_from_robot, jacobian_rows, singular
+from ..kernels.stiffness import eigenvalues_sym2, elastic_stiffness, tension_stiffness
+from ..robot.schema import END_EFFECTOR, Robot
 
 # Stiffness models `point` knows: "elastic" is K = J^T D J (the paper's Sect. 4), "full" adds
 # the tension term at the tension distribution (Eq. 12).

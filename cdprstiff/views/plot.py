@@ -14,11 +14,11 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Patch, Rectangle
 
-from .errors import CdprError, ResultFileError
-from .fields import UNITS, evaluate
-from .kinematics import geometry_from_robot
+from ..errors import CdprError, ResultFileError
+from ..kernels.fields import UNITS, evaluate
+from ..kernels.kinematics import geometry_from_robot
+from ..robot.schema import END_EFFECTOR, Robot, parse_robot
 from .probe import coincident_points
-from .robot import END_EFFECTOR, Robot, parse_robot
 
 FORMATS = ("png", "pdf", "svg")
 DPI = 150  # PNG pixels per inch; PDF and SVG sizes are in points (72 per inch)
@@ -168,7 +168,7 @@ def robot_pose(robot: Robot, n: int = 41) -> tuple[float, float]:
 
 
 def _load(path: Path, names: tuple[str, ...]) -> _Result:
-    from . import store
+    from ..run import store
 
     path = Path(path)
     need = tuple(dict.fromkeys((*names, "wcw", MARGIN_FIELD)))

@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import CdprError
+from ..errors import CdprError
 
 SOLVED, INFEASIBLE, UNSOLVED = 0, 1, 2
 DEFAULT_POLYGON = 32

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .robot import END_EFFECTOR, Robot
+from ..robot.schema import END_EFFECTOR, Robot
 
 # P within this distance of a ground point of an active segment is singular (relative to the
 # robot's size): the segment has no direction there.

@@ -20,7 +20,7 @@ from concurrent.futures.process import BrokenProcessPool
 
 import numpy as np
 
-from .errors import CdprError, SweepError
+from ..errors import CdprError, SweepError
 
 EXECUTORS = ("local", "dask")
 

@@ -5,11 +5,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .errors import RobotFileError
+from ..errors import RobotFileError
 
 
 def _config_dirs() -> list[Path]:
-    here = Path(__file__).resolve().parent
+    here = Path(__file__).resolve().parent.parent  # the package
     # installed wheel: cdprstiff/configs; source checkout or editable install: ../configs
     return [d for d in (here / "configs", here.parent / "configs") if d.is_dir()]
 

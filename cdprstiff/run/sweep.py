@@ -10,10 +10,10 @@ from pathlib import Path
 
 import numpy as np
 
+from ..kernels.fields import FIELDS, SPECS, Options, empty_fields, evaluate, evaluate_options
+from ..kernels.kinematics import Geometry, geometry_from_robot
+from ..robot.schema import Robot
 from .executors import default_workers, run_dask, run_local
-from .fields import FIELDS, SPECS, Options, empty_fields, evaluate, evaluate_options
-from .kinematics import Geometry, geometry_from_robot
-from .robot import Robot
 
 __all__ = ["default_workers", "evaluate_rows", "iter_chunks", "plan_chunks", "run_sweep"]
 
@@ -268,7 +268,7 @@ def run_sweep(
     options.check()
     extra = {}
     if not options.plain:
-        from .solvers import solver_version
+        from ..kernels.solvers import solver_version
 
         # start the solvers here once, so that a missing or failing one stops the sweep now
         options.solver_set(geom).start()

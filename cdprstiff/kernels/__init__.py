@@ -1,0 +1,1 @@
+"""Pure, batched numerics: poses in; Jacobian, stiffness, workspace tests and margins out."""
