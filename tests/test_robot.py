@@ -275,8 +275,8 @@ def test_end_effector_is_not_a_ground_point(write_yaml):
         ("cos(pi/3)", math.cos(math.pi / 3)),
         ("deg(60)", math.radians(60)),
         ("sqrt(2)/2", math.sqrt(2) / 2),
-        ("2.0e11", 2.0e11),  # a string to PyYAML (no sign in the exponent)
-        ("'2.0e11'", 2.0e11),
+        ("2.0e5", 2.0e5),  # a string to PyYAML (no sign in the exponent)
+        ("'2.0e5'", 2.0e5),
         ("1e-3", 1e-3),
         ("-sin(deg(30))", -math.sin(math.radians(30))),
         ("(1 + 2) * 3 / 4", 2.25),
@@ -438,7 +438,7 @@ def test_parse_robot_keeps_the_source():
         ("cable: {E: 1" + "0" * 400 + "}", "cable.E"),  # an integer too large for a float
         ("grid: {n: 100000000000000000000000}", "grid.n"),
         ("grid: {nx: 1000000000000, ny: 2}", "grid.nx"),
-        ("grid: {x: [-1.0e+308, 1.7e+308], n: 5}", "grid.x"),  # the extent overflows
+        ("grid: {x: [-1.0e+308, 1.7e+308], n: 5}", "grid.x[0]"),  # beyond LIMITS["coordinate"]
     ],
 )
 def test_numbers_too_large_are_errors_not_tracebacks(write_yaml, change, key):

@@ -70,6 +70,7 @@ from ..robot.schema import (
     _NAME,
     DEFAULT_TENSION,
     END_EFFECTOR,
+    LIMITS,
     Cable,
     Grid,
     Robot,
@@ -331,10 +332,10 @@ def _anchors(c: _Checker, data: _Map) -> tuple[list[str], list[tuple[float, floa
             if pname == END_EFFECTOR or not _NAME.match(pname):
                 c.fail(key, "anchor names are letters, digits, _ and - only, and not P", c.line_of(raw, pname))
             names.append(pname)
-            points.append(c.pair(value, key, c.line_of(raw, pname)))
+            points.append(c.pair(value, key, c.line_of(raw, pname), limit=LIMITS["coordinate"]))
     elif isinstance(raw, list):
         names = [f"A{k}" for k in range(len(raw))]
-        points = [c.pair(v, f"anchors[{k}]", c.line_of(raw, k)) for k, v in enumerate(raw)]
+        points = [c.pair(v, f"anchors[{k}]", c.line_of(raw, k), limit=LIMITS["coordinate"]) for k, v in enumerate(raw)]
     else:
         c.fail("anchors", f"must be {what}", line)
     if len(points) < 2:

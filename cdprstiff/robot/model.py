@@ -1,0 +1,256 @@
+"""The frozen robot model of every class: ground points, platform, cables, required wrench set, grid.
+
+Four classes, told apart by the dimension of the ground points and by a platform:
+
+=================  =====  ==================  ======================  ====================  ===
+class              dim    platform            pose q                  wrench w              dof
+=================  =====  ==================  ======================  ====================  ===
+``planar_point``   2      none (routes: P)    (x, y)                  force (2)             2
+``spatial_point``  3      none (routes: P)    (x, y, z)               force (3)             3
+``planar_rigid``   2      body points [x, y]  (x, y, phi)             force (2), moment (1) 3
+``spatial_rigid``  3      body points         (x, y, z), orientation  force (3), moment (3) 6
+=================  =====  ==================  ======================  ====================  ===
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+END_EFFECTOR = "P"  # the single platform point of a point mass, at the platform origin
+ROBOT_CLASSES = ("planar_point", "spatial_point", "planar_rigid", "spatial_rigid")
+DOF = {"planar_point": 2, "spatial_point": 3, "planar_rigid": 3, "spatial_rigid": 6}
+
+
+@dataclass(frozen=True)
+class Cable:
+    """One cable: its route and its material and tension data.
+
+    route : tuple of str
+        Ground point names and platform point names (``P`` for a point mass) in the order the
+        cable runs, from its winch.
+    E, A : float
+        Elastic modulus [Pa] and cross-section [m^2].
+    tmin, tmax : float
+        Tension limits [N], 0 <= tmin < tmax.
+    """
+
+    route: tuple[str, ...]
+    E: float
+    A: float
+    tmin: float
+    tmax: float
+
+    def segments(self) -> list[tuple[str, str]]:
+        """Consecutive pairs of the route."""
+        return list(zip(self.route[:-1], self.route[1:], strict=True))
+
+
+def _axis(lo: float, hi: float, n: int) -> np.ndarray:
+    return np.linspace(lo, hi, n)
+
+
+@dataclass(frozen=True)
+class Grid:
+    """Inclusive rectangular grid of poses.
+
+    ``x``, ``y`` [m] always; ``z`` [m] for spatial robots; ``phi`` [rad] for a planar rigid body
+    swept over its orientation. Each range is (lo, hi) with ``nx``, ``ny``, ``nz``, ``nphi``
+    points (an absent axis has None and a count of 1). Fields are stored with ``shape``, the
+    axes from the slowest to the fastest (``axes``); a *row* is one value of every leading axis,
+    a line of ``nx`` points along x.
+    """
+
+    x: tuple[float, float]
+    y: tuple[float, float]
+    nx: int
+    ny: int
+    z: tuple[float, float] | None = None
+    nz: int = 1
+    phi: tuple[float, float] | None = None
+    nphi: int = 1
+
+    @property
+    def xs(self) -> np.ndarray:
+        """Grid abscissae, shape (nx,) [m]."""
+        return _axis(*self.x, self.nx)
+
+    @property
+    def ys(self) -> np.ndarray:
+        """Grid ordinates, shape (ny,) [m]."""
+        return _axis(*self.y, self.ny)
+
+    @property
+    def zs(self) -> np.ndarray | None:
+        """Grid heights, shape (nz,) [m], or None for a planar grid."""
+        return None if self.z is None else _axis(*self.z, self.nz)
+
+    @property
+    def phis(self) -> np.ndarray | None:
+        """Grid orientations, shape (nphi,) [rad], or None without an orientation sweep."""
+        return None if self.phi is None else _axis(*self.phi, self.nphi)
+
+    @property
+    def axes(self) -> tuple[tuple[str, np.ndarray], ...]:
+        """(name, values) of every axis, from the slowest to the fastest: ``(("y", ys), ("x",
+        xs))``, with ``("z", zs)`` or ``("phi", phis)`` first where the grid has them."""
+        lead = []
+        if self.z is not None:
+            lead.append(("z", self.zs))
+        if self.phi is not None:
+            lead.append(("phi", self.phis))
+        return (*lead, ("y", self.ys), ("x", self.xs))
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """Axis names, slowest first."""
+        return tuple(name for name, _ in self.axes)
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        """Shape of every field, slowest axis first, e.g. (nz, ny, nx)."""
+        out = []
+        if self.z is not None:
+            out.append(self.nz)
+        if self.phi is not None:
+            out.append(self.nphi)
+        return (*out, self.ny, self.nx)
+
+    @property
+    def n_points(self) -> int:
+        return math.prod(self.shape)
+
+    @property
+    def n_rows(self) -> int:
+        """Rows of nx points: the product of the leading axes' sizes."""
+        return self.n_points // self.nx
+
+    @property
+    def cell_volume(self) -> float:
+        """Extent of the grid's box in its position axes (area in the plane, volume in space) [m^2 or m^3]."""
+        out = (self.x[1] - self.x[0]) * (self.y[1] - self.y[0])
+        return out * (self.z[1] - self.z[0]) if self.z is not None else out
+
+    def row_coords(self, r0: int, r1: int) -> dict[str, np.ndarray]:
+        """Leading coordinates of flat rows r0:r1: {axis name: array (r1 - r0,)}, e.g. {"z", "y"}.
+
+        Flat row r of a grid of leading shape (n0, ny) is (r // ny, r % ny).
+        """
+        rows = np.arange(r0, r1)
+        lead = [(name, values) for name, values in self.axes[:-1]]
+        out: dict[str, np.ndarray] = {}
+        rest = rows
+        for i, (name, values) in enumerate(lead):
+            inner = math.prod(v.size for _, v in lead[i + 1 :])
+            out[name] = values[rest // inner]
+            rest = rest % inner
+        return out
+
+    def with_counts(self, n: int | None = None, **counts: int) -> Grid:
+        """The same extent with other point counts: ``n`` for every axis, or ``nx=...`` etc."""
+        new = {}
+        for axis in ("x", "y", "z", "phi"):
+            key = f"n{axis}"
+            if axis in ("z", "phi") and getattr(self, axis) is None:
+                continue
+            value = counts.get(key, n)
+            if value is not None:
+                new[key] = value
+        return replace(self, **new)
+
+
+@dataclass(frozen=True)
+class Robot:
+    """A validated robot of any class (see the module docstring).
+
+    points : dict of name -> tuple of ``dim`` floats [m]
+        Ground points.
+    platform : dict of name -> tuple of ``dim`` floats [m]
+        Platform points in the body frame; empty for a point mass, whose single platform point
+        is ``P`` at the platform origin.
+    force_center, force_radius : tuple (dim,), float [N]
+        The ball (disk in the plane) of forces the cables must be able to apply.
+    moment_center, moment_radius : tuple (1,) or (3,), float [N m]
+        Rigid bodies: the ball of moments (planar: the interval centre +- radius); () and 0.0
+        for point masses.
+    orientation : tuple of float [rad]
+        The fixed orientation of the sweep: () for point masses, (phi,) planar, (roll, pitch,
+        yaw) spatial with R = Rz(yaw) Ry(pitch) Rx(roll).
+    """
+
+    name: str
+    points: dict[str, tuple[float, ...]]
+    cables: tuple[Cable, ...]
+    force_center: tuple[float, ...]
+    force_radius: float
+    grid: Grid
+    description: str = ""
+    source: str = field(default="", repr=False)  # the YAML text it came from
+    path: str = ""
+    platform: dict[str, tuple[float, ...]] = field(default_factory=dict)
+    moment_center: tuple[float, ...] = ()
+    moment_radius: float = 0.0
+    orientation: tuple[float, ...] = ()
+
+    @property
+    def n_cables(self) -> int:
+        return len(self.cables)
+
+    @property
+    def dim(self) -> int:
+        """Dimension of the space: 2 (planar) or 3 (spatial)."""
+        return len(next(iter(self.points.values())))
+
+    @property
+    def rigid(self) -> bool:
+        """True for a rigid platform (named body points), False for a point mass."""
+        return bool(self.platform)
+
+    @property
+    def robot_class(self) -> str:
+        """``planar_point``, ``spatial_point``, ``planar_rigid`` or ``spatial_rigid``."""
+        return ("planar" if self.dim == 2 else "spatial") + ("_rigid" if self.rigid else "_point")
+
+    @property
+    def dof(self) -> int:
+        """Degrees of freedom of the pose, and dimension of the wrench: 2, 3, 3 or 6."""
+        return DOF[self.robot_class]
+
+    def platform_points(self) -> dict[str, tuple[float, ...]]:
+        """Every platform point by name: ``{"P": origin}`` for a point mass."""
+        return dict(self.platform) if self.rigid else {END_EFFECTOR: (0.0,) * self.dim}
+
+    def rotation(self, phi: float | None = None) -> np.ndarray:
+        """The rotation matrix R (dim x dim) of the sweep's fixed orientation (identity for point
+        masses); ``phi`` [rad] replaces a planar body's orientation."""
+        if self.dim == 2:
+            angle = phi if phi is not None else (self.orientation[0] if self.orientation else 0.0)
+            c, s = math.cos(angle), math.sin(angle)
+            return np.array([[c, -s], [s, c]])
+        return rotation_rpy(*(self.orientation or (0.0, 0.0, 0.0)))
+
+    def with_grid(self, n: int | None = None, **counts: int) -> Robot:
+        """The same robot on a grid with other point counts (same extent): ``n`` for every
+        axis, or ``nx=``, ``ny=``, ``nz=``, ``nphi=``. Raises RobotFileError for a bad count."""
+        from ..errors import RobotFileError
+        from .schema import grid_size_problem
+
+        grid = self.grid.with_counts(n, **counts)
+        problem = grid_size_problem(grid.shape)
+        if problem:
+            label = "--n" if n is not None else "--" + next(iter(counts), "n")
+            raise RobotFileError(self.path, label, problem)
+        return replace(self, grid=grid)
+
+
+def rotation_rpy(roll: float, pitch: float, yaw: float) -> np.ndarray:
+    """R = Rz(yaw) Ry(pitch) Rx(roll), shape (3, 3)."""
+    cr, sr = math.cos(roll), math.sin(roll)
+    cp, sp = math.cos(pitch), math.sin(pitch)
+    cy, sy = math.cos(yaw), math.sin(yaw)
+    rz = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])
+    ry = np.array([[cp, 0.0, sp], [0.0, 1.0, 0.0], [-sp, 0.0, cp]])
+    rx = np.array([[1.0, 0.0, 0.0], [0.0, cr, -sr], [0.0, sr, cr]])
+    return rz @ ry @ rx
