@@ -246,7 +246,7 @@ def test_describe_robot_routes():
     assert c1["passive"] == []
     assert c2["winch"] == "E2"
     assert c2["active"] == [["B2", "P"]]
-    assert c2["passive"] == [{"segment": ["E2", "B2"], "length": 2.0}]
+    assert c2["passive"] == [{"segment": ["E2", "B2"], "length": 2.0, "on_platform": False}]
     assert (c3["E"], c3["EA"], c3["tmin"], c3["tmax"]) == (3.0, 3.0 * 0.001, 0.2, 2.0)
     assert info["coincident"] == []
     text = probe.format_robot(info)

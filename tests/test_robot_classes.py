@@ -310,3 +310,56 @@ def test_load_robot_refuses_a_huge_file(tmp_path):
     path.write_bytes(b"#" * (17 * 2**20))
     with pytest.raises(RobotFileError, match="larger than"):
         load_robot(path)
+
+
+# ---------------------------------------------------------------- show, for every class
+
+
+@pytest.mark.parametrize(
+    ("config", "words"),
+    [
+        (
+            "spatial_point8",
+            ["class: spatial point mass", "A1  -2.000000   1.500000   3.000000", "force ball", "z [0.2, 2.8] m"],
+        ),
+        ("spatial_differential", ["B1 - P - E1 - M1 - P", "41 x 41 x 41 = 68921 points"]),
+        (
+            "planar_rigid5",
+            [
+                "class: planar rigid body",
+                "platform points, body frame [m] (4)",
+                "A1 - B2 - F1 - B1",
+                "active:  A1-B2, B2-F1, F1-B1  (3)",
+                "moment interval: 0 +- 1 N m",
+                "orientation: phi 0 deg",
+            ],
+        ),
+        (
+            "spatial_rigid8",
+            [
+                "class: spatial rigid body",
+                "moment ball: radius 2 N m around (0, 0, 0) N m",
+                "roll 0, pitch 0, yaw 0 deg",
+            ],
+        ),
+    ],
+)
+def test_show_prints_every_class(config, words):
+    from helpers import ok
+
+    out = ok("show", config).output
+    for w in words:
+        assert w in out, w
+
+
+def test_show_a_platform_to_platform_segment():
+    from cdprstiff.views.probe import describe_robot, format_robot
+
+    robot = parse_robot(edit(PLANAR_RIGID, "- [A2, B2]", "- [A2, B2, B3, A3]"))
+    info = describe_robot(robot)
+    assert info["cables"][1]["active"] == [["A2", "B2"], ["B3", "A3"]]
+    [seg] = info["cables"][1]["passive"]
+    assert seg["segment"] == ["B2", "B3"]
+    assert seg["on_platform"]
+    assert seg["length"] == pytest.approx(0.2)
+    assert "B2-B3 0.2 m (on the platform)" in format_robot(info)

@@ -23,29 +23,34 @@ DEFAULT_MODEL = "elastic"
 
 
 def describe_robot(robot: Robot) -> dict[str, Any]:
-    """A validated robot as plain data: points, routes split into segments, cable and grid data.
+    """A validated robot of any class as plain data: points, routes split into segments, cable and grid data.
 
     Returns
     -------
-    dict with ``name``, ``description``, ``path``, ``points`` {name: [x, y]} [m], ``cables``
-    (one dict per cable: ``route``, ``winch``, ``active`` and ``passive`` segments, the
-    passive segments' lengths [m], ``E`` [Pa], ``A`` [m^2], ``EA`` [N], ``tmin``, ``tmax``
-    [N]), ``coincident`` (groups of point names at the same place), ``force`` and ``grid``.
+    dict with ``name``, ``description``, ``path``, ``robot_class``, ``dof``, ``points`` {name:
+    [x, y(, z)]} [m], ``platform`` {name: body-frame [x, y(, z)]} [m] (empty for a point mass),
+    ``cables`` (one dict per cable: ``route``, ``winch``, ``active`` segments (ground to
+    platform), ``passive`` segments (ground to ground, and platform to platform: constant
+    lengths [m]), ``E`` [Pa], ``A`` [m^2], ``EA`` [N], ``tmin``, ``tmax`` [N]), ``coincident``
+    (groups of ground point names at the same place), ``force``, ``moment`` and
+    ``orientation`` (rigid bodies) and ``grid`` (every axis with its range and count).
     """
+    plat = robot.platform_points()
     cables = []
     for cable in robot.cables:
         active, passive = [], []
         for a, b in cable.segments():
-            if END_EFFECTOR in (a, b):
+            if (a in plat) != (b in plat):
                 active.append([a, b])
             else:
-                passive.append({"segment": [a, b], "length": math.dist(robot.points[a], robot.points[b])})
-        grounds = [p for p in cable.route if p != END_EFFECTOR]
+                where = plat if a in plat else robot.points
+                passive.append({"segment": [a, b], "length": math.dist(where[a], where[b]), "on_platform": a in plat})
+        grounds = [p for p in cable.route if p not in plat]
         cables.append(
             {
                 "route": list(cable.route),
-                # the route runs from the winch; written from P, the winch is its far end
-                "winch": cable.route[0] if cable.route[0] != END_EFFECTOR else grounds[-1],
+                # the route runs from the winch; written from the platform, the winch is its far end
+                "winch": cable.route[0] if cable.route[0] not in plat else grounds[-1],
                 "active": active,
                 "passive": passive,
                 "passive_length": math.fsum(s["length"] for s in passive),
@@ -56,28 +61,35 @@ def describe_robot(robot: Robot) -> dict[str, Any]:
                 "tmax": cable.tmax,
             }
         )
-    return {
+    g = robot.grid
+    grid: dict[str, Any] = {}
+    for name, values in g.axes:
+        grid[name] = [float(values[0]), float(values[-1])]
+        grid[f"n{name}"] = int(values.size)
+    grid["n_points"] = g.n_points
+    out = {
         "name": robot.name,
         "description": robot.description,
         "path": robot.path,
+        "robot_class": robot.robot_class,
+        "dof": robot.dof,
         "points": {name: list(xy) for name, xy in robot.points.items()},
+        "platform": {name: list(xy) for name, xy in robot.platform.items()},
         "coincident": coincident_points(robot),
         "cables": cables,
         "force": {"center": list(robot.force_center), "radius": robot.force_radius},
-        "grid": {
-            "x": list(robot.grid.x),
-            "y": list(robot.grid.y),
-            "nx": robot.grid.nx,
-            "ny": robot.grid.ny,
-            "n_points": robot.grid.n_points,
-        },
+        "grid": grid,
     }
+    if robot.rigid:
+        out["moment"] = {"center": list(robot.moment_center), "radius": robot.moment_radius}
+        out["orientation"] = list(robot.orientation)
+    return out
 
 
 def coincident_points(robot: Robot, tol: float = 1e-9) -> list[list[str]]:
     """Groups of ground point names that lie within ``tol`` [m] of each other (e.g. E1 and B2)."""
     groups: list[list[str]] = []
-    where: list[tuple[float, float]] = []
+    where: list[tuple[float, ...]] = []
     for name, xy in robot.points.items():
         for group, at in zip(groups, where, strict=True):
             if math.dist(xy, at) <= tol:
@@ -93,22 +105,48 @@ def _g(value: float) -> str:
     return f"{value:.6g}"
 
 
+def _tuple(values) -> str:
+    return "(" + ", ".join(_g(v) for v in values) + ")"
+
+
+_CLASS_TEXT = {
+    "planar_point": "planar point mass (pose x, y; force 2)",
+    "spatial_point": "spatial point mass (pose x, y, z; force 3)",
+    "planar_rigid": "planar rigid body (pose x, y, phi; force 2, moment 1)",
+    "spatial_rigid": "spatial rigid body (pose x, y, z and orientation; force 3, moment 3)",
+}
+
+
 def format_robot(info: dict[str, Any]) -> str:
     """``describe_robot``'s data as text for the terminal."""
     out = [f"{info['name']}" + (f": {info['description']}" if info["description"] else "")]
     if info["path"]:
         out.append(f"file: {info['path']}")
-    width = max(len(n) for n in info["points"])
+    out.append(f"class: {_CLASS_TEXT[info['robot_class']]}")
+    width = max(len(n) for n in [*info["points"], *info["platform"]])
+
+    def rows(points: dict) -> list[str]:
+        return [f"  {name:<{width}}  " + "  ".join(f"{v:>9.6f}" for v in xy) for name, xy in points.items()]
+
     out.append(f"ground points [m] ({len(info['points'])}):")
-    out += [f"  {name:<{width}}  {x:>9.6f}  {y:>9.6f}" for name, (x, y) in info["points"].items()]
+    out += rows(info["points"])
     for group in info["coincident"]:
         out.append(f"  note: {' = '.join(group)} coincide")
-    out.append(f"cables ({len(info['cables'])}), each route from its winch; active segments join {END_EFFECTOR}:")
+    if info["platform"]:
+        out.append(f"platform points, body frame [m] ({len(info['platform'])}):")
+        out += rows(info["platform"])
+        joins = "the platform"
+    else:
+        joins = END_EFFECTOR
+    out.append(f"cables ({len(info['cables'])}), each route from its winch; active segments join {joins}:")
     for i, c in enumerate(info["cables"], 1):
         out.append(f"  {i}  {' - '.join(c['route'])}   (winch {c['winch']})")
         out.append(f"       active:  {', '.join('-'.join(s) for s in c['active'])}  ({len(c['active'])})")
         if c["passive"]:
-            parts = ", ".join(f"{'-'.join(s['segment'])} {s['length']:.6g} m" for s in c["passive"])
+            parts = ", ".join(
+                f"{'-'.join(s['segment'])} {s['length']:.6g} m" + (" (on the platform)" if s["on_platform"] else "")
+                for s in c["passive"]
+            )
             out.append(f"       passive: {parts}  (total {c['passive_length']:.6g} m)")
         else:
             out.append("       passive: none")
@@ -117,12 +155,28 @@ def format_robot(info: dict[str, Any]) -> str:
             f"tension {_g(c['tmin'])} .. {_g(c['tmax'])} N"
         )
     f = info["force"]
-    out.append(f"force disk: radius {_g(f['radius'])} N around ({_g(f['center'][0])}, {_g(f['center'][1])}) N")
+    shape = "disk" if len(f["center"]) == 2 else "ball"
+    out.append(f"force {shape}: radius {_g(f['radius'])} N around {_tuple(f['center'])} N")
+    if "moment" in info:
+        m = info["moment"]
+        if len(m["center"]) == 1:
+            out.append(f"moment interval: {_g(m['center'][0])} +- {_g(m['radius'])} N m")
+        else:
+            out.append(f"moment ball: radius {_g(m['radius'])} N m around {_tuple(m['center'])} N m")
+        o = info["orientation"]
+        if len(o) == 1:
+            out.append(f"orientation: phi {_g(math.degrees(o[0]))} deg")
+        else:
+            out.append(
+                "orientation: roll {}, pitch {}, yaw {} deg (R = Rz(yaw) Ry(pitch) Rx(roll))".format(
+                    *(_g(math.degrees(v)) for v in o)
+                )
+            )
     g = info["grid"]
-    out.append(
-        f"grid: x [{_g(g['x'][0])}, {_g(g['x'][1])}] m, y [{_g(g['y'][0])}, {_g(g['y'][1])}] m, "
-        f"{g['nx']} x {g['ny']} = {g['n_points']} points"
-    )
+    names = [k for k in ("x", "y", "z", "phi") if k in g]
+    axes = ", ".join(f"{k} [{_g(g[k][0])}, {_g(g[k][1])}] " + ("rad" if k == "phi" else "m") for k in names)
+    counts = " x ".join(str(g[f"n{k}"]) for k in names)
+    out.append(f"grid: {axes}, {counts} = {g['n_points']} points")
     return "\n".join(out)
 
 
