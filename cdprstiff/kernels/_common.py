@@ -1,0 +1,100 @@
+"""Shared pieces of the compiled kernels: thresholds, tiles, NaN-aware min, small eigen solvers.
+
+Every compiled kernel works on *tiles*: TILE points at a time, each per-point quantity in its
+own contiguous (TILE,) row of a reused work buffer (structure of arrays), so that LLVM can
+vectorise the loops over the points of a tile. The grid-rows kernel and the points kernel of
+a class call the same compiled tile function, so their results are bitwise identical.
+
+Numerical rules (one place, so that a tolerance could be added here later; see issue 14):
+
+- ZERO_COLUMN: a column of W shorter than this is zero (it spans nothing, and is on no side
+  of any hyperplane); a (d-1)-subset of columns whose normal (wedge product) is shorter than
+  this is linearly dependent and spans no facet.
+- PARALLEL_RTOL: W has lost rank when the sum over facets S and columns i not in S of
+  |det(S, i)| = |n_S . w_i| is at most this times the sum of |n_S| |w_i| (in 2-D: every
+  non-zero column parallel), or when no (d-1)-subset is independent.
+- Side tests are strict (``> 0``, ``< 0``), exact ties count on no side (issue 14 will add a
+  tolerance here: ``_side``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+ZERO_COLUMN = 1e-12
+ZERO_COLUMN2 = ZERO_COLUMN * ZERO_COLUMN
+PARALLEL_RTOL = 1e-12
+# K is singular (stiffness NaN) where its smallest pivot, relative to its largest diagonal
+# entry, is at most this (see ``stiffness_tolerance`` in the class modules' docstrings).
+SINGULAR_K_RTOL = 1e-12
+
+TILE = 128  # points per tile: the work buffers of 24 cables stay within L2
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def fmin(a, b):
+    """np.fmin: the smaller, ignoring a NaN (NaN only when both are)."""
+    if a != a:
+        return b
+    if b != b:
+        return a
+    return b if b <= a else a
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def eig_sym2(a, b, c):
+    """Eigenvalues of [[a, b], [b, c]]: m -/+ sqrt(((a - c)/2)^2 + b^2), in the numpy kernel's order."""
+    m = 0.5 * (a + c)
+    h = 0.5 * (a - c)
+    d = math.sqrt(h * h + b * b)
+    return m - d, m + d
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def eig_sym3(a00, a01, a02, a11, a12, a22):
+    """Eigenvalues of a symmetric 3 x 3, ascending, closed form (trigonometric; Smith 1961).
+
+    Absolute error about eps times the largest |eigenvalue|; NaN in, NaN out.
+    """
+    p1 = a01 * a01 + a02 * a02 + a12 * a12
+    q = (a00 + a11 + a22) / 3.0
+    b00 = a00 - q
+    b11 = a11 - q
+    b22 = a22 - q
+    p2 = b00 * b00 + b11 * b11 + b22 * b22 + 2.0 * p1
+    p = math.sqrt(p2 / 6.0)
+    if p == 0.0:
+        return q, q, q
+    inv = 1.0 / p
+    c00 = b00 * inv
+    c11 = b11 * inv
+    c22 = b22 * inv
+    c01 = a01 * inv
+    c02 = a02 * inv
+    c12 = a12 * inv
+    det = c00 * (c11 * c22 - c12 * c12) - c01 * (c01 * c22 - c12 * c02) + c02 * (c01 * c12 - c11 * c02)
+    r = 0.5 * det
+    r = min(max(r, -1.0), 1.0)
+    phi = math.acos(r) / 3.0
+    e2 = q + 2.0 * p * math.cos(phi)
+    e0 = q + 2.0 * p * math.cos(phi + 2.0 * math.pi / 3.0)
+    e1 = 3.0 * q - e0 - e2
+    # order (rounding can swap the middle one with a neighbour)
+    lo = min(e0, e1, e2)
+    hi = max(e0, e1, e2)
+    mid = 3.0 * q - lo - hi
+    mid = min(max(mid, lo), hi)
+    return lo, mid, hi
+
+
+def tile_for(n_cables: int, n_facets: int) -> int:
+    """Points per tile: smaller for many cables, so that the work buffers stay in cache."""
+    rows = 8 * n_cables + n_facets
+    return int(max(16, min(TILE * 2, 2 ** int(math.log2(max(1, 32768 // rows))))))
+
+
+def as_f8(values) -> np.ndarray:
+    return np.ascontiguousarray(values, dtype=np.float64)

@@ -1,0 +1,423 @@
+"""Compiled kernel of the planar 2-DOF point mass (the paper's robots): every field at once.
+
+The per-point arithmetic is the numpy kernel's, operation for operation (``ux = dx * (1/l)``,
+the sums in the same order, the margin's same_mid / same_half forms, np.fmin's NaN rule), so
+the fields are bitwise equal to it (tests/reference_numpy.py keeps it as the reference).
+The one difference is deliberate: the rank-loss test of the margin (every non-zero column
+parallel) is evaluated per point, where the numpy kernel pre-filtered it with bounds taken
+over its whole block of points (which made a borderline point's margin depend on its block).
+
+Rules (documented behaviour, tested in tests/test_degenerate.py):
+
+- a column of W with |w|^2 <= ZERO_COLUMN^2 is zero: on no side of any line, no facet;
+- WCW: some column non-zero, and for every non-zero column other non-zero columns strictly
+  on both sides of its line (n = 3: the three crosses strictly of one sign, no zero column);
+- margin: min over the non-zero columns j of (h(+/-c_j) - c_j.c0) - r with
+  c_j = perp(w_j)/|w_j|; where every non-zero column is parallel (rank 1) the two ends of
+  the segment zonotope along the longest column count too; where every column is zero the
+  margin is -(r + |c0|);
+- singular: P within singular_tol of the ground point of an active segment: NaN stiffness
+  and margin, outside both workspaces.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from ._common import PARALLEL_RTOL, ZERO_COLUMN2, as_f8, fmin, tile_for
+
+FIELD_NAMES = ("lambda_min", "lambda_max", "ratio", "wcw", "wfw", "wfw_margin")
+
+
+@njit(cache=True, error_model="numpy")
+def _tile(
+    px, py, t0, t1, gx, gy, mult, ea, passive, tmin, tmax, tmid, half, prm, b_u, b_j, b_a, b_s, b_m, b_i, o_f, o_b, o0
+):
+    """Fields of points t0:t1 of px, py into the 1-D outputs o_f = (lmin, lmax, ratio, margin)
+    and o_b = (wcw, wfw) at o0 + 0 .. o0 + (t1 - t0). prm = (same_mid, same_half, cx, cy, has_c, radius,
+    zero_margin, tol2). Buffers: b_u (3s, T) unit vectors and lengths, b_j (3n, T) J rows and
+    active lengths, b_a (npairs, T) crosses, b_s (2n, T) norms and non-zero flags, b_m (8, T)
+    scalars, b_i (2, T) flags."""
+    s = gx.size
+    n = ea.size
+    T = t1 - t0
+    same_mid = prm[0] != 0.0
+    same_half = prm[1] != 0.0
+    cx = prm[2]
+    cy = prm[3]
+    has_c = prm[4] != 0.0
+    radius = prm[5]
+    zero_margin = prm[6]
+    tol2 = prm[7]
+    sing = b_i[0]
+    for t in range(T):
+        sing[t] = 0
+    # unit vectors and lengths of the distinct segments
+    for k in range(s):
+        ux = b_u[3 * k]
+        uy = b_u[3 * k + 1]
+        ln = b_u[3 * k + 2]
+        g0 = gx[k]
+        g1 = gy[k]
+        for t in range(T):
+            dx = px[t0 + t] - g0
+            dy = py[t0 + t] - g1
+            d2 = dx * dx + dy * dy
+            lng = np.sqrt(d2)
+            inv = 1.0 / lng
+            ux[t] = dx * inv
+            uy[t] = dy * inv
+            ln[t] = lng
+            if d2 < tol2:
+                sing[t] = 1
+    # rows of J and active lengths, in the numpy kernel's order (first term, then +=)
+    for i in range(n):
+        jx = b_j[3 * i]
+        jy = b_j[3 * i + 1]
+        la = b_j[3 * i + 2]
+        first = True
+        for k in range(s):
+            m = mult[i, k]
+            if m == 0.0:
+                continue
+            ux = b_u[3 * k]
+            uy = b_u[3 * k + 1]
+            ln = b_u[3 * k + 2]
+            if first:
+                for t in range(T):
+                    jx[t] = m * ux[t]
+                    jy[t] = m * uy[t]
+                    la[t] = m * ln[t]
+                first = False
+            else:
+                for t in range(T):
+                    jx[t] += m * ux[t]
+                    jy[t] += m * uy[t]
+                    la[t] += m * ln[t]
+    # K = J^T D J and its eigenvalues
+    kxx = b_m[0]
+    kxy = b_m[1]
+    kyy = b_m[2]
+    for t in range(T):
+        kxx[t] = 0.0
+        kxy[t] = 0.0
+        kyy[t] = 0.0
+    for i in range(n):
+        jx = b_j[3 * i]
+        jy = b_j[3 * i + 1]
+        la = b_j[3 * i + 2]
+        e = ea[i]
+        lp = passive[i]
+        for t in range(T):
+            ki = e / (la[t] + lp)
+            kax = ki * jx[t]
+            kxx[t] = kxx[t] + kax * jx[t]
+            kxy[t] = kxy[t] + kax * jy[t]
+            kyy[t] = kyy[t] + ki * jy[t] * jy[t]
+    of_lmin, of_lmax, of_ratio, of_margin = o_f
+    ob_wcw, ob_wfw = o_b
+    for t in range(T):
+        a = kxx[t]
+        b = kxy[t]
+        c = kyy[t]
+        mm = 0.5 * (a + c)
+        h = 0.5 * (a - c)
+        d = np.sqrt(h * h + b * b)
+        lmin = mm - d
+        lmax = mm + d
+        of_lmin[o0 + t] = lmin
+        of_lmax[o0 + t] = lmax
+        of_ratio[o0 + t] = lmin / lmax
+    # crosses a_ji = J_j x J_i (j < i), column norms
+    p = 0
+    for j in range(n):
+        jxj = b_j[3 * j]
+        jyj = b_j[3 * j + 1]
+        for i in range(j + 1, n):
+            jxi = b_j[3 * i]
+            jyi = b_j[3 * i + 1]
+            aa = b_a[p]
+            for t in range(T):
+                aa[t] = jxj[t] * jyi[t] - jyj[t] * jxi[t]
+            p += 1
+    for j in range(n):
+        jx = b_j[3 * j]
+        jy = b_j[3 * j + 1]
+        nrm = b_s[2 * j]
+        nz = b_s[2 * j + 1]
+        for t in range(T):
+            n2 = jx[t] * jx[t] + jy[t] * jy[t]
+            nz[t] = 1.0 if n2 > ZERO_COLUMN2 else 0.0
+            nrm[t] = np.sqrt(n2)
+    # wrench closure
+    if n == 3:
+        nz0 = b_s[1]
+        nz1 = b_s[3]
+        nz2 = b_s[5]
+        c01 = b_a[0]
+        c02 = b_a[1]
+        c12 = b_a[2]
+        for t in range(T):
+            sg = ((c01[t] > 0) & (c12[t] > 0) & (c02[t] < 0)) | ((c01[t] < 0) & (c12[t] < 0) & (c02[t] > 0))
+            ok = sg & (nz0[t] != 0.0) & (nz1[t] != 0.0) & (nz2[t] != 0.0)
+            ob_wcw[o0 + t] = 1 if ok and sing[t] == 0 else 0
+    else:
+        okb = b_i[1]
+        anyc = b_m[3]
+        for t in range(T):
+            okb[t] = 1
+            anyc[t] = 0.0
+        left = b_m[4]
+        right = b_m[5]
+        for j in range(n):
+            nzj = b_s[2 * j + 1]
+            for t in range(T):
+                left[t] = 0.0
+                right[t] = 0.0
+            for i in range(n):
+                if i == j:
+                    continue
+                nzi = b_s[2 * i + 1]
+                if j < i:
+                    aa = b_a[_pair(j, i, n)]
+                    for t in range(T):
+                        both = (nzj[t] != 0.0) & (nzi[t] != 0.0)
+                        if both and aa[t] > 0:
+                            left[t] = 1.0
+                        if both and aa[t] < 0:
+                            right[t] = 1.0
+                else:
+                    aa = b_a[_pair(i, j, n)]
+                    for t in range(T):
+                        both = (nzj[t] != 0.0) & (nzi[t] != 0.0)
+                        if both and aa[t] < 0:
+                            left[t] = 1.0
+                        if both and aa[t] > 0:
+                            right[t] = 1.0
+            for t in range(T):
+                good = ((left[t] != 0.0) & (right[t] != 0.0)) | (nzj[t] == 0.0)
+                if not good:
+                    okb[t] = 0
+                if nzj[t] != 0.0:
+                    anyc[t] = 1.0
+        for t in range(T):
+            ok = (okb[t] != 0) & (anyc[t] != 0.0)
+            ob_wcw[o0 + t] = 1 if ok and sing[t] == 0 else 0
+    # capacity margin (hyperplane shifting over the columns' normals)
+    margin = b_m[6]
+    u = b_m[4]
+    v = b_m[5]
+    for j in range(n):
+        for t in range(T):
+            u[t] = 0.0
+            v[t] = 0.0
+        for i in range(n):
+            if i == j:
+                continue
+            hi = half[i]
+            mi = tmid[i]
+            if j < i:
+                aa = b_a[_pair(j, i, n)]
+                for t in range(T):
+                    x = aa[t]
+                    du = abs(x) if same_half else hi * abs(x)
+                    dv = x if same_mid else mi * x
+                    u[t] = u[t] + du
+                    v[t] = v[t] + dv
+            else:
+                aa = b_a[_pair(i, j, n)]
+                for t in range(T):
+                    x = aa[t]
+                    du = abs(x) if same_half else hi * abs(x)
+                    dv = x if same_mid else mi * x
+                    u[t] = u[t] + du
+                    v[t] = v[t] - dv
+        jx = b_j[3 * j]
+        jy = b_j[3 * j + 1]
+        nrm = b_s[2 * j]
+        nz = b_s[2 * j + 1]
+        h0 = half[0]
+        m0 = tmid[0]
+        for t in range(T):
+            uu = h0 * u[t] if same_half else u[t]
+            vv = m0 * v[t] if same_mid else v[t]
+            if has_c:
+                vv = vv + (jx[t] * cy - jy[t] * cx)
+            mj = (uu - abs(vv)) / nrm[t]
+            if nz[t] == 0.0:
+                mj = np.nan
+            margin[t] = mj if j == 0 else fmin(margin[t], mj)
+    # rank 1 (every non-zero column parallel) or 0: the segment's ends bound Z too
+    crosses = b_m[4]
+    bound = b_m[5]
+    for t in range(T):
+        crosses[t] = 0.0
+        bound[t] = 0.0
+    p = 0
+    for j in range(n):
+        nj = b_s[2 * j]
+        for i in range(j + 1, n):
+            ni = b_s[2 * i]
+            aa = b_a[p]
+            for t in range(T):
+                crosses[t] = crosses[t] + abs(aa[t])
+                bound[t] = bound[t] + nj[t] * ni[t]
+            p += 1
+    for t in range(T):
+        if crosses[t] <= PARALLEL_RTOL * bound[t]:
+            margin[t] = fmin(margin[t], _segment_ends(b_j, b_s, n, t, tmin, tmax, cx, cy))
+    for t in range(T):
+        mg = margin[t] - radius
+        if mg != mg:
+            mg = zero_margin
+        if sing[t] != 0:
+            of_lmin[o0 + t] = np.nan
+            of_lmax[o0 + t] = np.nan
+            of_ratio[o0 + t] = np.nan
+            of_margin[o0 + t] = np.nan
+            ob_wfw[o0 + t] = 0
+        else:
+            of_margin[o0 + t] = mg
+            ob_wfw[o0 + t] = 1 if mg >= 0.0 else 0
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _pair(j, i, n):
+    """Index of the pair (j, i), j < i, in lexicographic order."""
+    return j * n - (j * (j + 1)) // 2 + (i - j - 1)
+
+
+@njit(cache=True, error_model="numpy")
+def _segment_ends(b_j, b_s, n, t, tmin, tmax, cx, cy):
+    """h(+/-d) -/+ d.c0 along the longest column's direction d, the smaller of the two
+    (before subtracting r); NaN where every column is zero."""
+    best = 0.0
+    dx = 0.0
+    dy = 0.0
+    for j in range(n):
+        nj = b_s[2 * j, t]
+        if b_s[2 * j + 1, t] != 0.0 and nj > best:
+            dx = -b_j[3 * j, t] / nj
+            dy = -b_j[3 * j + 1, t] / nj
+            best = nj
+    hp = 0.0
+    hm = 0.0
+    for i in range(n):
+        sv = -(b_j[3 * i, t] * dx + b_j[3 * i + 1, t] * dy)
+        hp = hp + _npmax(sv * tmin[i], sv * tmax[i])
+        hm = hm + _npmax(-sv * tmin[i], -sv * tmax[i])
+    along = dx * cx + dy * cy
+    if best > 0:
+        return _npmin(hp - along, hm + along)
+    return np.nan
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _npmax(a, b):
+    """np.maximum (NaN propagates)."""
+    if a != a or b != b:
+        return np.nan
+    return a if a > b else b
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _npmin(a, b):
+    if a != a or b != b:
+        return np.nan
+    return a if a < b else b
+
+
+@njit(cache=True, error_model="numpy")
+def _rows(xs, ys, gx, gy, mult, ea, passive, tmin, tmax, tmid, half, prm, T, lmin, lmax, ratio, margin, wcw, wfw):
+    """Grid rows: y = ys[r] across xs, into the (rows, nx) outputs."""
+    nx = xs.size
+    b_u, b_j, b_a, b_s, b_m, b_i = _buffers(gx.size, ea.size, T)
+    py = np.empty(nx)
+    for r in range(ys.size):
+        py[:] = ys[r]
+        o_f = (lmin[r], lmax[r], ratio[r], margin[r])
+        o_b = (wcw[r], wfw[r])
+        for x0 in range(0, nx, T):
+            x1 = min(x0 + T, nx)
+            _tile(xs, py, x0, x1, gx, gy, mult, ea, passive, tmin, tmax, tmid, half, prm, b_u, b_j, b_a, b_s, b_m, b_i, o_f, o_b, x0)
+
+
+@njit(cache=True, error_model="numpy")
+def _points(px, py, gx, gy, mult, ea, passive, tmin, tmax, tmid, half, prm, T, lmin, lmax, ratio, margin, wcw, wfw):
+    """Arbitrary points px, py (N,) into the (N,) outputs."""
+    N = px.size
+    b_u, b_j, b_a, b_s, b_m, b_i = _buffers(gx.size, ea.size, T)
+    o_f = (lmin, lmax, ratio, margin)
+    o_b = (wcw, wfw)
+    for x0 in range(0, N, T):
+        x1 = min(x0 + T, N)
+        _tile(px, py, x0, x1, gx, gy, mult, ea, passive, tmin, tmax, tmid, half, prm, b_u, b_j, b_a, b_s, b_m, b_i, o_f, o_b, x0)
+
+
+@njit(cache=True, error_model="numpy")
+def _buffers(s, n, T):
+    npairs = n * (n - 1) // 2
+    return (
+        np.empty((3 * s, T)),
+        np.empty((3 * n, T)),
+        np.empty((max(npairs, 1), T)),
+        np.empty((2 * n, T)),
+        np.empty((8, T)),
+        np.empty((2, T), dtype=np.uint8),
+    )
+
+
+def kernel_args(geom) -> tuple:
+    """The compiled kernel's arrays and parameters for a planar point-mass Geometry."""
+    tmin, tmax = as_f8(geom.tmin), as_f8(geom.tmax)
+    tmid = 0.5 * (tmin + tmax)
+    half = 0.5 * (tmax - tmin)
+    cx, cy = float(geom.force_center[0]), float(geom.force_center[1])
+    radius = float(geom.force_radius)
+    tol = float(geom.singular_tol)
+    prm = np.array(
+        [
+            float(np.all(tmid == tmid[0])),
+            float(np.all(half == half[0])),
+            cx,
+            cy,
+            float(bool(cx or cy)),
+            radius,
+            -(radius + float(np.hypot(cx, cy))),
+            tol * tol,
+        ]
+    )
+    ground = as_f8(geom.ground)
+    n = geom.n_cables
+    T = tile_for(n, n * (n - 1) // 2)
+    return (
+        as_f8(ground[:, 0]),
+        as_f8(ground[:, 1]),
+        as_f8(geom.mult),
+        as_f8(geom.ea),
+        as_f8(geom.passive),
+        tmin,
+        tmax,
+        tmid,
+        half,
+        prm,
+        T,
+    )
+
+
+ORDER = ("lambda_min", "lambda_max", "ratio", "wfw_margin", "wcw", "wfw")
+
+
+def rows(geom, xs, coords: dict, out: dict, args: tuple | None = None) -> None:
+    """Fields of grid rows: y = coords["y"] (rows,) [m] across xs (nx,) [m], written into
+    ``out`` (FIELD_NAMES -> C-contiguous arrays (rows, nx), float64 / uint8 as FIELD_SPECS)."""
+    args = args or kernel_args(geom)
+    _rows(as_f8(xs), as_f8(coords["y"]).reshape(-1), *args, *(out[name] for name in ORDER))
+
+
+def points(geom, poses: dict, out: dict, args: tuple | None = None) -> None:
+    """Fields at arbitrary points: poses["x"], poses["y"] (N,) [m], into ``out`` (arrays (N,))."""
+    args = args or kernel_args(geom)
+    px, py = as_f8(poses["x"]).reshape(-1), as_f8(poses["y"]).reshape(-1)
+    _points(px, py, *args, *(out[name] for name in ORDER))
