@@ -406,7 +406,7 @@ def sym_index(c1, c2, dof):
 
 
 @jit
-def schur_fields(kk, dof, ndf, out, o0, t):
+def schur_fields(kk, dof, ndf):
     """Translational and rotational stiffness of a rigid body from K (dof x dof, in kk).
 
     Eliminates the rotational block (pivots in order) to get the translational Schur
@@ -455,10 +455,9 @@ def schur_fields(kk, dof, ndf, out, o0, t):
                         c[r, q] -= f * c[k, q]
         else:
             kr = b
+    nan = np.nan
     if singular:
-        for f in range(len(out)):
-            out[f][o0 + t] = np.nan
-        return
+        return nan, nan, nan, nan, nan, nan
     st = a  # translational complement in [:ndf, :ndf]
     if ndf == 2:
         m = 0.5 * (st[0, 0] + st[1, 1])
@@ -466,19 +465,10 @@ def schur_fields(kk, dof, ndf, out, o0, t):
         dd = math.sqrt(h * h + st[0, 1] * st[0, 1])
         lmin = m - dd
         lmax = m + dd
-        out[0][o0 + t] = lmin
-        out[1][o0 + t] = lmax
-        out[2][o0 + t] = lmin / lmax
-        out[3][o0 + t] = kr[2, 2]
-    else:
-        lo, mid, hi = eig_sym3(st[0, 0], st[0, 1], st[0, 2], st[1, 1], st[1, 2], st[2, 2])
-        out[0][o0 + t] = lo
-        out[1][o0 + t] = mid
-        out[2][o0 + t] = hi
-        out[3][o0 + t] = lo / hi
-        r0, _, r2 = eig_sym3(kr[3, 3], kr[3, 4], kr[3, 5], kr[4, 4], kr[4, 5], kr[5, 5])
-        out[4][o0 + t] = r0
-        out[5][o0 + t] = r2
+        return lmin, lmax, lmin / lmax, kr[2, 2], nan, nan
+    lo, mid, hi = eig_sym3(st[0, 0], st[0, 1], st[0, 2], st[1, 1], st[1, 2], st[2, 2])
+    r0, _, r2 = eig_sym3(kr[3, 3], kr[3, 4], kr[3, 5], kr[4, 4], kr[4, 5], kr[5, 5])
+    return lo, mid, hi, lo / hi, r0, r2
 
 
 # ---------------------------------------------------------------- buffers
