@@ -306,7 +306,8 @@ def test_the_plain_sweep_imports_no_solver(tmp_path):
         "from cdprstiff.robot import load_robot\n"
         "from cdprstiff.run.sweep import run_sweep\n"
         f"run_sweep(load_robot({str(CONFIGS / 'case1.yaml')!r}).with_grid(n=11), {str(tmp_path / 'a.h5')!r})\n"
-        "print(sorted({'cvxpy', 'clarabel', 'scipy', 'cdprstiff.kernels.solvers'} & set(sys.modules)))\n"
+        # numba imports scipy's top level (to check its version); the solvers' scipy.sparse stays out
+        "print(sorted({'cvxpy', 'clarabel', 'scipy.sparse', 'cdprstiff.kernels.solvers'} & set(sys.modules)))\n"
     )
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert proc.stdout.strip() == "[]"

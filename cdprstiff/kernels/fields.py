@@ -1,4 +1,5 @@
-"""Pure, batched: every per-point field of a sweep at once (the hot path)."""
+"""Every per-point field of a planar point-mass sweep (the compiled kernel), and the sweep options
+(LP wrench feasibility, the full stiffness model) with their solver-backed fields."""
 
 from __future__ import annotations
 
@@ -6,29 +7,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .compiled import evaluate_points, evaluate_rows
 from .kinematics import Geometry, jacobian_rows, singular
+from .specs import PLANAR_POINT, FieldSpec
 from .stiffness import eigenvalues_sym2, elastic_stiffness
-from .workspace import capacity_margin, column_crosses, column_norms, wrench_closure
+from .workspace import column_crosses
 
+__all__ = ["DTYPES", "FIELDS", "SPECS", "UNITS", "FieldSpec", "Options", "empty_fields", "evaluate", "evaluate_options"]
 
-@dataclass(frozen=True)
-class FieldSpec:
-    """How a per-point field is stored: dtype, units, description and trailing shape."""
-
-    dtype: type
-    units: str
-    long_name: str
-    extra: tuple[int, ...] = ()
-
-
-SPECS = {
-    "lambda_min": FieldSpec(np.float64, "N/m", "smallest eigenvalue of the stiffness matrix K"),
-    "lambda_max": FieldSpec(np.float64, "N/m", "largest eigenvalue of the stiffness matrix K"),
-    "ratio": FieldSpec(np.float64, "1", "lambda_min / lambda_max"),
-    "wcw": FieldSpec(np.uint8, "1", "1 inside the wrench-closure workspace"),
-    "wfw": FieldSpec(np.uint8, "1", "1 inside the wrench-feasible workspace"),
-    "wfw_margin": FieldSpec(np.float64, "N", "capacity margin of the force disk, >= 0 inside the WFW"),
-}
+# The planar point mass's fields (every class's: ``specs.field_specs``).
+SPECS = PLANAR_POINT
 FIELDS = tuple(SPECS)
 DTYPES = {name: spec.dtype for name, spec in SPECS.items()}
 UNITS = {name: spec.units for name, spec in SPECS.items()}
@@ -42,7 +30,9 @@ def empty_fields(shape: tuple[int, ...]) -> dict[str, np.ndarray]:
 def evaluate(
     geom: Geometry, px: np.ndarray, py: np.ndarray, out: dict[str, np.ndarray] | None = None
 ) -> dict[str, np.ndarray]:
-    """Stiffness eigenvalues, WCW and WFW membership and capacity margin at points.
+    """Stiffness eigenvalues, WCW and WFW membership and capacity margin at points of a
+    planar point mass (the compiled kernel ``planar_point``; other classes:
+    ``compiled.evaluate_rows`` / ``evaluate_points``).
 
     Parameters
     ----------
@@ -59,35 +49,19 @@ def evaluate(
     (P on the ground point of an active segment) are outside both workspaces with nan
     stiffness and margin.
     """
+    if geom.robot_class != "planar_point":
+        from ..errors import CdprError
+
+        raise CdprError(f"fields.evaluate is for planar point masses; use compiled.evaluate_points for {geom.robot_class}")
     px = np.asarray(px, dtype=float)
     py = np.asarray(py, dtype=float)
     shape = np.broadcast_shapes(px.shape, py.shape)
     if out is None:
         out = empty_fields(shape)
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        jx, jy, active = jacobian_rows(geom, px, py)
-        k = [ea / (la + lp) if lp else ea / la for ea, la, lp in zip(geom.ea, active, geom.passive, strict=True)]
-        lmin, lmax = eigenvalues_sym2(*elastic_stiffness(jx, jy, k))
-        np.copyto(out["lambda_min"], lmin)
-        np.copyto(out["lambda_max"], lmax)
-        np.divide(lmin, lmax, out=out["ratio"])
-        a = column_crosses(jx, jy)
-        norms, nonzero = column_norms(jx, jy)
-        np.copyto(out["wcw"], wrench_closure(a, nonzero))
-        margin = capacity_margin(jx, jy, a, norms, nonzero, geom.tmin, geom.tmax, geom.center, geom.radius)
-        if np.isnan(margin).any():
-            # every column zero: the available forces are the origin alone
-            margin = np.where(np.isnan(margin), -(geom.radius + np.hypot(*geom.center)), margin)
-        np.copyto(out["wfw_margin"], margin)
-        np.greater_equal(margin, 0.0, out=out["wfw"], casting="unsafe")
-    sing = singular(geom, px, py)
-    if sing is not None:
-        sing = np.broadcast_to(sing, shape)
-        for name in ("lambda_min", "lambda_max", "ratio", "wfw_margin"):
-            out[name][sing] = np.nan
-        out["wcw"][sing] = 0
-        out["wfw"][sing] = 0
-    return out
+    if len(shape) == 2 and px.shape == (1, shape[1]) and py.shape == (shape[0], 1):
+        return evaluate_rows(geom, px[0], {"y": py[:, 0]}, out)  # a grid: rows of xs
+    bx, by = np.broadcast_arrays(px, py)
+    return evaluate_points(geom, {"x": bx.reshape(-1), "y": by.reshape(-1)}, out)
 
 
 # ---------------------------------------------------------------- options: LP WFW, full model

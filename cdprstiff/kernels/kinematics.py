@@ -1,4 +1,6 @@
-"""Pure, batched kinematics: active lengths, the Jacobian J and the wrench matrix W = -J^T.
+"""Planar point-mass kinematics in numpy (single poses, the LP and full-model paths): active
+lengths, the Jacobian J and the wrench matrix W = -J^T. The Geometry of every class is in
+``geometry``; the compiled kernels compute the same J inside their tiles.
 
 Batch convention (all kernels): positions come as two broadcastable arrays ``px``, ``py`` of
 any shape S [m]; per-cable quantities come back as tuples of n arrays of shape S (a
@@ -8,88 +10,11 @@ evaluated by broadcasting ``px`` of shape (1, nx) against ``py`` of shape (rows,
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
-from ..robot.schema import END_EFFECTOR, Robot
+from .geometry import SINGULAR_RTOL, Geometry, geometry_from_robot, make_geometry
 
-# P within this distance of a ground point of an active segment is singular (relative to the
-# robot's size): the segment has no direction there.
-SINGULAR_RTOL = 1e-9
-
-
-@dataclass(frozen=True)
-class Geometry:
-    """A robot compiled for the kernels.
-
-    anchors : ndarray, shape (g, 2) [m]
-        The distinct ground points that active segments join to P.
-    mult : ndarray, shape (n, g), int
-        How many active segments of cable i join anchor k.
-    passive : ndarray, shape (n,) [m]
-        Constant length of each cable's passive (ground-to-ground) segments.
-    ea : ndarray, shape (n,) [N]
-        E_i A_i of each cable.
-    tmin, tmax : ndarray, shape (n,) [N]
-        Tension limits.
-    center : ndarray, shape (2,) [N]
-        Centre of the force disk the cables must be able to apply at P.
-    radius : float [N]
-        Radius of that disk.
-    singular_tol : float [m]
-        Distance to an anchor under which P is singular.
-    """
-
-    anchors: np.ndarray
-    mult: np.ndarray
-    passive: np.ndarray
-    ea: np.ndarray
-    tmin: np.ndarray
-    tmax: np.ndarray
-    center: np.ndarray
-    radius: float
-    singular_tol: float
-
-    @property
-    def n_cables(self) -> int:
-        return self.mult.shape[0]
-
-
-def geometry_from_robot(robot: Robot) -> Geometry:
-    """Compile a validated robot: anchors, segment multiplicities, passive lengths, EA."""
-    names: list[str] = []
-    rows = []
-    passive = []
-    for cable in robot.cables:
-        counts: dict[str, int] = {}
-        fixed = 0.0
-        for a, b in cable.segments():
-            if END_EFFECTOR in (a, b):
-                ground = b if a == END_EFFECTOR else a
-                counts[ground] = counts.get(ground, 0) + 1
-                if ground not in names:
-                    names.append(ground)
-            else:
-                (ax, ay), (bx, by) = robot.points[a], robot.points[b]
-                fixed += float(np.hypot(bx - ax, by - ay))
-        rows.append(counts)
-        passive.append(fixed)
-    mult = np.array([[r.get(nm, 0) for nm in names] for r in rows], dtype=np.int64)
-    anchors = np.array([robot.points[nm] for nm in names], dtype=float).reshape(-1, 2)
-    g = robot.grid
-    scale = max(1.0, *(abs(v) for xy in robot.points.values() for v in xy), *map(abs, g.x + g.y))
-    return Geometry(
-        anchors=anchors,
-        mult=mult,
-        passive=np.array(passive),
-        ea=np.array([c.E * c.A for c in robot.cables]),
-        tmin=np.array([c.tmin for c in robot.cables]),
-        tmax=np.array([c.tmax for c in robot.cables]),
-        center=np.array(robot.force_center, dtype=float),
-        radius=float(robot.force_radius),
-        singular_tol=SINGULAR_RTOL * scale,
-    )
+__all__ = ["SINGULAR_RTOL", "Geometry", "geometry_from_robot", "jacobian", "jacobian_rows", "make_geometry", "singular"]
 
 
 def singular(geom: Geometry, px: np.ndarray, py: np.ndarray) -> np.ndarray | None:

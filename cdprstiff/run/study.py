@@ -710,6 +710,10 @@ def evaluate_designs(
     from .executors import run_dask, run_local
 
     task = partial(_design_range, tuple(geoms), xs, ys)
+    if geoms:
+        from ..kernels.compiled import warm_up
+
+        warm_up(geoms[0])  # load the compiled kernels before the pool forks
     plan = _batches(len(geoms), max(1, workers) if not scheduler else 8)  # a cluster's size is unknown here
     if scheduler:
         batches = run_dask(task, plan, max(1, workers), scheduler, what="designs")

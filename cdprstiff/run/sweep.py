@@ -10,7 +10,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..kernels.fields import FIELDS, SPECS, Options, empty_fields, evaluate, evaluate_options
+from ..kernels.compiled import evaluate_rows as kernel_rows
+from ..kernels.compiled import warm_up
+from ..kernels.fields import FIELDS, SPECS, Options, empty_fields, evaluate_options
 from ..kernels.kinematics import Geometry, geometry_from_robot
 from ..robot.schema import Robot
 from .executors import default_workers, run_dask, run_local
@@ -70,11 +72,7 @@ def evaluate_rows(
     if out is None:
         out = empty_fields((rows, nx))
     fields = {name: out[name][:rows] for name in FIELDS}
-    step = max(1, _BLOCK // nx)
-    px = xs[None, :]
-    for b0 in range(0, rows, step):
-        b1 = min(b0 + step, rows)
-        evaluate(geom, px, ys[r0 + b0 : r0 + b1, None], out={name: v[b0:b1] for name, v in fields.items()})
+    kernel_rows(geom, xs, {"y": ys[r0:r1]}, fields)  # compiled, tiles in reused buffers
     return _chunk(r0, r1, fields, fields["wcw"].view(bool))
 
 
@@ -232,6 +230,7 @@ def iter_chunks(
     """
     task, specs = _task_and_specs(geom, xs, ys, options)
     chunk_size = solver_chunk(chunk_size, options, geom.n_cables)
+    warm_up(geom)  # load the compiled kernels before the pool forks
     yield from run_local(task, plan_chunks(ys.size, xs.size, chunk_size), workers, specs, xs.size)
 
 
@@ -291,6 +290,7 @@ def run_sweep(
             stats.load_rows(writer.saved_rows())
         todo = [rc for i, rc in enumerate(plan) if i not in done]
         task, _ = _task_and_specs(geom, xs, ys, options)
+        warm_up(geom)  # load the compiled kernels before the pool forks
         if executor == "dask" or scheduler:
             chunks = run_dask(task, todo, workers, scheduler)
         else:
