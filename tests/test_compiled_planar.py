@@ -1,0 +1,48 @@
+"""The compiled planar point-mass kernel equals the numpy kernel it replaced, bitwise.
+
+The reference is tests/reference_numpy.py (the package's former numpy kernel, unchanged).
+Equality is np.array_equal with NaN equal; +0 and -0 count as equal (an exact-zero margin's
+sign of zero follows np.fmin, whose SIMD and scalar paths differ in numpy itself).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import reference_numpy
+from helpers import CASES, case
+from test_kernels import MIXED, robot_with
+
+from cdprstiff.kernels import fields
+from cdprstiff.kernels.geometry import geometry_from_robot
+
+
+def assert_bitwise(got, want):
+    assert got.keys() == want.keys()
+    for name in want:
+        assert got[name].dtype == want[name].dtype, name
+        assert np.array_equal(got[name], want[name], equal_nan=True), name
+
+
+@pytest.mark.parametrize("name", CASES)
+def test_paper_cases_equal_the_numpy_kernel_bitwise(name):
+    robot = case(name).with_grid(n=301)
+    geom = geometry_from_robot(robot)
+    xs, ys = robot.grid.xs, robot.grid.ys
+    assert_bitwise(fields.evaluate(geom, xs[None, :], ys[:, None]), reference_numpy.evaluate(geom, xs[None, :], ys[:, None]))
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_random_robots_equal_the_numpy_kernel_bitwise(seed):
+    rng = np.random.default_rng(seed)
+    points = {k: rng.uniform(-1.3, 1.3, 2).tolist() for k in MIXED["points"]}
+    tension = {"min": float(rng.uniform(0, 0.3)), "max": float(rng.uniform(0.5, 2))}
+    force = {"radius": float(rng.uniform(0, 0.2)), "center": rng.uniform(-0.1, 0.1, 2).tolist()}
+    geom = geometry_from_robot(robot_with(points=points, tension=tension, force=force))
+    xs = np.linspace(-1.5, 1.5, 201)
+    ys = np.concatenate([np.linspace(-1.5, 1.5, 101), [p[1] for p in points.values()]])  # rows through anchors
+    assert_bitwise(fields.evaluate(geom, xs[None, :], ys[:, None]), reference_numpy.evaluate(geom, xs[None, :], ys[:, None]))
+    # and scattered points, anchors among them
+    px = np.concatenate([rng.uniform(-1.5, 1.5, 500), [p[0] for p in points.values()]])
+    py = np.concatenate([rng.uniform(-1.5, 1.5, 500), [p[1] for p in points.values()]])
+    assert_bitwise(fields.evaluate(geom, px, py), reference_numpy.evaluate(geom, px, py))
