@@ -57,7 +57,8 @@ CASE1 = ROOT / "configs" / "case1.yaml"
 BASELINE = ROOT / "scripts" / "baseline_numpy.py"
 CHUNK = getattr(sweep_mod, "DEFAULT_CHUNK", 65536)
 GB = 1e9
-HEAVY = ("cvxpy", "clarabel", "scipy", "pandas", "xarray", "matplotlib", "numba", "h5netcdf")
+# numba is the kernels' runtime dependency now, and it imports scipy's top level to check its version
+HEAVY = ("cvxpy", "clarabel", "pandas", "xarray", "matplotlib", "h5netcdf")
 
 
 # ------------------------------------------------------------------ robots
@@ -245,7 +246,12 @@ def main(argv=None) -> int:
     ap.add_argument("--repeat", type=int, default=None, help="kernel calls per configuration (default 3, quick 2)")
     ap.add_argument("--study-only", action="store_true", help="only section 5, the design study (seconds)")
     ap.add_argument("--lp-only", action="store_true", help="only section 6, the LPs and the full model (a minute)")
+    ap.add_argument("--kernels-only", action="store_true", help="only the compiled kernels of every class (a minute)")
     args = ap.parse_args(argv)
+    if args.kernels_only:
+        import bench_kernels
+
+        return bench_kernels.main(["--quick"] if args.quick else [])
     if args.study_only:
         return study_main(args)
     if args.lp_only:
@@ -270,6 +276,13 @@ def main(argv=None) -> int:
 
     with tempfile.TemporaryDirectory(prefix="cdprstiff-bench-") as tmpname:
         tmp = Path(tmpname)
+
+        # 0. compiled kernels of every class -----------------------------------
+        import bench_kernels
+
+        table.section(f"compiled kernels, every class, grid rows in blocks of 256 (first / best of {repeat})")
+        for what, measured, target, verdict in bench_kernels.kernel_rows(q, repeat):
+            table.add(what, measured, target, verdict)
 
         # 1. kernel throughput ------------------------------------------------
         robots = [

@@ -159,7 +159,7 @@ def feasible_lp(w, tmin, tmax, wrench) -> bool:
     """Some tmin <= t <= tmax with W t = wrench (a point of the required set in Z)."""
     from scipy.optimize import linprog
 
-    d, n = w.shape
+    _d, n = w.shape
     res = linprog(np.zeros(n), A_eq=w, b_eq=wrench, bounds=list(zip(tmin, tmax, strict=True)), method="highs")
     return res.status == 0
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from cdprstiff.kernels.fields import FIELDS, empty_fields
+from cdprstiff.kernels.fields import empty_fields
 from cdprstiff.kernels.kinematics import Geometry, jacobian_rows, singular
 from cdprstiff.kernels.stiffness import eigenvalues_sym2, elastic_stiffness
 

@@ -29,7 +29,9 @@ def test_paper_cases_equal_the_numpy_kernel_bitwise(name):
     robot = case(name).with_grid(n=301)
     geom = geometry_from_robot(robot)
     xs, ys = robot.grid.xs, robot.grid.ys
-    assert_bitwise(fields.evaluate(geom, xs[None, :], ys[:, None]), reference_numpy.evaluate(geom, xs[None, :], ys[:, None]))
+    assert_bitwise(
+        fields.evaluate(geom, xs[None, :], ys[:, None]), reference_numpy.evaluate(geom, xs[None, :], ys[:, None])
+    )
 
 
 @pytest.mark.parametrize("seed", range(6))
@@ -41,7 +43,9 @@ def test_random_robots_equal_the_numpy_kernel_bitwise(seed):
     geom = geometry_from_robot(robot_with(points=points, tension=tension, force=force))
     xs = np.linspace(-1.5, 1.5, 201)
     ys = np.concatenate([np.linspace(-1.5, 1.5, 101), [p[1] for p in points.values()]])  # rows through anchors
-    assert_bitwise(fields.evaluate(geom, xs[None, :], ys[:, None]), reference_numpy.evaluate(geom, xs[None, :], ys[:, None]))
+    assert_bitwise(
+        fields.evaluate(geom, xs[None, :], ys[:, None]), reference_numpy.evaluate(geom, xs[None, :], ys[:, None])
+    )
     # and scattered points, anchors among them
     px = np.concatenate([rng.uniform(-1.5, 1.5, 500), [p[0] for p in points.values()]])
     py = np.concatenate([rng.uniform(-1.5, 1.5, 500), [p[1] for p in points.values()]])

@@ -58,7 +58,9 @@ def at(evaluate, geom, x, y):
 @both
 def test_antiparallel_columns_on_a_line_are_no_side_of_it(evaluate):
     # 1: A and B antiparallel (their cross is exactly 0), C and D above: a closed half-plane holds all
-    g = planar({"A": (-1, 0), "B": (1, 0), "C": (-0.5, 1), "D": (0.5, 1)}, [["A", "P"], ["B", "P"], ["C", "P"], ["D", "P"]])
+    g = planar(
+        {"A": (-1, 0), "B": (1, 0), "C": (-0.5, 1), "D": (0.5, 1)}, [["A", "P"], ["B", "P"], ["C", "P"], ["D", "P"]]
+    )
     got = at(evaluate, g, [0.0, 0.3, -0.4], [0.0, 0.0, 0.0])
     assert not got["wcw"].any()
 
@@ -86,8 +88,12 @@ def test_every_column_cancelling_leaves_the_origin_alone(evaluate):
 @both
 def test_a_zero_first_column_does_not_hide_the_segment_ends(evaluate):
     # 4: cable 0's column is rounding noise, the others along x: Z is a segment, c0 beyond its end
-    g = planar({"C": (-1, -1), "D": (3, 3), "A": (-1, 0), "B": (1, 0)}, [["C", "P", "D"], ["A", "P"], ["B", "P"]],
-               center=(5.0, 0.0), radius=0.0)  # fmt: skip
+    g = planar(
+        {"C": (-1, -1), "D": (3, 3), "A": (-1, 0), "B": (1, 0)},
+        [["C", "P", "D"], ["A", "P"], ["B", "P"]],
+        center=(5.0, 0.0),
+        radius=0.0,
+    )
     got = at(evaluate, g, 0.0, 0.0)
     np.testing.assert_allclose(got["wfw_margin"], 0.9 - 5.0, rtol=1e-15)
     assert not got["wfw"][0]
@@ -108,7 +114,8 @@ def test_lp_sweep_counts_a_zero_margin_as_exactly_feasible(tmp_path):
     robot = robot_from(data)
     exact = run_sweep(robot, tmp_path / "exact.h5")
     got = at(fields.evaluate, geometry_from_robot(robot), 0.0, 0.0)
-    assert got["wfw_margin"][0] == 0.0 and got["wfw"][0]
+    assert got["wfw_margin"][0] == 0.0
+    assert got["wfw"][0]
     lp = run_sweep(robot, tmp_path / "lp.h5", wfw_method="lp")
     assert lp["n_wfw_exact"] == exact["n_wfw"] >= 1
 
@@ -135,9 +142,12 @@ def test_an_anchor_is_singular_and_a_point_near_it_is_not(evaluate):
     # 9: one batch, P exactly on an anchor and 1e-6 from it
     g = planar({"A": (-1, 0), "B": (1, 0), "C": (0, 1)}, [["A", "P"], ["B", "P"], ["C", "P"]])
     got = at(evaluate, g, [-1.0, -1.0 + 1e-6], [0.0, 0.0])
-    assert np.isnan(got["lambda_min"][0]) and np.isnan(got["wfw_margin"][0])
-    assert np.isfinite(got["lambda_min"][1]) and np.isfinite(got["wfw_margin"][1])
-    assert got["wcw"][0] == 0 and got["wfw"][0] == 0
+    assert np.isnan(got["lambda_min"][0])
+    assert np.isnan(got["wfw_margin"][0])
+    assert np.isfinite(got["lambda_min"][1])
+    assert np.isfinite(got["wfw_margin"][1])
+    assert got["wcw"][0] == 0
+    assert got["wfw"][0] == 0
     mask = singular(g, np.array([-1.0, -1.0 + 1e-6]), np.array([0.0, 0.0]))
     assert mask.tolist() == [True, False]
 
@@ -172,16 +182,25 @@ def test_spatial_all_columns_cancelling():
     g = spatial([(-1, 0, 0), (1, 0, 0)], [[1, 1], [1, 1]], force_center=(0.3, 0.4, 1.2), force_radius=0.1)
     got = evaluate_points(g, pts3((0, 0, 0), (0.5, 0, 0)))
     np.testing.assert_array_equal(got["wfw_margin"], -(0.1 + 1.3))
-    assert not got["wcw"].any() and not got["wfw"].any()
+    assert not got["wcw"].any()
+    assert not got["wfw"].any()
 
 
 def test_planar_rigid_all_columns_cancelling():
     # a cable from A through platform point b to B with A, p + R b, B on a line: force and moment cancel
-    g = make_geometry([(-1, 0), (1, 0)], [[1, 1], [1, 1]], body=[(0.1, 0), (0.1, 0)], force_center=(0.3, 0.4),
-                      force_radius=0.1, moment_center=(0.2,), moment_radius=0.05)  # fmt: skip
+    g = make_geometry(
+        [(-1, 0), (1, 0)],
+        [[1, 1], [1, 1]],
+        body=[(0.1, 0), (0.1, 0)],
+        force_center=(0.3, 0.4),
+        force_radius=0.1,
+        moment_center=(0.2,),
+        moment_radius=0.05,
+    )
     got = evaluate_points(g, {"x": np.array([-0.1]), "y": np.array([0.0])})
     np.testing.assert_allclose(got["wfw_margin"], -(0.1 + 0.5) - (0.05 + 0.2), rtol=1e-15)
-    assert got["wcw"][0] == 0 and got["wfw"][0] == 0
+    assert got["wcw"][0] == 0
+    assert got["wfw"][0] == 0
 
 
 @pytest.mark.parametrize(
@@ -215,16 +234,19 @@ def test_an_attachment_on_a_grid_point_is_singular_and_one_near_it_is_not(cls):
     if cls == "spatial_point":
         g = spatial(CORNERS * 2, np.eye(8, dtype=int))
         a = g.ground[0]
-        poses = pts3(a, a + (1e-6, 0, 0))
+        poses = pts3(a, a + np.array([1e-6, 0, 0]))
     elif cls == "planar_rigid":
-        g = make_geometry([(-2, -1), (2, -1), (2, 1), (-2, 1)], np.eye(4, dtype=int),
-                          body=[(-0.1, 0), (0.1, 0), (0.1, 0.1), (-0.1, 0.1)])  # fmt: skip
+        g = make_geometry(
+            [(-2, -1), (2, -1), (2, 1), (-2, 1)],
+            np.eye(4, dtype=int),
+            body=[(-0.1, 0), (0.1, 0), (0.1, 0.1), (-0.1, 0.1)],
+        )
         a = g.ground[0] - g.body[0]  # p with p + R b = G (phi = 0)
         poses = {"x": np.array([a[0], a[0] + 1e-6]), "y": np.array([a[1], a[1]])}
     else:
         g = make_geometry(CORNERS * [2, 1.5, 1], np.eye(8, dtype=int), body=CORNERS * 0.1)
         a = g.ground[3] - g.body[3]
-        poses = pts3(a, a + (0, 1e-6, 0))
+        poses = pts3(a, a + np.array([0, 1e-6, 0]))
     got = evaluate_points(g, poses)
     for name, values in got.items():
         if values.dtype == np.uint8:

@@ -190,7 +190,9 @@ def test_tension_term_is_the_hessian_of_the_lengths(cls):
         eye = np.eye(geom.dof) * h
         for a in range(geom.dof):
             for b in range(geom.dof):
-                fd[a, b] = (f(eye[a] + eye[b]) - f(eye[a] - eye[b]) - f(eye[b] - eye[a]) + f(-eye[a] - eye[b])) / (4 * h * h)
+                fd[a, b] = (f(eye[a] + eye[b]) - f(eye[a] - eye[b]) - f(eye[b] - eye[a]) + f(-eye[a] - eye[b])) / (
+                    4 * h * h
+                )
         np.testing.assert_allclose(hess, hess.T, atol=1e-14)
         # second differences: error about h^2 |l''''| + eps |l| / h^2, about 1e-7 here
         np.testing.assert_allclose(hess, fd, atol=2e-6)
@@ -253,11 +255,24 @@ def test_spatial_point_in_a_plane_has_the_planar_stiffness_and_feasibility():
     """Every point at z = 0: K is the planar K bordered by a zero row; the flat zonotope's
     virtual column keeps the sign of the margin exact (r = 0: WFW iff the planar WFW)."""
     pgeom, _ = random_robot("planar_point", 21, differential=True)
-    pgeom = make_geometry(pgeom.ground, pgeom.mult, passive=pgeom.passive, ea=pgeom.ea, tmin=pgeom.tmin,
-                          tmax=pgeom.tmax, force_center=pgeom.force_center * 4)  # fmt: skip
-    sgeom = make_geometry(np.column_stack([pgeom.ground, np.zeros(pgeom.n_segments)]), pgeom.mult,
-                          passive=pgeom.passive, ea=pgeom.ea, tmin=pgeom.tmin, tmax=pgeom.tmax,
-                          force_center=[*pgeom.force_center, 0.0])  # fmt: skip
+    pgeom = make_geometry(
+        pgeom.ground,
+        pgeom.mult,
+        passive=pgeom.passive,
+        ea=pgeom.ea,
+        tmin=pgeom.tmin,
+        tmax=pgeom.tmax,
+        force_center=pgeom.force_center * 4,
+    )
+    sgeom = make_geometry(
+        np.column_stack([pgeom.ground, np.zeros(pgeom.n_segments)]),
+        pgeom.mult,
+        passive=pgeom.passive,
+        ea=pgeom.ea,
+        tmin=pgeom.tmin,
+        tmax=pgeom.tmax,
+        force_center=[*pgeom.force_center, 0.0],
+    )
     rng = np.random.default_rng(22)
     pts = rng.uniform(-0.6, 0.6, (200, 2))
     a = evaluate_points(pgeom, {"x": pts[:, 0], "y": pts[:, 1]})
@@ -278,8 +293,14 @@ def test_spatial_point_in_a_plane_has_the_planar_stiffness_and_feasibility():
 def test_spatial_rigid_in_a_plane_has_the_planar_rigid_stiffness_matrix():
     pgeom, _ = random_robot("planar_rigid", 23)
     z = np.zeros((pgeom.n_segments, 1))
-    sgeom = make_geometry(np.hstack([pgeom.ground, z]), pgeom.mult, body=np.hstack([pgeom.body, z]),
-                          passive=pgeom.passive, ea=pgeom.ea, orientation=(0.0, 0.0, pgeom.orientation[0]))  # fmt: skip
+    sgeom = make_geometry(
+        np.hstack([pgeom.ground, z]),
+        pgeom.mult,
+        body=np.hstack([pgeom.body, z]),
+        passive=pgeom.passive,
+        ea=pgeom.ea,
+        orientation=(0.0, 0.0, pgeom.orientation[0]),
+    )
     rng = np.random.default_rng(24)
     t = rng.uniform(0.1, 1, pgeom.n_cables)
     for p in rng.uniform(-0.5, 0.5, (5, 2)):
@@ -296,4 +317,6 @@ def test_warm_up_and_empty_fields(cls):
     out = empty_fields(cls, (3, 4))
     assert set(out) == set(field_specs(cls))
     for name, spec in field_specs(cls).items():
-        assert out[name].dtype == spec.dtype and spec.units and spec.long_name
+        assert out[name].dtype == spec.dtype
+        assert spec.units
+        assert spec.long_name

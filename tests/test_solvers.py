@@ -314,8 +314,8 @@ def test_the_plain_sweep_imports_no_solver(tmp_path):
 
 
 def test_resuming_with_other_options_is_refused(tmp_path):
-    from cdprstiff.run import store
     from cdprstiff.kernels.fields import Options
+    from cdprstiff.run import store
     from cdprstiff.run.sweep import count_keys
 
     robot = case("case1").with_grid(n=11)

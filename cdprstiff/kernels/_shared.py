@@ -45,10 +45,14 @@ def _wedge_tables(d: int = 6):
         src = {s: i for i, s in enumerate(itertools.combinations(range(d), k))}
         rows = []
         for target in itertools.combinations(range(d), k + 1):
-            rows.append([(src[tuple(x for x in target if x != e)], e, (-1) ** (p + k + 2)) for p, e in enumerate(target)])
+            rows.append(
+                [(src[tuple(x for x in target if x != e)], e, (-1) ** (p + k + 2)) for p, e in enumerate(target)]
+            )
         tables.append(np.array(rows, dtype=np.int64))
     last = {s: i for i, s in enumerate(itertools.combinations(range(d), d - 1))}
-    normal = np.array([(last[tuple(x for x in range(d) if x != m)], (-1) ** (m + 1 + d)) for m in range(d)], dtype=np.int64)
+    normal = np.array(
+        [(last[tuple(x for x in range(d) if x != m)], (-1) ** (m + 1 + d)) for m in range(d)], dtype=np.int64
+    )
     return tables, normal
 
 
@@ -185,7 +189,9 @@ def facets3(bj, bnorm, bnz, n, T, tmid, half, c, ndf, prm, ws, nrm, members, tmp
 
 
 @jit
-def facets6(bj, bnorm, bnz, n, T, tmid, half, c, ndf, prm, ws, nrm, members, tmp, t12, t23, t34, t45, tn, w2, w3, w4, w5):
+def facets6(
+    bj, bnorm, bnz, n, T, tmid, half, c, ndf, prm, ws, nrm, members, tmp, t12, t23, t34, t45, tn, w2, w3, w4, w5
+):
     """Every facet of the 6-D wrench space (5-subsets; normals from incremental wedges)."""
     for a in range(n - 4):
         w1 = bj[6 * a : 6 * a + 6]

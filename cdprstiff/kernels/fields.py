@@ -52,7 +52,9 @@ def evaluate(
     if geom.robot_class != "planar_point":
         from ..errors import CdprError
 
-        raise CdprError(f"fields.evaluate is for planar point masses; use compiled.evaluate_points for {geom.robot_class}")
+        raise CdprError(
+            f"fields.evaluate is for planar point masses; use compiled.evaluate_points for {geom.robot_class}"
+        )
     px = np.asarray(px, dtype=float)
     py = np.asarray(py, dtype=float)
     shape = np.broadcast_shapes(px.shape, py.shape)

@@ -340,7 +340,31 @@ def _rows(xs, ys, gx, gy, mult, ea, passive, tmin, tmax, tmid, half, prm, T, lmi
         o_b = (wcw[r], wfw[r])
         for x0 in range(0, nx, T):
             x1 = min(x0 + T, nx)
-            _tile(xs, py, x0, x1, gx, gy, mult, ea, passive, tmin, tmax, tmid, half, prm, b_u, b_j, b_a, b_s, b_m, b_i, o_f, o_b, x0)
+            _tile(
+                xs,
+                py,
+                x0,
+                x1,
+                gx,
+                gy,
+                mult,
+                ea,
+                passive,
+                tmin,
+                tmax,
+                tmid,
+                half,
+                prm,
+                b_u,
+                b_j,
+                b_a,
+                b_s,
+                b_m,
+                b_i,
+                o_f,
+                o_b,
+                x0,
+            )
 
 
 @njit(cache=True, error_model="numpy")
@@ -352,7 +376,31 @@ def _points(px, py, gx, gy, mult, ea, passive, tmin, tmax, tmid, half, prm, T, l
     o_b = (wcw, wfw)
     for x0 in range(0, N, T):
         x1 = min(x0 + T, N)
-        _tile(px, py, x0, x1, gx, gy, mult, ea, passive, tmin, tmax, tmid, half, prm, b_u, b_j, b_a, b_s, b_m, b_i, o_f, o_b, x0)
+        _tile(
+            px,
+            py,
+            x0,
+            x1,
+            gx,
+            gy,
+            mult,
+            ea,
+            passive,
+            tmin,
+            tmax,
+            tmid,
+            half,
+            prm,
+            b_u,
+            b_j,
+            b_a,
+            b_s,
+            b_m,
+            b_i,
+            o_f,
+            o_b,
+            x0,
+        )
 
 
 @njit(cache=True, error_model="numpy")

@@ -125,7 +125,9 @@ def _buffers(s, n, T):
 
 
 @sh.jit
-def _rows(xs, ys, phis, gx, gy, bx, by, mult, ea, passive, tmid, half, c, prm, T, lmin, lmax, ratio, rot, margin, wcw, wfw):
+def _rows(
+    xs, ys, phis, gx, gy, bx, by, mult, ea, passive, tmid, half, c, prm, T, lmin, lmax, ratio, rot, margin, wcw, wfw
+):
     nx = xs.size
     bufs = _buffers(gx.size, ea.size, T)
     py = np.empty(nx)
@@ -143,7 +145,9 @@ def _rows(xs, ys, phis, gx, gy, bx, by, mult, ea, passive, tmid, half, c, prm, T
 
 
 @sh.jit
-def _points(px, py, phi, gx, gy, bx, by, mult, ea, passive, tmid, half, c, prm, T, lmin, lmax, ratio, rot, margin, wcw, wfw):
+def _points(
+    px, py, phi, gx, gy, bx, by, mult, ea, passive, tmid, half, c, prm, T, lmin, lmax, ratio, rot, margin, wcw, wfw
+):
     N = px.size
     bufs = _buffers(gx.size, ea.size, T)
     cphi = np.empty(N)

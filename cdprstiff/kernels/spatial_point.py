@@ -127,7 +127,9 @@ def _rows(xs, ys, zs, gx, gy, gz, mult, ea, passive, tmid, half, c, prm, T, lmin
 
 
 @sh.jit
-def _points(px, py, pz, gx, gy, gz, mult, ea, passive, tmid, half, c, prm, T, lmin, lmid, lmax, ratio, margin, wcw, wfw):
+def _points(
+    px, py, pz, gx, gy, gz, mult, ea, passive, tmid, half, c, prm, T, lmin, lmid, lmax, ratio, margin, wcw, wfw
+):
     N = px.size
     bufs = _buffers(gx.size, ea.size, T)
     o_f = (lmin, lmid, lmax, ratio, margin)

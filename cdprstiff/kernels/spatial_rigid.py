@@ -135,7 +135,9 @@ def _tile(px, py, pz, rot, t0, t1, g, b, mult, ea, passive, tmid, half, c, prm, 
     sh.column_norms(bj, n, DOF, T, bnorm, bnz)
     sh.init_ws(ws, T)
     if n >= 5:
-        sh.facets6(bj, bnorm, bnz, n, T, tmid, half, c, DIM, prm, ws, nrm, members, tmp, t12, t23, t34, t45, tn, w2, w3, w4, w5)
+        sh.facets6(
+            bj, bnorm, bnz, n, T, tmid, half, c, DIM, prm, ws, nrm, members, tmp, t12, t23, t34, t45, tn, w2, w3, w4, w5
+        )
     sh.finish(bj, bla, bnorm, bnz, sing, n, DOF, DIM, T, ws, tmid, half, c, prm, o_f[6], o_b[0], o_b[1], o0)
 
 
@@ -163,7 +165,32 @@ def _wedge_buffers(T):
 
 
 @sh.jit
-def _rows(xs, ys, zs, angles, g, b, mult, ea, passive, tmid, half, c, prm, tabs, T, lmin, lmid, lmax, ratio, rmin, rmax, margin, wcw, wfw):
+def _rows(
+    xs,
+    ys,
+    zs,
+    angles,
+    g,
+    b,
+    mult,
+    ea,
+    passive,
+    tmid,
+    half,
+    c,
+    prm,
+    tabs,
+    T,
+    lmin,
+    lmid,
+    lmax,
+    ratio,
+    rmin,
+    rmax,
+    margin,
+    wcw,
+    wfw,
+):
     nx = xs.size
     bufs = _buffers(g.shape[0], ea.size, T)
     w2, w3, w4, w5 = _wedge_buffers(T)
@@ -185,7 +212,32 @@ def _rows(xs, ys, zs, angles, g, b, mult, ea, passive, tmid, half, c, prm, tabs,
 
 
 @sh.jit
-def _points(px, py, pz, angles, g, b, mult, ea, passive, tmid, half, c, prm, tabs, T, lmin, lmid, lmax, ratio, rmin, rmax, margin, wcw, wfw):
+def _points(
+    px,
+    py,
+    pz,
+    angles,
+    g,
+    b,
+    mult,
+    ea,
+    passive,
+    tmid,
+    half,
+    c,
+    prm,
+    tabs,
+    T,
+    lmin,
+    lmid,
+    lmax,
+    ratio,
+    rmin,
+    rmax,
+    margin,
+    wcw,
+    wfw,
+):
     N = px.size
     bufs = _buffers(g.shape[0], ea.size, T)
     w2, w3, w4, w5 = _wedge_buffers(T)

@@ -66,7 +66,8 @@ SPECS_BY_CLASS = {
     "spatial_rigid": SPATIAL_RIGID,
 }
 STIFFNESS_FIELDS = {
-    cls: tuple(name for name in specs if name not in ("wcw", "wfw", "wfw_margin")) for cls, specs in SPECS_BY_CLASS.items()
+    cls: tuple(name for name in specs if name not in ("wcw", "wfw", "wfw_margin"))
+    for cls, specs in SPECS_BY_CLASS.items()
 }
 
 

@@ -1,0 +1,241 @@
+"""Compiled kernels of every robot class: compile time and throughput (the kernel rows of bench.py).
+
+    python scripts/bench_kernels.py [--quick] [--repeat R]
+
+- compile time: ``compiled.warm_up`` of each class in a fresh process with an empty
+  NUMBA_CACHE_DIR (first run: compiles and writes the cache) and again (cached: loads);
+- throughput: the grid-rows kernel over a whole grid in blocks of 256 rows into reused
+  buffers, 1 worker in-process and 2 forked workers (half the rows each, pool start
+  included; the parent warms up before forking), first and best of R; for the planar
+  point mass side by side with the numpy reference (tests/reference_numpy.py) in the same run.
+Robots: Case 1, synthetic 6/12/24-cable planar point masses (bench.synthetic_yaml), and
+synthetic spatial point (8 cables), planar rigid (5) and spatial rigid (8) robots.
+"""
+
+from __future__ import annotations
+
+import argparse
+import multiprocessing
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "scripts"))
+sys.path.insert(0, str(ROOT / "tests"))
+
+from cdprstiff.kernels.compiled import empty_fields, evaluate_rows, kernel_module, warm_up  # noqa: E402
+from cdprstiff.kernels.geometry import geometry_from_robot, make_geometry  # noqa: E402
+from cdprstiff.robot import load_robot, parse_robot  # noqa: E402
+
+BLOCK = 256
+CORNERS = np.array([[sx, sy, sz] for sz in (-1, 1) for sy in (-1, 1) for sx in (-1, 1)], float)
+
+
+def robots(quick: bool):
+    """(label, geometry, xs, list of row-coordinate dicts of at most BLOCK rows, n_points)."""
+    from bench import synthetic_yaml
+
+    out = []
+
+    def planar(label, robot, n):
+        g = geometry_from_robot(robot)
+        xs = np.linspace(-1, 1, n)
+        ys = np.linspace(-1, 1, n)
+        out.append((label, g, xs, [{"y": ys[i : i + BLOCK]} for i in range(0, n, BLOCK)], n * n))
+
+    n2 = 501 if quick else 2001
+    planar("case1 (3 cables), planar point", load_robot(ROOT / "configs" / "case1.yaml"), n2)
+    planar("synthetic 6 cables, planar point", parse_robot(synthetic_yaml(6)), n2 // 2 + 1)
+    planar("synthetic 12 cables, planar point", parse_robot(synthetic_yaml(12)), n2 // 2 + 1)
+    planar("synthetic 24 cables, planar point", parse_robot(synthetic_yaml(24)), n2 // 4 + 1)
+
+    # spatial point mass, 8 cables from the corners of a 4 x 3 x 2 m frame
+    sp = make_geometry(CORNERS * [2.0, 1.5, 1.0], np.eye(8, dtype=int), force_center=[0, 0, 0.3], force_radius=0.1)
+    n3 = 41 if quick else 101
+    out.append(("spatial point, 8 cables", sp, *_grid3(n3, [1.6, 1.1, 0.7]), n3**3))
+
+    # planar rigid body, 5 cables (one a differential through platform pulleys)
+    ang = np.deg2rad([90, 162, 234, 306, 18, 54])
+    ground = 2.0 * np.column_stack([np.cos(ang), np.sin(ang)])
+    body = 0.15 * np.column_stack([np.cos(ang + 0.3), np.sin(ang + 0.3)])
+    mult = np.zeros((5, 6), dtype=np.int64)
+    mult[np.arange(5), np.arange(5)] = 1
+    mult[0, 5] = 1
+    pr = make_geometry(ground, mult, body=body, force_center=[0, 0.1], force_radius=0.05, moment_radius=0.01)
+    xs = np.linspace(-1.2, 1.2, n2 // 2 + 1)
+    ys = np.linspace(-1.2, 1.2, n2 // 2 + 1)
+    out.append(
+        (
+            "planar rigid, 5 cables",
+            pr,
+            xs,
+            [{"y": ys[i : i + BLOCK]} for i in range(0, ys.size, BLOCK)],
+            xs.size * ys.size,
+        )
+    )
+
+    # spatial rigid body, 8 cables (IPAnema-like crossed cables)
+    srg = make_geometry(
+        CORNERS * [2.0, 1.5, 1.0],
+        np.eye(8, dtype=int),
+        body=CORNERS[[1, 0, 3, 2, 5, 4, 7, 6]] * [0.15, 0.1, 0.1],
+        tmin=np.full(8, 0.1),
+        tmax=np.full(8, 10.0),
+        force_center=[0, 0, -5],
+        force_radius=1.0,
+        moment_radius=0.1,
+        orientation=(0.0, 0.0, 0.1),
+    )
+    n6 = 21 if quick else 51
+    out.append(("spatial rigid, 8 cables", srg, *_grid3(n6, [1.5, 1.0, 0.6]), n6**3))
+    return out
+
+
+def _grid3(n, half):
+    xs = np.linspace(-half[0], half[0], n)
+    ys = np.linspace(-half[1], half[1], n)
+    zs = np.linspace(-half[2], half[2], n)
+    zz, yy = np.meshgrid(zs, ys, indexing="ij")
+    zz, yy = zz.ravel(), yy.ravel()
+    return xs, [{"z": zz[i : i + BLOCK], "y": yy[i : i + BLOCK]} for i in range(0, zz.size, BLOCK)]
+
+
+def _run_blocks(geom, xs, blocks, numpy_ref=False):
+    out = empty_fields(geom.robot_class, (BLOCK, xs.size))
+    args = kernel_module(geom.robot_class).kernel_args(geom)
+    wcw = 0
+    for b in blocks:
+        k = b["y"].size
+        view = {name: v[:k] for name, v in out.items()}
+        if numpy_ref:
+            import reference_numpy
+
+            reference_numpy.evaluate(geom, xs[None, :], b["y"][:, None], out=view)
+        else:
+            evaluate_rows(geom, xs, b, view, args)
+        wcw += int(np.count_nonzero(view["wcw"]))
+    return wcw
+
+
+_JOB: dict = {}
+
+
+def _worker(part: int) -> int:
+    geom, xs, blocks, numpy_ref = _JOB["job"]
+    return _run_blocks(geom, xs, blocks[part::2], numpy_ref)
+
+
+def throughput(geom, xs, blocks, workers: int, numpy_ref=False) -> float:
+    """Wall seconds for the whole grid with 1 worker in-process or 2 forked workers."""
+    warm_up(geom)
+    t0 = time.perf_counter()
+    if workers == 1:
+        _run_blocks(geom, xs, blocks, numpy_ref)
+    else:
+        _JOB["job"] = (geom, xs, blocks, numpy_ref)
+        with multiprocessing.get_context("fork").Pool(workers) as pool:
+            pool.map(_worker, range(workers))
+    return time.perf_counter() - t0
+
+
+COMPILE_CODE = """
+import time, sys
+t0 = time.perf_counter()
+sys.path.insert(0, {scripts!r})
+from bench_kernels import robots
+from cdprstiff.kernels.compiled import warm_up
+t1 = time.perf_counter()
+seen = set()
+for label, geom, *_ in robots(True):
+    if geom.robot_class in seen:
+        continue
+    seen.add(geom.robot_class)
+    t = time.perf_counter()
+    warm_up(geom)
+    print(geom.robot_class, time.perf_counter() - t)
+print("imports", t1 - t0)
+"""
+
+
+def compile_times() -> dict[str, tuple[float, float]]:
+    """Per class: (first run with an empty cache, cached run) of warm_up, in fresh processes."""
+    with tempfile.TemporaryDirectory(prefix="cdprstiff-numba-") as cache:
+        env = {**os.environ, "NUMBA_CACHE_DIR": cache}
+        runs = []
+        for _ in range(2):
+            code = COMPILE_CODE.format(scripts=str(ROOT / "scripts"))
+            proc = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+            runs.append({line.split()[0]: float(line.split()[1]) for line in proc.stdout.splitlines()})
+    return {k: (runs[0][k], runs[1][k]) for k in runs[0]}
+
+
+def kernel_rows(quick: bool, repeat: int) -> list[tuple[str, str, str, bool | None]]:
+    """The rows (what, measured, target, verdict) of the kernel section."""
+    rows = []
+    for cls, (first, cached) in compile_times().items():
+        rows.append(
+            (
+                f"compile {cls}: empty cache / cached (warm_up, fresh process)",
+                f"{first:6.2f} s / {cached:5.3f} s",
+                "",
+                None,
+            )
+        )
+    targets = {
+        "case1 (3 cables), planar point": 25,
+        "synthetic 12 cables, planar point": 4,
+        "spatial point, 8 cables": 5,
+        "planar rigid, 5 cables": 8,
+        "spatial rigid, 8 cables": 0.5,
+    }
+    for label, geom, xs, blocks, npts in robots(quick):
+        for workers in (1, 2):
+            times = [throughput(geom, xs, blocks, workers) for _ in range(repeat)]
+            rate = [npts / t / 1e6 for t in times]
+            measured = f"{rate[0]:6.2f} / {max(rate):6.2f} M pts/s"
+            target = targets.get(label) if workers == 2 else None
+            verdict = None if target is None else max(rate) >= target
+            rows.append(
+                (
+                    f"{label}, {workers} worker{'s' if workers > 1 else ''}",
+                    measured,
+                    f">= {target} M pts/s" if target else "",
+                    verdict,
+                )
+            )
+            if geom.robot_class == "planar_point":
+                t = min(throughput(geom, xs, blocks, workers, numpy_ref=True) for _ in range(max(1, repeat - 1)))
+                rows.append(
+                    (
+                        f"  numpy reference, same grid, {workers} worker{'s' if workers > 1 else ''}",
+                        f"{npts / t / 1e6:6.2f} M pts/s",
+                        "",
+                        None,
+                    )
+                )
+    return rows
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--repeat", type=int, default=3)
+    args = ap.parse_args(argv)
+    load0 = os.getloadavg()
+    rows = kernel_rows(args.quick, args.repeat)
+    width = max(len(r[0]) for r in rows)
+    for what, measured, target, verdict in rows:
+        v = "" if verdict is None else ("PASS" if verdict else "FAIL")
+        print(f"{what:<{width}}  {measured:<28}  {target:<15}  {v}")
+    print(f"note: load average (1, 5, 15 min) {load0} at the start, {os.getloadavg()} at the end")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
