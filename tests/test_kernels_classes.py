@@ -320,3 +320,13 @@ def test_warm_up_and_empty_fields(cls):
         assert out[name].dtype == spec.dtype
         assert spec.units
         assert spec.long_name
+
+
+@pytest.mark.parametrize("cls", ["spatial_point", "planar_rigid", "spatial_rigid"])
+def test_options_of_other_classes_are_a_clear_error(cls):
+    from cdprstiff.errors import CdprError
+    from cdprstiff.kernels.fields import Options, evaluate_options
+
+    geom, _ = random_robot(cls, 40)
+    with pytest.raises(CdprError, match="planar point masses only"):
+        evaluate_options(geom, np.zeros(1), np.zeros(1), Options(model="full"), None, {})

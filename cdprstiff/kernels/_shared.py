@@ -123,10 +123,19 @@ def _facet(nrm, members, nsub, bj, bnorm, bnz, dof, ndf, n, T, tmid, half, c, pr
         mi = tmid[i]
         nz = bnz[i]
         ni = bnorm[i]
+        r0 = nrm[0]
+        r1 = nrm[1]
+        r2 = nrm[2]
+        j0 = bj[i * dof]
+        j1 = bj[i * dof + 1]
+        j2 = bj[i * dof + 2]
         for t in range(T):
-            s = 0.0
-            for q in range(dof):
-                s += nrm[q, t] * bj[i * dof + q, t]
+            if dof == 3:
+                s = r0[t] * j0[t] + r1[t] * j1[t] + r2[t] * j2[t]
+            else:
+                s = 0.0
+                for q in range(dof):
+                    s += nrm[q, t] * bj[i * dof + q, t]
             a = abs(s)
             uu[t] += hi * a
             vv[t] += mi * s

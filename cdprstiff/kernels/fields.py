@@ -172,6 +172,13 @@ def evaluate_options(
     from .solvers import SOLVED, UNSOLVED
     from .stiffness import min_norm_tensions_3, tension_stiffness
 
+    if geom.robot_class != "planar_point":
+        from ..errors import CdprError
+
+        raise CdprError(
+            f"--wfw-method lp and --model full are available for planar point masses only, not {geom.robot_class}"
+        )
+
     px = np.asarray(px, dtype=float)
     py = np.asarray(py, dtype=float)
     shape = np.broadcast_shapes(px.shape, py.shape)

@@ -7,7 +7,7 @@ product). K = J^T D J; the translational stiffness under a pure force is the Sch
 complement K_tt - K_tr K_rr^-1 K_rt (the inverse of the translational block of K^-1):
 ``lambda_min`` <= ``lambda_max`` [N/m] and ``ratio``; ``rot`` = K_rr - K_rt K_tt^-1 K_tr
 [N m/rad] the rotational stiffness under a pure moment. NaN where K is singular (a pivot of
-the elimination at most SINGULAR_K_RTOL times its diagonal entry). The workspace part is the
+the elimination, phi first, at most SINGULAR_K_RTOL times its diagonal entry of K). The workspace part is the
 3-D one of ``_shared`` (pairs of columns) with the required set force disk x moment interval.
 """
 
@@ -18,7 +18,7 @@ import math
 import numpy as np
 
 from . import _shared as sh
-from ._common import as_f8, tile_for
+from ._common import SINGULAR_K_RTOL, as_f8, tile_for
 
 FIELD_NAMES = ("lambda_min", "lambda_max", "ratio", "rot", "wcw", "wfw", "wfw_margin")
 STIFF = ("lambda_min", "lambda_max", "ratio", "rot")
@@ -27,7 +27,7 @@ DOF, DIM = 3, 2
 
 @sh.jit
 def _tile(px, py, cphi, sphi, t0, t1, gx, gy, bx, by, mult, ea, passive, tmid, half, c, prm, bufs, o_f, o_b, o0):
-    bu, bj, bla, bnorm, bnz, sing, bk, ws, nrm, members, tmp, kk = bufs
+    bu, bj, bla, bnorm, bnz, sing, bk, ws, nrm, members, tmp, _kk = bufs
     s = gx.size
     n = ea.size
     T = t1 - t0
@@ -85,21 +85,32 @@ def _tile(px, py, cphi, sphi, t0, t1, gx, gy, bx, by, mult, ea, passive, tmid, h
                 j2[t] += m * um[t]
                 la[t] += m * ln[t]
     sh.elastic_k(bj, bla, ea, passive, n, DOF, T, bk)
+    rtol = SINGULAR_K_RTOL
+    l0, l1, l2, l3 = o_f[0], o_f[1], o_f[2], o_f[3]
     for t in range(T):
-        p = 0
-        for c1 in range(DOF):
-            for c2 in range(c1, DOF):
-                kk[c1, c2] = bk[p, t]
-                kk[c2, c1] = bk[p, t]
-                p += 1
-        v = sh.schur_fields(kk, DOF, DIM)
-        o_f[0][o0 + t] = v[0]
-        o_f[1][o0 + t] = v[1]
-        o_f[2][o0 + t] = v[2]
-        o_f[3][o0 + t] = v[3]
-        if sing[t] != 0:
-            for f in range(4):
-                o_f[f][o0 + t] = np.nan
+        # K = [[ka, kb, kc], [kb, kd, ke], [kc, ke, kf]] in (x, y, phi); eliminate phi, then x, y
+        ka = bk[0, t]
+        kb = bk[1, t]
+        kc = bk[2, t]
+        kd = bk[3, t]
+        ke = bk[4, t]
+        kf = bk[5, t]
+        s00 = ka - kc * kc / kf
+        s01 = kb - kc * ke / kf
+        s11 = kd - ke * ke / kf
+        q2 = s11 - s01 * s01 / s00
+        ok = (kf > 0.0) & (s00 > rtol * ka) & (q2 > rtol * kd) & (sing[t] == 0)
+        m = 0.5 * (s00 + s11)
+        h = 0.5 * (s00 - s11)
+        dd = math.sqrt(h * h + s01 * s01)
+        lmin = m - dd
+        lmax = m + dd
+        rot = kf - (kc * kc * kd - 2.0 * kb * kc * ke + ke * ke * ka) / (ka * kd - kb * kb)
+        nan = np.nan
+        l0[o0 + t] = lmin if ok else nan
+        l1[o0 + t] = lmax if ok else nan
+        l2[o0 + t] = lmin / lmax if ok else nan
+        l3[o0 + t] = rot if ok else nan
     sh.column_norms(bj, n, DOF, T, bnorm, bnz)
     sh.init_ws(ws, T)
     sh.facets3(bj, bnorm, bnz, n, T, tmid, half, c, DIM, prm, ws, nrm, members, tmp)
