@@ -104,7 +104,8 @@ class _Progress:
             return
         now = time.perf_counter()
         if self.start_done is None:  # points already done by a resumed run do not count
-            self.start_done, self.t0 = done, now
+            # the clock starts here, not at creation: loading or compiling the kernels is no progress
+            self.start_done, self.t0, self.last = done, now, now
         rate = (done - self.start_done) / max(now - self.t0, 1e-9)
         if self.bar is not None:
             self.bar.update(self.task, completed=done, total=total, rate=_rate(rate))
