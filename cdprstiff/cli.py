@@ -373,20 +373,37 @@ def show(
 @app.command(context_settings={"ignore_unknown_options": True})
 def point(
     robot: Annotated[str, typer.Argument(help="Robot file (YAML), or the name of a bundled robot such as case1.")],
-    x: Annotated[float, typer.Argument(help="x of P [m].")],
-    y: Annotated[float, typer.Argument(help="y of P [m].")],
+    x: Annotated[float, typer.Argument(help="x of P (of the platform origin for a rigid body) [m].")],
+    y: Annotated[float, typer.Argument(help="y [m].")],
+    z: Annotated[float | None, typer.Argument(help="z [m], spatial robots only.")] = None,
+    phi: Annotated[
+        str | None,
+        typer.Option("--phi", help="Orientation of a planar rigid body [rad]; expressions such as deg(10) work."),
+    ] = None,
+    orientation: Annotated[
+        tuple[str, str, str] | None,
+        typer.Option(
+            "--orientation", help="Roll, pitch and yaw of a spatial rigid body [rad], R = Rz(yaw) Ry(pitch) Rx(roll)."
+        ),
+    ] = None,
     model: Annotated[
         str, typer.Option("--model", help="Stiffness model: elastic (K = J^T D J) or full (plus the tension term).")
     ] = "elastic",
     as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object (nan as null).")] = False,
 ) -> None:
-    """Everything at one pose: lengths, J, W, D, K, eigenvalues and vectors, WCW, WFW, margin."""
+    """Everything at one pose: lengths, J, W, D, K, stiffness values and directions, WCW, WFW, margin."""
     from .robot.bundled import resolve
+    from .robot.expr import ExpressionError, evaluate
     from .robot.schema import load_robot
     from .views.probe import format_point, point_report, to_json
 
     try:
-        report = point_report(load_robot(resolve(robot)), x, y, model)
+        try:
+            angle = None if phi is None else evaluate(phi)
+            angles = None if orientation is None else tuple(evaluate(v) for v in orientation)
+        except ExpressionError as exc:
+            raise CdprError(f"{'--phi' if phi is not None else '--orientation'}: {exc}") from None
+        report = point_report(load_robot(resolve(robot)), x, y, model, z=z, phi=angle, orientation=angles)
     except CdprError as exc:
         raise _fail(exc) from None
     typer.echo(to_json(report) if as_json else format_point(report))

@@ -363,3 +363,70 @@ def test_show_a_platform_to_platform_segment():
     assert seg["on_platform"]
     assert seg["length"] == pytest.approx(0.2)
     assert "B2-B3 0.2 m (on the platform)" in format_robot(info)
+
+
+# ---------------------------------------------------------------- point, for every class
+
+POSES = {
+    "spatial_point8": ["0.1", "0.2", "1.4"],
+    "spatial_differential": ["0.05", "-0.1", "0.4"],
+    "planar_rigid5": ["0.1", "0.2", "--phi", "deg(5)"],
+    "spatial_rigid8": ["0.1", "0.2", "1.0", "--orientation", "0", "0", "deg(5)"],
+}
+
+
+@pytest.mark.parametrize("config", list(POSES))
+def test_point_reports_every_class(config):
+    import json
+
+    from helpers import ok
+
+    from cdprstiff.kernels.compiled import evaluate_points
+    from cdprstiff.kernels.geometry import geometry_from_robot
+    from cdprstiff.robot.bundled import resolve
+
+    report = json.loads(ok("point", config, *POSES[config], "--json").output)
+    robot = load_robot(resolve(config))
+    dof = robot.dof
+    assert report["robot_class"] == robot.robot_class
+    assert np.shape(report["J"]) == (robot.n_cables, dof)
+    assert np.shape(report["W"]) == (dof, robot.n_cables)
+    k = np.array(report["K"])
+    np.testing.assert_allclose(k, k.T, rtol=1e-12, atol=0)
+    assert isinstance(report["wcw"], bool)
+    # the scalar fields are the sweep kernel's at the same pose
+    poses = {"x": np.array([float(report["x"])]), "y": np.array([float(report["y"])])}
+    if "z" in report:
+        poses["z"] = np.array([report["z"]])
+    if robot.robot_class == "planar_rigid":
+        poses["phi"] = np.array([report["phi"]])
+        assert report["phi"] == pytest.approx(math.radians(5))
+    if robot.robot_class == "spatial_rigid":
+        poses["orientation"] = np.array([report["orientation"]])
+    fields = evaluate_points(geometry_from_robot(robot), poses)
+    for name, value in fields.items():
+        assert report[name] == value[0], name
+    text = ok("point", config, *POSES[config]).output
+    assert "WCW:" in text
+    assert ("rotational stiffness" in text) == robot.rigid
+
+
+@pytest.mark.parametrize(
+    ("args", "words"),
+    [
+        (["spatial_point8", "0", "0"], "needs Z"),
+        (["case1", "0", "0", "1"], "planar"),
+        (["case1", "0", "0", "--phi", "0.1"], "--phi is for planar rigid"),
+        (["planar_rigid5", "0", "0", "--orientation", "0", "0", "0"], "--orientation is for spatial rigid"),
+        (["case1", "1e308", "1e308"], "within"),
+        (["case1", "nan", "0"], "finite"),
+        (["planar_rigid5", "0", "0", "--phi", "deg("], "--phi"),
+        (["planar_rigid5", "0", "0", "--phi", "1e9"], "within"),
+    ],
+)
+def test_point_refuses_a_pose_the_class_does_not_take(args, words):
+    from helpers import assert_one_error_line, invoke
+
+    result = invoke("point", *args)
+    assert_one_error_line(result)
+    assert words in result.output, result.output

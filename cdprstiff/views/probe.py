@@ -211,27 +211,43 @@ _MODELS = {"elastic": _elastic, "full": _full}
 MODELS = tuple(_MODELS)
 
 
-def point_report(robot: Robot, x: float, y: float, model: str = DEFAULT_MODEL) -> dict[str, Any]:
-    """Everything at one pose P = (x, y) [m].
+def point_report(
+    robot: Robot,
+    x: float,
+    y: float,
+    model: str = DEFAULT_MODEL,
+    *,
+    z: float | None = None,
+    phi: float | None = None,
+    orientation: tuple[float, float, float] | None = None,
+) -> dict[str, Any]:
+    """Everything at one pose: P = (x, y) [m] for a planar point mass; (x, y, z) for a spatial
+    one; the platform origin at (x, y) with orientation ``phi`` [rad] (default: the robot's)
+    for a planar rigid body; at (x, y, z) with ``orientation`` (roll, pitch, yaw) [rad] for a
+    spatial one.
 
     The scalar fields (``lambda_min``, ``lambda_max``, ``ratio``, ``wcw``, ``wfw``,
-    ``wfw_margin``) come from ``fields.evaluate``, the sweep's own kernel, so they equal a
-    sweep's value at the same grid point.
+    ``wfw_margin``, and ``lambda_mid``, ``rot``, ``rot_min``, ``rot_max`` where the class has
+    them) come from the sweep's own compiled kernel, so they equal a sweep's value at the same
+    grid point.
 
     Returns
     -------
-    dict with ``x``, ``y`` [m], ``model``, ``singular`` (P on the ground point of an active
+    dict with ``robot``, ``robot_class``, ``x``, ``y`` (``z``, ``phi`` or ``orientation``)
+    [m, rad], ``model``, ``singular`` (an attachment point on the ground point of its active
     segment), ``lengths`` (active lengths l_i, shape (n,)) and ``total_lengths`` [m], ``J``
-    (n x 2) [-], ``W`` = -J^T (2 x n), ``D`` (the diagonal k_i = E_i A_i / l0_i) [N/m], ``K``
-    (2 x 2) [N/m], ``eigenvalues`` [lambda_min, lambda_max] and ``eigenvectors`` [v_min,
-    v_max] (unit vectors), ``lambda_min``, ``lambda_max`` [N/m], ``ratio``, ``wcw``,
-    ``wfw`` (bool), ``wfw_margin`` [N] and ``tension`` [N] (None for the elastic model).
-    Values without meaning at a singular point are nan.
+    (n x dof) [-, m], ``W`` = -J^T (dof x n), ``D`` (the diagonal k_i = E_i A_i / whole length
+    l_i) [N/m], ``K`` (dof x dof), ``eigenvalues`` and ``eigenvectors`` (rows, unit vectors;
+    of K for a point mass, of the translational stiffness for a rigid body, with
+    ``rot_eigenvalues`` and ``rot_eigenvectors`` of the rotational stiffness), the scalar
+    fields, ``wcw``, ``wfw`` (bool), ``wfw_margin`` [N] and ``tension`` [N] (None for the
+    elastic model). Values without meaning at a singular point are nan.
     """
+    _check_pose(robot, x, y, z, phi, orientation)
+    if robot.robot_class != "planar_point":
+        return _pose_report(robot, x, y, model, z=z, phi=phi, orientation=orientation)
     if model not in _MODELS:
         raise CdprError(f"--model: unknown model {model!r}; available: {', '.join(MODELS)}")
-    if not (math.isfinite(x) and math.isfinite(y)):
-        raise CdprError(f"point: X and Y must be finite numbers, got {x!r} and {y!r}")
     geom = geometry_from_robot(robot)
     # shape (1,) rather than scalars: the kernels write into their arrays in place
     px, py = np.array([float(x)]), np.array([float(y)])
@@ -250,6 +266,7 @@ def point_report(robot: Robot, x: float, y: float, model: str = DEFAULT_MODEL) -
     lmin, lmax = (float(v) for v in eigenvalues_sym2(stiff[0, 0], stiff[0, 1], stiff[1, 1]))
     return {
         "robot": robot.name,
+        "robot_class": robot.robot_class,
         "x": float(x),
         "y": float(y),
         "model": model,
@@ -270,6 +287,81 @@ def point_report(robot: Robot, x: float, y: float, model: str = DEFAULT_MODEL) -
         "wfw_margin": float(f["wfw_margin"]),
         "tension": tension,
     }
+
+
+def _check_pose(robot: Robot, x, y, z, phi, orientation) -> None:
+    """CdprError for a pose the robot's class does not take, or numbers out of range."""
+    from ..robot.schema import LIMITS
+
+    cls = robot.robot_class
+    if z is None and robot.dim == 3:
+        raise CdprError(f"point: a {cls.replace('_', ' ')} robot needs Z: cdprstiff point ROBOT X Y Z")
+    if z is not None and robot.dim == 2:
+        raise CdprError(f"point: Z given, but {robot.name} is planar")
+    if phi is not None and cls != "planar_rigid":
+        raise CdprError(f"point: --phi is for planar rigid bodies; {robot.name} is a {cls.replace('_', ' ')}")
+    if orientation is not None and cls != "spatial_rigid":
+        raise CdprError(f"point: --orientation is for spatial rigid bodies; {robot.name} is a {cls.replace('_', ' ')}")
+    for name, value in (("X", x), ("Y", y), ("Z", z)):
+        if value is not None and not (math.isfinite(value) and abs(value) <= LIMITS["coordinate"]):
+            raise CdprError(f"point: {name} must be a finite number within {LIMITS['coordinate']:g} m, got {value!r}")
+    for name, value in (("--phi", phi), *(("--orientation", v) for v in orientation or ())):
+        if value is not None and not (math.isfinite(value) and abs(value) <= LIMITS["angle"]):
+            raise CdprError(f"point: {name} must be a finite angle within {LIMITS['angle']:g} rad, got {value!r}")
+
+
+def _pose_report(robot: Robot, x, y, model, *, z, phi, orientation) -> dict[str, Any]:
+    """``point_report`` for the classes other than the planar point mass (``kernels.pose``)."""
+    from ..kernels.pose import pose_report
+
+    if model not in _MODELS:
+        raise CdprError(f"--model: unknown model {model!r}; available: {', '.join(MODELS)}")
+    geom = geometry_from_robot(robot)
+    pose: dict[str, Any] = {"x": float(x), "y": float(y)}
+    if z is not None:
+        pose["z"] = float(z)
+    if phi is not None:
+        pose["phi"] = float(phi)
+    if orientation is not None:
+        pose["orientation"] = tuple(float(v) for v in orientation)
+    tensions = None
+    if model == "full":
+        tensions = _full_tensions(geom, pose)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r = pose_report(geom, pose, tensions)
+    f = r["fields"]
+    out: dict[str, Any] = {"robot": robot.name, "robot_class": robot.robot_class, **pose, "model": model}
+    if robot.rigid and "phi" not in pose and "orientation" not in pose:
+        key = "phi" if robot.dim == 2 else "orientation"
+        out[key] = robot.orientation[0] if robot.dim == 2 else list(robot.orientation)
+    out.update(
+        singular=bool(r["singular"]),
+        lengths=r["lengths"],
+        total_lengths=r["total_lengths"],
+        J=r["J"],
+        W=r["W"] + 0.0,  # + 0.0: no -0
+        D=np.full_like(r["D"], np.nan) if r["singular"] else r["D"],
+        K=r["K"],
+        eigenvalues=r["eigenvalues"],
+        eigenvectors=r["eigenvectors"],
+    )
+    if robot.rigid:
+        out.update(rot_eigenvalues=r["rot_eigenvalues"], rot_eigenvectors=r["rot_eigenvectors"])
+    for name, value in f.items():
+        out[name] = bool(value) if name in ("wcw", "wfw") else float(value)
+    out["tension"] = tensions
+    return out
+
+
+def _full_tensions(geom: Geometry, pose: dict) -> np.ndarray:
+    """The tension distribution at one pose, as the sweep's full model computes it."""
+    from ..kernels.pose import wrench_matrix
+    from ..kernels.solvers import tensions_cvxpy
+
+    w = wrench_matrix(geom, pose)
+    target = np.concatenate([geom.force_center, geom.moment_center])
+    _status, t = tensions_cvxpy(w, geom.tmin, geom.tmax, target)  # nan unless solved
+    return t
 
 
 def _eigenvectors(stiff: np.ndarray) -> np.ndarray:
@@ -310,26 +402,62 @@ def _vec(values) -> str:
     return "[" + ", ".join(f"{v:.6g}" for v in values) + "]"
 
 
+_STIFFNESS_TEXT = {
+    "lambda_min": "N/m",
+    "lambda_mid": "N/m",
+    "lambda_max": "N/m",
+    "rot": "N m/rad",
+    "rot_min": "N m/rad",
+    "rot_max": "N m/rad",
+}
+
+
+def _where(r: dict[str, Any]) -> str:
+    """The pose as text: P = (x, y) m, or the platform at (x, y, z) m, phi 10 deg."""
+    pos = [r["x"], r["y"]] + ([r["z"]] if "z" in r else [])
+    at = "(" + ", ".join(f"{v:.6g}" for v in pos) + ") m"
+    if r.get("robot_class", "planar_point").endswith("_point"):
+        return f"P = {at}"
+    if "phi" in r:
+        return f"the platform at {at}, phi {math.degrees(r['phi']):.6g} deg"
+    roll, pitch, yaw = (math.degrees(v) for v in r["orientation"])
+    return f"the platform at {at}, roll {roll:.6g}, pitch {pitch:.6g}, yaw {yaw:.6g} deg"
+
+
 def format_point(report: dict[str, Any]) -> str:
     """``point_report``'s data as text for the terminal."""
     r = report
     yes = {True: "yes", False: "no"}
-    out = [f"{r['robot']} at P = ({r['x']:.6g}, {r['y']:.6g}) m, {r['model']} model"]
+    rigid = r.get("robot_class", "planar_point").endswith("_rigid")
+    out = [f"{r['robot']} at {_where(r)}, {r['model']} model"]
     if r["singular"]:
-        out.append("  P is on the ground point of an active segment: singular, no stiffness")
-    out.append("cable  active length [m]  total length [m]  k = EA/l0 [N/m]  J row [-]")
+        what = "an attachment point" if rigid else "P"
+        out.append(f"  {what} is on the ground point of an active segment: singular, no stiffness")
+    out.append("cable  active length [m]  total length [m]  k = EA/l [N/m]  J row [-" + (", m]" if rigid else "]"))
     for i, (la, lt, k, row) in enumerate(zip(r["lengths"], r["total_lengths"], r["D"], r["J"], strict=True), 1):
-        out.append(f"{i:>5}  {la:>17.6g}  {lt:>16.6g}  {k:>15.6g}  {_vec(row)}")
-    out.append("W = -J^T [-]:")
+        out.append(f"{i:>5}  {la:>17.6g}  {lt:>16.6g}  {k:>14.6g}  {_vec(row)}")
+    out.append("  (l = the cable's whole length: active and passive segments)")
+    out.append("W = -J^T [-" + (", m]:" if rigid else "]:"))
     out += [f"  {_vec(row)}" for row in r["W"]]
     out.append("D = diag(k) [N/m]: " + _vec(r["D"]))
-    out.append("K [N/m]:")
+    out.append("K [N/m" + (", N, N m/rad]:" if rigid else "]:"))
     out += [f"  {_vec(row)}" for row in r["K"]]
-    (vmin, vmax) = r["eigenvectors"]
-    out.append(f"lambda_min {r['lambda_min']:.6g} N/m along {_vec(vmin)}")
-    out.append(f"lambda_max {r['lambda_max']:.6g} N/m along {_vec(vmax)}")
+    if rigid:
+        out.append("translational stiffness under a pure force (Schur complement of K) [N/m]:")
+    names = [n for n in ("lambda_min", "lambda_mid", "lambda_max") if n in r]
+    for name, vec in zip(names, r["eigenvectors"], strict=False):
+        out.append(f"{name} {r[name]:.6g} N/m along {_vec(vec)}")
     out.append(f"ratio {r['ratio']:.6g}")
+    if rigid:
+        out.append("rotational stiffness under a pure moment [N m/rad]:")
+        rot = [n for n in ("rot", "rot_min", "rot_max") if n in r]
+        vecs = r["rot_eigenvectors"]
+        for name, vec in zip(rot, (vecs[0], vecs[-1]) if len(vecs) > 1 else vecs, strict=True):
+            out.append(f"{name} {r[name]:.6g} N m/rad about {_vec(vec)}")
+        if len(vecs) == 3:
+            out.append(f"  (all three: {_vec(r['rot_eigenvalues'])} N m/rad)")
     if r["tension"] is not None:
         out.append("tension [N]: " + _vec(r["tension"]))
-    out.append(f"WCW: {yes[r['wcw']]}   WFW: {yes[r['wfw']]}   capacity margin {r['wfw_margin']:.6g} N")
+    unit = "N, N m" if rigid else "N"
+    out.append(f"WCW: {yes[r['wcw']]}   WFW: {yes[r['wfw']]}   capacity margin {r['wfw_margin']:.6g} {unit}")
     return "\n".join(out)
