@@ -1,5 +1,5 @@
 """python -m cdprstiff"""
 
-from .cli import run
+from .console import main
 
-run()
+main()

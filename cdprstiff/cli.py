@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import signal
 import sys
 import time
 from glob import glob
@@ -10,10 +9,51 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
+from typer.core import TyperGroup
+
+try:  # typer >= 0.20 carries its own click
+    from typer._click.exceptions import ClickException, NoArgsIsHelpError, UsageError
+except ImportError:  # pragma: no cover
+    from click.exceptions import ClickException, NoArgsIsHelpError, UsageError
 
 from . import __version__
 from .errors import CdprError
+from .run import interrupt
 from .views.paper import DEFAULT_N as PAPER_N
+
+
+class _OneLineErrors(TyperGroup):
+    """Usage errors (a value out of range, an unknown option) as one ``error:`` line with
+    exit code 2, like every other error, instead of click's boxed panel."""
+
+    def main(self, *args, standalone_mode: bool = True, **kwargs):
+        try:
+            code = super().main(*args, standalone_mode=False, **kwargs)
+        except NoArgsIsHelpError as exc:
+            text = exc.ctx.get_help() if exc.ctx is not None else ""  # rich prints it and returns ""
+            if text:
+                typer.echo(text)
+            code = exc.exit_code
+        except UsageError as exc:
+            where = f" (see {exc.ctx.command_path} --help)" if exc.ctx is not None else ""
+            typer.echo(f"error: {exc.format_message()}{where}", err=True)
+            code = exc.exit_code
+        except ClickException as exc:
+            typer.echo(f"error: {exc.format_message()}", err=True)
+            code = exc.exit_code
+        except typer.Abort:
+            code = 1
+        if not standalone_mode:
+            return code
+        sys.exit(code if isinstance(code, int) else 0)
+
+    def invoke(self, ctx):
+        try:
+            return super().invoke(ctx)
+        except KeyboardInterrupt as exc:  # one the command did not handle itself
+            typer.echo(f"interrupted: {getattr(exc, 'note', '') or 'stopped'}", err=True)
+            raise typer.Exit(getattr(exc, "exit_code", 130)) from None
+
 
 app = typer.Typer(
     name="cdprstiff",
@@ -21,6 +61,7 @@ app = typer.Typer(
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
+    cls=_OneLineErrors,
 )
 
 
@@ -51,27 +92,22 @@ def _rate(per_second: float) -> str:
     return f"{per_second / 1e3:.1f} k points/s"
 
 
-# Set by the SIGINT handler of the console script. Python drops a KeyboardInterrupt raised
-# while a weakref callback or __del__ runs; the flag is seen at the next chunk all the same.
-_INTERRUPTED = False
-
-
-def _on_sigint(signum, frame) -> None:
-    global _INTERRUPTED
-    _INTERRUPTED = True
-    raise KeyboardInterrupt
-
-
 def _unraisable(info) -> None:
-    # a dropped Ctrl-C is not lost (see _INTERRUPTED): do not print it as a traceback
+    # Python drops a KeyboardInterrupt raised while a weakref callback or __del__ runs; the
+    # signal is not lost (interrupt.check at the next chunk): do not print it as a traceback
     if not issubclass(info.exc_type, KeyboardInterrupt):
         sys.__unraisablehook__(info)
+
+
+def _note(message: str) -> None:
+    typer.echo(f"note: {message}", err=True)
 
 
 class _Progress:
     """Progress of a sweep on stderr: a rich bar (points per second, ETA) on a terminal, one
     plain line every few seconds otherwise, nothing with ``quiet``. Called after every chunk,
-    it is also where a Ctrl-C that Python dropped is raised."""
+    it is also where a Ctrl-C that Python dropped is raised. The bar (a thread) starts at
+    the first call, once the workers have forked."""
 
     PLAIN_EVERY = 5.0  # s
 
@@ -95,13 +131,15 @@ class _Progress:
                 console=Console(stderr=True),
             )
             self.task = self.bar.add_task(label, total=None, rate="")
-            self.bar.start()
+        self.started = False
 
     def __call__(self, done: int, total: int) -> None:
-        if _INTERRUPTED:
-            raise KeyboardInterrupt
+        interrupt.check()
         if self.quiet:
             return
+        if self.bar is not None and not self.started:
+            self.started = True
+            self.bar.start()
         now = time.perf_counter()
         if self.start_done is None:  # points already done by a resumed run do not count
             self.start_done, self.t0 = done, now
@@ -120,7 +158,8 @@ class _Progress:
 
     def close(self) -> None:
         if self.bar is not None:
-            self.bar.stop()
+            if self.started:
+                self.bar.stop()
             self.bar = None
 
 
@@ -164,13 +203,17 @@ def sweep(
         str,
         typer.Option("--model", help="elastic (K = J^T D J, as in the paper) or full (plus the tension term, Eq. 12)."),
     ] = "elastic",
+    compress: Annotated[
+        str | None,
+        typer.Option("--compress", help="Store the fields compressed: lzf or gzip (smaller, slower; default: off)."),
+    ] = None,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress display and no summary.")] = False,
 ) -> None:
     """Sweep a robot's grid: stiffness eigenvalues, WCW, WFW and capacity margin, to HDF5."""
     from .robot.bundled import resolve
     from .robot.schema import load_robot
     from .run.executors import EXECUTORS
-    from .run.store import partial_path
+    from .run.files import check_output, partial_path
     from .run.sweep import default_workers, run_sweep
 
     show = None
@@ -182,8 +225,7 @@ def sweep(
         if n is not None:
             model = model.with_grid(n=n)
         out = output if output is not None else Path("results") / f"{model.name}.h5"
-        if out.is_dir():
-            raise CdprError(f"{out}: is a directory; give a file name with -o")
+        check_output(out)
         if resume and not partial_path(out).exists():
             typer.echo(f"note: no {partial_path(out)} to resume; starting from the beginning", err=True)
             resume = False
@@ -200,20 +242,22 @@ def sweep(
             wfw_method=wfw_method,
             polygon=polygon,
             model=stiffness_model,
+            compress=compress,
+            note=_note,
         )
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:  # interrupt.Interrupted says what is kept
         if show:
             show.close()
-        kept = f"the finished chunks are kept in {partial_path(out)}; " if out else ""
-        typer.echo(f"interrupted: {kept}run the same command with --resume to continue", err=True)
-        raise typer.Exit(130) from None
-    except CdprError as exc:
+        typer.echo(f"interrupted: {getattr(exc, 'note', '') or 'nothing was written'}", err=True)
+        raise typer.Exit(getattr(exc, "exit_code", 130)) from None
+    except CdprError as exc:  # exit code 1: failed while running, the message says what is kept
         if show:
             show.close()
-        if exc.exit_code == 1:  # failed while running: the partial file holds what finished
-            exc = CdprError(f"{exc}; the finished chunks are kept in {partial_path(out)} (--resume continues)")
-            exc.exit_code = 1
         raise _fail(exc) from None
+    if show:
+        show.close()
+    if interrupt.received():  # too late to stop anything: the result is complete
+        _note(f"{interrupt.signal_name()} came as the sweep finished; the result is complete in {out}")
     if not quiet:
         typer.echo(
             f"{out}: {summary['n_points']} points, WCW {100 * summary['wcw_coverage']:.2f} %, "
@@ -453,11 +497,11 @@ def study(
             from .run.study import plot_study
 
             plot_study(data, plot_file)
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:
         if show:
             show.close()
         typer.echo("interrupted: no study file was written", err=True)
-        raise typer.Exit(130) from None
+        raise typer.Exit(getattr(exc, "exit_code", 130)) from None
     except CdprError as exc:
         if show:
             show.close()
@@ -481,7 +525,8 @@ def study(
 
 
 def run() -> None:
-    """Console-script entry point."""
-    signal.signal(signal.SIGINT, _on_sigint)
+    """Console-script entry point: Ctrl-C and SIGTERM stop a sweep in order (exit codes 130
+    and 143, the finished chunks kept)."""
+    interrupt.install()
     sys.unraisablehook = _unraisable
     app()

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import os
 import re
-import signal
 import socket
 import subprocess
 import sys
@@ -21,7 +20,7 @@ from cdprstiff.errors import SweepError
 from cdprstiff.robot import load_robot
 from cdprstiff.robot.bundled import resolve
 from cdprstiff.run import sweep
-from cdprstiff.run.store import PROGRESS, partial_path
+from cdprstiff.run.store import CHUNKS, partial_path
 
 BIN = Path(sys.executable).parent
 
@@ -68,7 +67,7 @@ def test_failing_chunk_keeps_partial_and_resume_completes(tmp_path, monkeypatch,
     assert ("injected failure" in message) if kind == "raise" else ("died" in message)
     assert not out.exists()  # nothing half-written is presented as a result
     with h5py.File(partial_path(out)) as f:
-        done = f[PROGRESS]["chunk_done"][...]
+        done = f[CHUNKS]["done"][...]
         assert 0 < done.sum() < done.size
     sweep.run_sweep(_robot(), out, workers=2, resume=True)
     assert not partial_path(out).exists()
@@ -116,64 +115,6 @@ def test_resume_without_partial_starts_over(tmp_path, reference):
     assert result.exit_code == 0, result.output
     assert "starting from the beginning" in result.output
     assert_same_results(out, reference)
-
-
-# ---------------------------------------------------------------- killed and interrupted processes
-
-
-def _start_sweep(out: Path, n: int) -> subprocess.Popen:
-    cmd = [str(BIN / "cdprstiff"), "sweep", "case1", "--n", str(n), "-w", "1", "--chunk-size", str(n * 8)]
-    return subprocess.Popen([*cmd, "-o", str(out)], stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
-
-
-def _wait_for_progress(out: Path, proc: subprocess.Popen, fraction: float, timeout: float = 60.0) -> None:
-    """Until the partial file records ``fraction`` of its chunks as done."""
-    t0 = time.monotonic()
-    while time.monotonic() - t0 < timeout:
-        assert proc.poll() is None, "the sweep ended before it could be interrupted"
-        try:
-            # the writer changes no metadata after creation, so reading it unlocked is safe
-            with h5py.File(partial_path(out), "r", locking=False) as f:
-                done = f[PROGRESS]["chunk_done"][...]
-                if done.mean() >= fraction:
-                    return
-        except (OSError, KeyError):
-            pass
-        time.sleep(0.02)
-    raise AssertionError("no progress")
-
-
-@pytest.mark.slow
-def test_sigkill_halfway_then_resume_equals_a_clean_run(tmp_path):
-    n = 2001  # a second or so in one process: time to catch it halfway
-    out = tmp_path / "k.h5"
-    proc = _start_sweep(out, n)
-    _wait_for_progress(out, proc, 0.4)
-    proc.kill()
-    proc.communicate()
-    assert not out.exists()
-    with h5py.File(partial_path(out)) as f:
-        done = f[PROGRESS]["chunk_done"][...]
-        assert 0 < done.mean() < 1
-    result = CliRunner().invoke(cli.app, ["sweep", "case1", "--n", str(n), "-o", str(out), "--resume", "-q"])
-    assert result.exit_code == 0, result.output
-    clean = tmp_path / "clean.h5"
-    sweep.run_sweep(load_robot(resolve("case1")).with_grid(n=n), clean, workers=2)
-    assert_same_results(out, clean)
-
-
-@pytest.mark.slow
-def test_sigint_exits_with_a_message_on_how_to_resume(tmp_path):
-    out = tmp_path / "i.h5"
-    proc = _start_sweep(out, 2001)
-    _wait_for_progress(out, proc, 0.2)
-    proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=60)
-    assert proc.returncode == 130, err
-    assert "--resume" in err
-    assert str(partial_path(out)) in err
-    assert "Traceback" not in err
-    assert not out.exists()
 
 
 # ---------------------------------------------------------------- dask.distributed

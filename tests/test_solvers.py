@@ -313,9 +313,9 @@ def test_the_plain_sweep_imports_no_solver(tmp_path):
 
 
 def test_resuming_with_other_options_is_refused(tmp_path):
-    from cdprstiff.run import store
     from cdprstiff.kernels.fields import Options
-    from cdprstiff.run.sweep import count_keys
+    from cdprstiff.run import store
+    from cdprstiff.run.sweep import count_keys, grid_axes
 
     robot = case("case1").with_grid(n=11)
     run_sweep(robot, tmp_path / "lp.h5", workers=1, wfw_method="lp", polygon=8)
@@ -324,7 +324,8 @@ def test_resuming_with_other_options_is_refused(tmp_path):
     options = Options(wfw_method="lp", polygon=8)
     attrs = {"wfw_method": "lp", "polygon": 8, "solver": solvers.solver_version()}
     specs = options.specs(3)
-    with store.SweepWriter(out, robot, robot.grid.xs, robot.grid.ys, specs, 2, attrs=attrs, counts=count_keys(options)):
+    layout = store.Layout(grid_axes(robot.grid), specs, 2, count_keys(options))
+    with store.SweepWriter(out, layout, store.run_attrs(robot, "elastic", attrs)):
         pass
     with pytest.raises(CdprError, match="polygon is 8, not 16"):
         run_sweep(robot, out, workers=1, wfw_method="lp", polygon=16, resume=True)

@@ -117,7 +117,15 @@ def test_hdf5_contract(case1, tmp_path):
             assert d.dims[1][0] == f["x"], name
         a = f.attrs
         assert a["format"] == "cdprstiff.sweep"
-        assert int(a["format_version"]) == 1
+        assert int(a["format_version"]) == 2
+        assert list(a["axes"]) == ["y", "x"]  # slowest to fastest
+        assert int(a["complete"]) == 1
+        for axis in ("x", "y"):
+            assert f[axis].attrs["units"] == "m"
+        g = f["chunks"]  # the record of the chunks stays: checksums and per-row statistics
+        assert g["done"][...].all()
+        assert g["crc32"].shape == (g["done"].size, len(FIELD_DTYPES) + 1)
+        assert g["n_wcw"][...].sum() == f["summary"].attrs["n_wcw"]
         assert a["name"] == "case1"
         assert a["robot_yaml"] == case1.source
         assert "B1: [cos(pi/3), sin(pi/3)]" in a["robot_yaml"]

@@ -1,16 +1,44 @@
 """The only module that touches HDF5: writing sweep results and reading them back.
 
-File layout (format "cdprstiff.sweep", version 1): datasets ``x`` (nx,) and ``y`` (ny,) [m]
-are dimension scales; each field (ny, nx) is attached to them; root attributes describe the
-run; group ``summary`` holds the statistics of the paper's Tables 3 and 4. A sweep with
-options (``--wfw-method lp``, ``--model full``) adds the fields of ``fields.OPTION_SPECS``
-(``tension`` is (ny, nx, n)), the root attributes OPTION_ATTRS and the summary keys
+File layout (format "cdprstiff.sweep", version 2; version 1 files are still read):
+
+- the grid is a tuple of named axes from the slowest to the fastest, ``(("y", ys), ("x",
+  xs))`` for a planar grid, ``(("z", zs), ("y", ys), ("x", xs))`` or ``(("phi", phis), ("y",
+  ys), ("x", xs))`` for the robot classes to come; each axis is a 1-D dataset and an HDF5
+  dimension scale with ``units`` ("m"; "rad" for phi), and root attribute ``axes`` lists
+  their names in that order;
+- each field has the shape (*leading, nx, *extra) of the grid (``tension`` has the cables
+  as a last axis, the dimension scale ``cable``) and its dimensions attached to the axes;
+- root attributes describe the run; ``complete`` is 1 once the summary is in;
+- group ``summary`` holds the statistics of the paper's Tables 3 and 4;
+- group ``chunks`` is the record of the chunks the grid was computed in: ``rows_per_chunk``,
+  ``done`` (n_chunks,), ``crc32`` (n_chunks, fields + 1: the CRC-32 of each field's bytes in
+  the chunk, and of its per-row statistics) and the per-row statistics (n_rows,) the summary
+  is computed from. A row is one value of every leading axis (nx points); chunks are ranges
+  of flat rows.
+
+A sweep with options (``--wfw-method lp``, ``--model full``) adds the fields of
+``fields.OPTION_SPECS``, the root attributes OPTION_ATTRS and the summary keys
 OPTION_SUMMARY_KEYS.
+
+How a result is written (``SweepWriter``), so that every interruption is resumable: the
+whole file is laid out when it is created (every dataset allocated, the summary's
+attributes present with placeholder values), so that no later step changes HDF5 metadata
+except by overwriting values in place. Field data is written at fixed offsets (by the
+workers themselves, ``RawSink``, when the fields are stored uncompressed); a chunk's done
+mark, its checksums and statistics are written after its data, in batches, each between
+two flushes. The finish overwrites the summary, closes the file and renames it.
 """
 
 from __future__ import annotations
 
+import math
 import os
+import time
+import zlib
+from collections.abc import Iterator
+from contextlib import contextmanager, suppress
+from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
@@ -21,10 +49,14 @@ import numpy as np
 from .. import __version__
 from ..errors import ResultFileError
 from ..kernels.fields import FIELDS
-from ..robot.schema import Robot
+from . import interrupt
+from .files import describe, disk_full, partial_path
+
+__all__ = ["partial_path"]
 
 FORMAT = "cdprstiff.sweep"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
+READS = (1, 2)  # format versions this cdprstiff reads
 SUMMARY_KEYS = (
     "mean_lambda_min",
     "mean_lambda_max",
@@ -45,265 +77,612 @@ OPTION_SUMMARY_KEYS = (
     "n_tension_feasible",
 )
 OPTION_ATTRS = ("wfw_method", "polygon", "solver")  # root attributes of sweeps with options
-PROGRESS = "_progress"  # group of a partial file: which chunks are done, per-row statistics
+CHUNKS = "chunks"  # group: the record of the chunks (format 2)
+PROGRESS = "_progress"  # format 1: the record of a partial file, deleted when it was complete
+ROW_KEYS = ("n_wcw", "n_wfw", "sum_lambda_min", "sum_lambda_max", "sum_ratio")  # per-row statistics
+COMPRESSIONS = ("lzf", "gzip")
+GZIP_LEVEL = 1
+AXIS_UNITS = {"phi": "rad"}  # the others are in m
+COMMIT_EVERY = 0.5  # s between two records of finished chunks (the most a kill -9 loses)
 
 
-def partial_path(out: Path) -> Path:
-    """Where a result is written until it is complete."""
-    return out.with_name(out.name + ".partial")
+def axis_units(name: str) -> str:
+    return AXIS_UNITS.get(name, "m")
 
 
-class SweepWriter:
-    """Writes a sweep into ``OUT.partial``, chunk by chunk, and renames it to ``OUT`` when
-    finished, so a file at ``OUT`` is always complete.
+def checksum(array: np.ndarray) -> int:
+    """CRC-32 of an array's bytes (C order)."""
+    return zlib.crc32(memoryview(np.ascontiguousarray(array)).cast("B"))
 
-    After each chunk the file is flushed and the chunk is marked done in the group
-    ``_progress`` (with the per-row statistics), in that order: a process killed at any
-    moment leaves a partial file whose done chunks are whole, and ``resume=True`` continues
-    it. Every dataset is allocated when the file is created, so later writes change no HDF5
-    metadata. On an exception the partial file is kept.
 
-    Parameters
-    ----------
-    out : Path
-    robot : Robot
-    xs, ys : ndarray, shapes (nx,), (ny,) [m]
-    specs : dict of FieldSpec
-        The per-point fields, each stored with shape (ny, nx, *extra).
-    rows_per_chunk : int
-        Rows per chunk of a new file (a resumed one keeps its own).
-    model : str
-    resume : bool
-        Continue ``OUT.partial`` instead of starting anew.
-    attrs : dict, optional
-        Further root attributes (``wfw_method``, ``polygon``, ``solver``); a resumed file
-        must have the same.
-    counts : tuple of str
-        Further per-row int64 counts kept in a partial file (``sweep.count_keys``).
+def checksums(fields: list[np.ndarray], rows: list[np.ndarray]) -> np.ndarray:
+    """A chunk's checksums: one per field, then one of its per-row statistics together."""
+    crc = 0
+    for a in rows:
+        crc = zlib.crc32(memoryview(np.ascontiguousarray(a)).cast("B"), crc)
+    return np.array([*(checksum(a) for a in fields), crc], dtype=np.uint32)
+
+
+def row_boxes(leading: tuple[int, ...], r0: int, r1: int) -> list[tuple[tuple[slice, ...], int, int]]:
+    """Flat rows r0:r1 of a grid with leading axes of sizes ``leading`` as boxes of its index
+    space: (a slice per leading axis, first and last flat row of the box). At most
+    2 len(leading) - 1 boxes: a partial slab, whole slabs, a partial slab, recursively."""
+    if r0 >= r1:
+        return []
+    if len(leading) == 1:
+        return [((slice(r0, r1),), r0, r1)]
+    inner = math.prod(leading[1:])
+    (i0, o0), (i1, o1) = divmod(r0, inner), divmod(r1, inner)
+
+    def within(i: int, a: int, b: int) -> list:  # rows a:b of slab i
+        return [((slice(i, i + 1), *bx), i * inner + s0, i * inner + s1) for bx, s0, s1 in row_boxes(leading[1:], a, b)]
+
+    if i0 == i1:
+        return within(i0, o0, o1)
+    out = []
+    if o0:
+        out += within(i0, o0, inner)
+        i0 += 1
+    if i1 > i0:
+        out.append(((slice(i0, i1), *(slice(None),) * (len(leading) - 1)), i0 * inner, i1 * inner))
+    if o1:
+        out += within(i1, 0, o1)
+    return out
+
+
+# ---------------------------------------------------------------- what a sweep file holds
+
+
+@dataclass(frozen=True)
+class Layout:
+    """The shape of a sweep's file.
+
+    axes : tuple of (name, values (n,) ndarray), slowest to fastest; the last is the row axis
+    specs : dict of FieldSpec, each field stored as (*leading, nx, *extra)
+    rows_per_chunk : int, flat rows per chunk
+    counts : tuple of str, further per-row int64 counts (``sweep.count_keys``)
+    compress : None, "lzf" or "gzip"
     """
 
-    def __init__(
-        self,
-        out: Path,
-        robot: Robot,
-        xs: np.ndarray,
-        ys: np.ndarray,
-        specs: dict,
-        rows_per_chunk: int,
-        model: str = "elastic",
-        resume: bool = False,
-        attrs: dict[str, Any] | None = None,
-        counts: tuple[str, ...] = (),
-    ):
-        self.attrs, self.counts = dict(attrs or {}), counts
-        self.out = Path(out)
-        self.tmp = partial_path(self.out)
-        self.robot, self.xs, self.ys, self.specs, self.model = robot, xs, ys, specs, model
-        self.rows_per_chunk = rows_per_chunk
-        self.resume = resume
-        self.file: h5py.File | None = None
-        self.datasets: dict[str, h5py.Dataset] = {}
+    axes: tuple[tuple[str, np.ndarray], ...]
+    specs: dict
+    rows_per_chunk: int
+    counts: tuple[str, ...] = ()
+    compress: str | None = None
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return tuple(name for name, _ in self.axes)
+
+    @property
+    def leading(self) -> tuple[int, ...]:
+        return tuple(len(v) for _, v in self.axes[:-1])
+
+    @property
+    def nx(self) -> int:
+        return len(self.axes[-1][1])
+
+    @property
+    def n_rows(self) -> int:
+        return math.prod(self.leading)
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        return (*self.leading, self.nx)
 
     @property
     def n_chunks(self) -> int:
-        return -(-self.ys.size // self.rows_per_chunk)
+        return -(-self.n_rows // self.rows_per_chunk)
+
+    def plan(self) -> list[tuple[int, int]]:
+        """The flat row range of every chunk, in order."""
+        r = self.rows_per_chunk
+        return [(r0, min(r0 + r, self.n_rows)) for r0 in range(0, self.n_rows, r)]
+
+    def row_keys(self) -> tuple[str, ...]:
+        return (*ROW_KEYS, *self.counts)
+
+    def summary_keys(self) -> tuple[str, ...]:
+        extra = {"n_wfw_exact": ("n_wfw_exact", "wfw_exact_coverage")}
+        keys = [*SUMMARY_KEYS]
+        for key in OPTION_SUMMARY_KEYS:
+            if key in self.counts:
+                keys += extra.get(key, (key,))
+        return tuple(keys)
+
+
+def run_attrs(robot, model: str, extra: dict[str, Any] | None = None) -> dict[str, Any]:
+    """The root attributes that describe a sweep of ``robot`` (and that a resumed partial
+    file must share)."""
+    return {
+        "name": robot.name,
+        "description": robot.description,
+        "robot_yaml": robot.source,
+        "robot_path": robot.path,
+        "model": model,
+        "cdprstiff_version": __version__,
+        "n_cables": robot.n_cables,
+        **(extra or {}),
+    }
+
+
+class RawSink:
+    """Writes flat row ranges of uncompressed fields straight into a result file at the
+    fixed offsets HDF5 gave them (contiguous, allocated when the file was made, never
+    moved): what a worker uses to write its own chunks, in parallel, with one ``pwrite``
+    a field. The file is opened for each chunk and closed after it. Picklable."""
+
+    def __init__(self, path: Path, targets: dict[str, tuple[int, int, str]]):
+        self.path = str(path)
+        self.targets = targets  # name -> (file offset, bytes per row, dtype)
+
+    def write(self, r0: int, fields: dict[str, np.ndarray]) -> None:
+        fd = os.open(self.path, os.O_WRONLY | getattr(os, "O_CLOEXEC", 0))
+        try:
+            for name, (offset, row_bytes, dtype) in self.targets.items():
+                block = fields[name]
+                if block.dtype != np.dtype(dtype):
+                    raise TypeError(f"field {name!r} is {block.dtype}, the file holds {dtype}")
+                data = memoryview(np.ascontiguousarray(block)).cast("B")
+                at = offset + r0 * row_bytes
+                while data:  # a write may be short
+                    n = os.pwrite(fd, data, at)
+                    data, at = data[n:], at + n
+        finally:
+            os.close(fd)
+
+
+# ---------------------------------------------------------------- resuming
+
+
+@dataclass
+class ResumeState:
+    """What a partial file holds: its chunking and compression, the chunks done (their
+    checksums verified), the chunks whose data failed the check, the per-row statistics."""
+
+    rows_per_chunk: int
+    compress: str | None
+    done: set[int]
+    damaged: list[tuple[int, int]]
+    rows: dict[str, np.ndarray]
+    crc: np.ndarray
+
+
+def _problem(f: h5py.File, layout: Layout, attrs: dict[str, Any]) -> str | None:
+    """Why a partial file cannot be continued by this sweep, or None."""
+    if _plain(f.attrs.get("format")) != FORMAT:
+        return "it is not a partial cdprstiff sweep"
+    version = _plain(f.attrs.get("format_version"))
+    if version != FORMAT_VERSION or CHUNKS not in f:
+        return f"it is in file format {version!r} of an older cdprstiff (this one writes format {FORMAT_VERSION})"
+    if _plain(f.attrs.get("robot_yaml")) != attrs.get("robot_yaml"):
+        return "it was made from a different robot file"
+    names = [_plain(n) for n in f.attrs.get("axes", ())]
+    if names != list(layout.names) or not all(n in f and np.array_equal(f[n][...], v) for n, v in layout.axes):
+        sizes = " x ".join(str(f[n].size) if n in f else "?" for n in reversed(names or layout.names))
+        return f"it was made on a different grid ({sizes})"
+    if _plain(f.attrs.get("model")) != attrs.get("model") or set(layout.specs) - set(f):
+        return f"it was made with a different model ({_plain(f.attrs.get('model'))})"
+    if differs := [k for k in OPTION_ATTRS if _plain(f.attrs.get(k)) != attrs.get(k)]:
+        return f"its {differs[0]} is {_plain(f.attrs.get(differs[0]))!r}, not {attrs.get(differs[0])!r}"
+    if set(layout.row_keys()) - set(f[CHUNKS]):
+        return "it has no record of the solver counts"
+    if _plain(f.attrs.get("cdprstiff_version")) != __version__:
+        return f"it was made by cdprstiff {_plain(f.attrs.get('cdprstiff_version'))}"
+    return None
+
+
+def _box_shape(box: tuple[slice, ...], leading: tuple[int, ...]) -> tuple[int, ...]:
+    return tuple(len(range(*b.indices(n))) for b, n in zip(box, leading, strict=True))
+
+
+def _read_rows(ds: h5py.Dataset, leading: tuple[int, ...], r0: int, r1: int) -> np.ndarray:
+    """Flat rows r0:r1 of a field, shape (r1 - r0, nx, *extra)."""
+    out = np.empty((r1 - r0, *ds.shape[len(leading) :]), dtype=ds.dtype)
+    for box, s0, s1 in row_boxes(leading, r0, r1):
+        out[s0 - r0 : s1 - r0] = ds[box].reshape(s1 - s0, *ds.shape[len(leading) :])
+    return out
+
+
+def inspect_partial(out: Path, layout: Layout, attrs: dict[str, Any]) -> ResumeState:
+    """Open ``out.partial`` read-only, check that this sweep may continue it, and verify the
+    checksum of every chunk it records as done. ResultFileError names what is wrong."""
+    tmp = partial_path(out)
+    if not tmp.exists():
+        raise ResultFileError(f"{tmp}: nothing to resume (no partial file); run without --resume")
+    try:
+        f = h5py.File(tmp, "r")
+    except OSError as exc:
+        raise ResultFileError(
+            f"{tmp}: cannot reopen the partial file to resume ({_reason(exc)}); run without --resume to start over"
+        ) from None
+    with f:
+        try:
+            problem = _problem(f, layout, attrs)
+            if problem:
+                raise ResultFileError(f"{tmp}: cannot resume: {problem}; run without --resume to start over")
+            g = f[CHUNKS]
+            rows_per_chunk = int(g.attrs["rows_per_chunk"])
+            done_marks = g["done"][...]
+            crc = g["crc32"][...]
+            rows = {key: g[key][...] for key in layout.row_keys()}
+            first = f[next(iter(layout.specs))]
+            compress = first.compression if first.compression in COMPRESSIONS else None
+            ok = rows_per_chunk >= 1 and done_marks.shape == (-(-layout.n_rows // rows_per_chunk),)
+            ok = ok and crc.shape == (done_marks.size, len(layout.specs) + 1)
+            ok = ok and all(v.shape == (layout.n_rows,) for v in rows.values())
+            if not ok:
+                raise ResultFileError(f"{tmp}: cannot resume: its record of chunks is damaged; run without --resume")
+        except (OSError, KeyError, ValueError, TypeError) as exc:
+            why = f"the partial file is damaged ({_reason(exc)})"
+            raise ResultFileError(f"{tmp}: cannot resume: {why}; run without --resume to start over") from None
+        resumed = Layout(layout.axes, layout.specs, rows_per_chunk, layout.counts, compress)
+        plan = resumed.plan()
+        done, damaged = set(), []
+        datasets = [f[name] for name in layout.specs]
+        for i in np.flatnonzero(done_marks).tolist():
+            r0, r1 = plan[i]
+            try:
+                got = checksums(
+                    [_read_rows(d, resumed.leading, r0, r1) for d in datasets],
+                    [rows[key][r0:r1] for key in resumed.row_keys()],
+                )
+            except (OSError, ValueError):
+                got = None
+            if got is not None and np.array_equal(got, crc[i]):
+                done.add(i)
+            else:
+                damaged.append((r0, r1))
+    return ResumeState(rows_per_chunk, compress, done, damaged, rows, crc)
+
+
+# ---------------------------------------------------------------- writing
+
+
+class SweepWriter:
+    """Writes a sweep into ``OUT.partial`` and renames it to ``OUT`` when finished, so a file
+    at ``OUT`` is always complete.
+
+    A new file is laid out whole when it is created (``Layout``; see the module docstring).
+    Field data comes either from the workers, through ``sink()`` (uncompressed fields), or
+    through ``write_fields``. ``add`` records a finished chunk; every ``COMMIT_EVERY``
+    seconds the records are written, each batch after its data: flush, per-row statistics
+    and checksums, flush, done marks, flush. A process killed at any moment leaves a partial
+    file whose done chunks are whole (and checked when it is resumed). On an exception the
+    chunks finished so far are recorded and the partial file is kept.
+
+    ``resume``: the ``ResumeState`` of ``inspect_partial``, to continue ``OUT.partial``.
+    """
+
+    def __init__(self, out: Path, layout: Layout, attrs: dict[str, Any], resume: ResumeState | None = None):
+        self.out = Path(out)
+        self.tmp = partial_path(self.out)
+        self.layout, self.attrs, self.resume = layout, dict(attrs), resume
+        self.file: h5py.File | None = None
+        self.datasets: dict[str, h5py.Dataset] = {}
+        n = layout.n_chunks
+        self.done = np.zeros(n, dtype=np.uint8)
+        self.crc = np.zeros((n, len(layout.specs) + 1), dtype=np.uint32)
+        if resume is not None:
+            self.done[sorted(resume.done)] = 1
+            self.crc[...] = resume.crc
+        self.queue: list[int] = []
+        self.rows: dict[str, np.ndarray] | None = None
+        self.last_commit = time.monotonic()
+        self.created = False
+
+    @property
+    def n_done(self) -> int:
+        return int(self.done.sum())
 
     def __enter__(self) -> SweepWriter:
-        try:
-            self.out.parent.mkdir(parents=True, exist_ok=True)
-            if self.resume:
-                self._reopen()
-            else:
-                self._create()
-        except OSError as exc:
-            if self.file is not None:
-                self.file.close()
-            raise ResultFileError(f"{self.out}: cannot write the result file ({exc})") from None
+        with interrupt.shielded():
+            try:
+                if self.resume is not None:
+                    self._reopen()
+                else:
+                    self._create()
+            except OSError as exc:
+                self._close()
+                if self.resume is None:
+                    with suppress(OSError):
+                        self.tmp.unlink()
+                raise ResultFileError(f"{self.tmp}: cannot write the result file: {_reason(exc)}") from None
         return self
 
     def _create(self) -> None:
+        lay = self.layout
+        self.created = True
         f = self.file = h5py.File(self.tmp, "w")
-        r = self.robot
         f.attrs.update(
             format=FORMAT,
             format_version=FORMAT_VERSION,
-            name=r.name,
-            description=r.description,
-            robot_yaml=r.source,
-            robot_path=r.path,
-            model=self.model,
-            cdprstiff_version=__version__,
             created=datetime.now(timezone.utc).isoformat(timespec="seconds"),
-            n_cables=r.n_cables,
         )
-        f.attrs.update(self.attrs)
-        for axis, values in (("x", self.xs), ("y", self.ys)):
-            d = f.create_dataset(axis, data=values)
-            d.make_scale(axis)
-            d.attrs["units"] = "m"
-        for name, spec in self.specs.items():
-            # Allocated now (no metadata changes later) and never filled: every row is
-            # written exactly once, and filling would write each field twice.
-            dcpl = h5py.h5p.create(h5py.h5p.DATASET_CREATE)
-            dcpl.set_alloc_time(h5py.h5d.ALLOC_TIME_EARLY)
+        for key, value in self.attrs.items():
+            f.attrs[key] = value
+        f.attrs["axes"] = _strings(lay.names)
+        f.attrs["complete"] = np.uint8(0)
+        for name, values in lay.axes:
+            d = f.create_dataset(name, data=np.asarray(values, dtype=np.float64))
+            d.make_scale(name)
+            d.attrs["units"] = axis_units(name)
+        for name, spec in lay.specs.items():
+            shape = (*lay.shape, *spec.extra)
             fill = np.nan if np.issubdtype(spec.dtype, np.floating) else 0
-            shape = (self.ys.size, self.xs.size, *spec.extra)
-            d = f.create_dataset(name, shape=shape, dtype=spec.dtype, fillvalue=fill, fill_time="never", dcpl=dcpl)
-            d.dims[0].attach_scale(f["y"])
-            d.dims[1].attach_scale(f["x"])
-            if spec.extra:  # per-cable fields (tension): a third axis, cable 1 ... n
+            if lay.compress:
+                rows = min(lay.rows_per_chunk, lay.leading[-1]) if lay.leading else 1
+                chunks = (*(1,) * (len(lay.leading) - 1), rows, lay.nx, *spec.extra)
+                opts = {"compression_opts": GZIP_LEVEL} if lay.compress == "gzip" else {}
+                d = f.create_dataset(
+                    name,
+                    shape=shape,
+                    dtype=spec.dtype,
+                    chunks=chunks,
+                    compression=lay.compress,
+                    shuffle=True,
+                    fillvalue=fill,
+                    **opts,
+                )
+            else:
+                # Allocated now (no metadata changes later) and never filled: every row is
+                # written exactly once, and filling would write each field twice.
+                dcpl = h5py.h5p.create(h5py.h5p.DATASET_CREATE)
+                dcpl.set_alloc_time(h5py.h5d.ALLOC_TIME_EARLY)
+                d = f.create_dataset(name, shape=shape, dtype=spec.dtype, fillvalue=fill, fill_time="never", dcpl=dcpl)
+            for i, axis in enumerate(lay.names):
+                d.dims[i].attach_scale(f[axis])
+            if spec.extra:  # per-cable fields (tension): a further axis, cable 1 ... n
                 if "cable" not in f:
                     c = f.create_dataset("cable", data=np.arange(1, spec.extra[0] + 1, dtype=np.int64))
                     c.make_scale("cable")
-                d.dims[2].attach_scale(f["cable"])
+                d.dims[len(lay.shape)].attach_scale(f["cable"])
             d.attrs["units"] = spec.units
             d.attrs["long_name"] = spec.long_name
             self.datasets[name] = d
-        g = f.create_group(PROGRESS)
-        g.attrs["rows_per_chunk"] = self.rows_per_chunk
-        g.create_dataset("chunk_done", shape=(self.n_chunks,), dtype=np.uint8, fillvalue=0)
-        for key, dtype in (("n_wcw", np.int64), ("n_wfw", np.int64)):
-            g.create_dataset(key, shape=(self.ys.size,), dtype=dtype, fillvalue=0)
-        for key in ("sum_lambda_min", "sum_lambda_max", "sum_ratio"):
-            g.create_dataset(key, shape=(self.ys.size,), dtype=np.float64, fillvalue=0.0)
-        for key in self.counts:
-            g.create_dataset(key, shape=(self.ys.size,), dtype=np.int64, fillvalue=0)
+        s = f.create_group("summary")
+        for key in lay.summary_keys():  # placeholders, overwritten in place by finish()
+            s.attrs[key] = np.int64(0) if key.startswith("n_") else np.float64(np.nan)
+        g = f.create_group(CHUNKS)
+        g.attrs["rows_per_chunk"] = lay.rows_per_chunk
+        g.attrs["n_chunks"] = lay.n_chunks
+        g.create_dataset("done", data=self.done)
+        c = g.create_dataset("crc32", data=self.crc)
+        c.attrs["columns"] = _strings([*lay.specs, "rows"])
+        for key in lay.row_keys():
+            dtype = np.float64 if key.startswith("sum_") else np.int64
+            g.create_dataset(key, data=np.zeros(lay.n_rows, dtype=dtype))
         f.flush()
 
     def _reopen(self) -> None:
-        shown = str(self.tmp)
-        if not self.tmp.exists():
-            raise ResultFileError(f"{shown}: nothing to resume (no partial file); run without --resume")
-        try:
-            f = h5py.File(self.tmp, "r+")
-        except OSError as exc:
-            raise ResultFileError(f"{shown}: cannot reopen the partial file to resume ({exc})") from None
-        self.file = f
-        problem = None
-        if f.attrs.get("format") != FORMAT or PROGRESS not in f:
-            problem = "it is not a partial cdprstiff sweep"
-        elif _plain(f.attrs.get("robot_yaml")) != self.robot.source:
-            problem = "it was made from a different robot file"
-        elif not (np.array_equal(f["x"][...], self.xs) and np.array_equal(f["y"][...], self.ys)):
-            problem = f"it was made on a different grid ({f['x'].size} x {f['y'].size})"
-        elif _plain(f.attrs.get("model")) != self.model or set(self.specs) - set(f):
-            problem = f"it was made with a different model ({_plain(f.attrs.get('model'))})"
-        elif differs := [k for k in OPTION_ATTRS if _plain(f.attrs.get(k)) != self.attrs.get(k)]:
-            problem = f"its {differs[0]} is {_plain(f.attrs.get(differs[0]))!r}, not {self.attrs.get(differs[0])!r}"
-        elif set(self.counts) - set(f[PROGRESS]):
-            problem = "it has no record of the solver counts"
-        elif _plain(f.attrs.get("cdprstiff_version")) != __version__:
-            problem = f"it was made by cdprstiff {_plain(f.attrs.get('cdprstiff_version'))}"
-        if problem:
-            f.close()
-            self.file = None
-            raise ResultFileError(f"{shown}: cannot resume: {problem}; run without --resume to start over")
-        self.rows_per_chunk = int(f[PROGRESS].attrs["rows_per_chunk"])
-        self.datasets = {name: f[name] for name in self.specs}
+        f = self.file = h5py.File(self.tmp, "r+")
+        self.datasets = {name: f[name] for name in self.layout.specs}
+        if self.resume.damaged:  # their marks go: the chunks are computed again
+            f[CHUNKS]["done"][...] = self.done
+            f.flush()
 
-    def done_chunks(self) -> set[int]:
-        """Indices of the chunks already in the file."""
-        assert self.file is not None
-        return set(np.flatnonzero(self.file[PROGRESS]["chunk_done"][...]).tolist())
+    def sink(self) -> RawSink | None:
+        """Where the workers may write their chunks' fields themselves; None when the fields
+        are compressed (then ``write_fields`` writes them)."""
+        if self.layout.compress:
+            return None
+        targets = {}
+        for name, d in self.datasets.items():
+            offset = d.id.get_offset()
+            if offset is None or d.chunks is not None:
+                return None
+            row_bytes = self.layout.nx * int(np.prod(d.shape[len(self.layout.shape) :], dtype=int)) * d.dtype.itemsize
+            targets[name] = (int(offset), row_bytes, d.dtype.str)
+        return RawSink(self.tmp, targets)
 
-    def saved_rows(self) -> dict[str, np.ndarray]:
-        """The per-row statistics saved with the done chunks."""
-        assert self.file is not None
-        g = self.file[PROGRESS]
-        return {key: g[key][...] for key in g if key != "chunk_done"}
+    def write_fields(self, r0: int, fields: dict[str, np.ndarray], sink: RawSink | None = None) -> None:
+        """Write a chunk's fields (shape (rows, nx, *extra)) at flat rows r0:... ."""
+        if sink is not None:
+            sink.write(r0, fields)
+            return
+        lead = self.layout.leading
+        with interrupt.shielded():
+            for name, block in fields.items():
+                d = self.datasets[name]
+                for box, s0, s1 in row_boxes(lead, r0, r0 + block.shape[0]):
+                    part = block[s0 - r0 : s1 - r0]
+                    d[box] = part.reshape(*_box_shape(box, lead), *part.shape[1:])
 
-    def write_chunk(self, index: int, r0: int, fields: dict[str, np.ndarray], rows: dict[str, np.ndarray]) -> None:
-        """Write one chunk's fields at rows r0:..., then its per-row statistics (``rows``,
-        the full-grid arrays) and its done mark."""
-        assert self.file is not None
-        n = 0
-        for name, block in fields.items():
-            n = block.shape[0]
-            self.datasets[name][r0 : r0 + n] = block
-        self.file.flush()
-        g = self.file[PROGRESS]
-        for key, values in rows.items():
-            g[key][r0 : r0 + n] = values[r0 : r0 + n]
-        g["chunk_done"][index] = 1
-        self.file.flush()
+    def add(self, index: int, crc: np.ndarray, rows: dict[str, np.ndarray]) -> None:
+        """Record chunk ``index`` (its data is written) with its checksums; ``rows`` are the
+        sweep's per-row statistics (whole arrays). Written in the next commit."""
+        self.crc[index] = crc
+        self.queue.append(index)
+        self.rows = rows
+        if time.monotonic() - self.last_commit >= COMMIT_EVERY:
+            self.commit()
+
+    def commit(self) -> None:
+        """Write the records of the queued chunks, after their data."""
+        if not self.queue or self.file is None:
+            return
+        with interrupt.shielded():
+            f, g = self.file, self.file[CHUNKS]
+            f.flush()  # the queued chunks' data, if it went through HDF5, is out of its buffers
+            if self.rows is not None:
+                for key in self.layout.row_keys():
+                    g[key][...] = self.rows[key]
+            g["crc32"][...] = self.crc
+            f.flush()
+            self.done[self.queue] = 1
+            g["done"][...] = self.done
+            f.flush()
+            self.queue.clear()
+            self.last_commit = time.monotonic()
 
     def finish(self, summary: dict[str, Any]) -> None:
-        """Store the summary, close the file and move it into place."""
+        """Record the last chunks, store the summary, close the file and move it into place."""
         assert self.file is not None
-        del self.file[PROGRESS]
-        g = self.file.create_group("summary")
-        for key in SUMMARY_KEYS:
-            g.attrs[key] = summary[key]
-        for key in OPTION_SUMMARY_KEYS:
-            if key in summary:
-                g.attrs[key] = summary[key]
-        self.file.close()
-        self.file = None
-        os.replace(self.tmp, self.out)
-
-    def __exit__(self, exc_type, exc, tb) -> None:
-        if self.file is not None:
+        self.commit()
+        with interrupt.shielded():
+            s = self.file["summary"]
+            for key in self.layout.summary_keys():
+                s.attrs.modify(key, summary[key])
+            self.file.attrs.modify("complete", np.uint8(1))
+            self.file.flush()
             self.file.close()
             self.file = None
+            os.replace(self.tmp, self.out)
+
+    def _close(self) -> None:
+        if self.file is not None:
+            with suppress(Exception):
+                self.file.close()
+            self.file = None
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        if self.file is None:
+            return
+        with interrupt.shielded():
+            if exc_type is not None:
+                with suppress(Exception):  # keep what finished (a full disk may refuse this too)
+                    self.commit()
+            self._close()
 
 
-def _open(path: Path, fmt: str = FORMAT, version: int = FORMAT_VERSION) -> h5py.File:
+# ---------------------------------------------------------------- reading
+
+
+def _reason(exc: BaseException) -> str:
+    if isinstance(exc, OSError) and disk_full(exc):
+        return "the disk is full"
+    text = describe(exc) if isinstance(exc, OSError) else f"{type(exc).__name__}: {exc}"
+    return text.splitlines()[0][:200] if text else type(exc).__name__
+
+
+@contextmanager
+def _reading(path: Path) -> Iterator[None]:
+    """Turn what a damaged or crafted file makes h5py raise into one ResultFileError."""
+    try:
+        yield
+    except ResultFileError:
+        raise
+    except (OSError, KeyError, ValueError, TypeError, AttributeError, RuntimeError, IndexError) as exc:
+        why = _reason(exc)
+        raise ResultFileError(f"{path}: cannot read it: damaged, or not a cdprstiff result ({why})") from None
+
+
+def _open(path: Path, fmt: str = FORMAT, versions: tuple[int, ...] = READS) -> h5py.File:
     """Open a cdprstiff file of format ``fmt`` for reading; ResultFileError if it is not one."""
     path = Path(path)
     if not path.exists():
         raise ResultFileError(f"{path}: no such file")
+    if not path.is_file():
+        raise ResultFileError(f"{path}: is not a file")
     try:
         f = h5py.File(path, "r")
     except OSError:
-        raise ResultFileError(f"{path}: not an HDF5 file") from None
-    found = _plain(f.attrs.get("format"))
-    if found != fmt:
+        raise ResultFileError(f"{path}: not an HDF5 file (or a damaged one)") from None
+    try:
+        with _reading(path):
+            found = _plain(f.attrs.get("format"))
+            if found != fmt:
+                if fmt == FORMAT:
+                    why = f"attribute 'format' is not {FORMAT!r}"
+                    raise ResultFileError(f"{path}: not a cdprstiff sweep result ({why})")
+                why = f"attribute 'format' is {found!r}"
+                what = "a sweep result" if found == FORMAT else f"not a cdprstiff study ({why})"
+                raise ResultFileError(f"{path}: {what}, not a study; make one with `cdprstiff study STUDY.yaml`")
+            version = _plain(f.attrs.get("format_version", 0))
+            if isinstance(version, bool) or not isinstance(version, int):
+                raise ResultFileError(f"{path}: attribute 'format_version' is {version!r}, not an integer")
+            if version > max(versions):
+                raise ResultFileError(f"{path}: format_version {version} is newer than this cdprstiff reads")
+            if version not in versions:
+                raise ResultFileError(f"{path}: format_version {version} is not one this cdprstiff reads")
+    except BaseException:
         f.close()
-        if fmt == FORMAT:
-            raise ResultFileError(f"{path}: not a cdprstiff sweep result (attribute 'format' is not {FORMAT!r})")
-        what = "a sweep result" if found == FORMAT else f"not a cdprstiff study (attribute 'format' is {found!r})"
-        raise ResultFileError(f"{path}: {what}, not a study; make one with `cdprstiff study STUDY.yaml`")
-    found_version = int(f.attrs.get("format_version", 0))
-    if found_version > version:
-        f.close()
-        raise ResultFileError(f"{path}: format_version {found_version} is newer than this cdprstiff reads")
+        raise
     return f
 
 
 def _plain(value: Any) -> Any:
     if isinstance(value, bytes):
-        return value.decode()
+        return value.decode(errors="replace")
+    if isinstance(value, np.ndarray) and value.shape == ():
+        value = value[()]
     if isinstance(value, np.generic):
-        return value.item()
+        return _plain(value.item())
+    return value
+
+
+def _number(path: Path, where: str, key: str, value: Any, integer: bool = False) -> int | float:
+    ok = isinstance(value, int | float) and not isinstance(value, bool) and not math.isinf(value)
+    if ok and integer:
+        ok = isinstance(value, int) and value >= 0
+    if not ok:
+        kind = "a count" if integer else "a number"
+        raise ResultFileError(f"{path}: {where}{key} is {value!r}, not {kind} (a damaged or crafted file)")
     return value
 
 
 def read_summary(path: Path) -> dict[str, Any]:
-    """Root attributes and summary statistics of a result file, as plain Python values."""
-    with _open(path) as f:
+    """Root attributes and summary statistics of a result file, as plain Python values,
+    checked: ``name`` is text, the summary's keys are there and are numbers."""
+    path = Path(path)
+    with _open(path) as f, _reading(path):
         out = {k: _plain(v) for k, v in f.attrs.items() if k != "robot_yaml"}
         if "summary" not in f:
             raise ResultFileError(f"{path}: has no summary group (incomplete file?)")
-        out.update({k: _plain(v) for k, v in f["summary"].attrs.items()})
+        if out.get("complete", 1) != 1:
+            raise ResultFileError(f"{path}: the sweep is not complete (a partial file?); finish it with --resume")
+        summary = {k: _plain(v) for k, v in f["summary"].attrs.items()}
+    if not isinstance(out.get("name"), str) or not out["name"]:
+        raise ResultFileError(f"{path}: attribute 'name' is {out.get('name')!r}, not a robot name")
+    for key in ("model", "wfw_method"):
+        if key in out and not isinstance(out[key], str):
+            raise ResultFileError(f"{path}: attribute {key!r} is {out[key]!r}, not text")
+    if "polygon" in out:
+        _number(path, "attribute ", "polygon", out["polygon"], integer=True)
+    missing = [k for k in SUMMARY_KEYS if k not in summary]
+    if missing:
+        raise ResultFileError(f"{path}: summary: no {missing[0]!r} (an incomplete or damaged file)")
+    for key in (*SUMMARY_KEYS, *OPTION_SUMMARY_KEYS):
+        if key in summary:
+            summary[key] = _number(path, "summary.", key, summary[key], integer=key.startswith("n_"))
+    out.update(summary)
     out["file"] = str(path)
     return out
 
 
+def _axis_names(f: h5py.File) -> list[str]:
+    names = [_plain(n) for n in f.attrs.get("axes", ("y", "x"))]
+    if not all(isinstance(n, str) for n in names):
+        raise ValueError(f"attribute 'axes' is {names!r}")
+    return names
+
+
 def read_fields(path: Path, names: tuple[str, ...] = FIELDS) -> dict[str, np.ndarray]:
-    """The grid axes ``x``, ``y`` and the named fields of a result file, in memory."""
-    with _open(path) as f:
-        missing = [n for n in names if n not in f]
+    """The grid axes (``x``, ``y``, ...) and the named fields of a result file, in memory."""
+    path = Path(path)
+    with _open(path) as f, _reading(path):
+        missing = [n for n in names if n not in f or not isinstance(f[n], h5py.Dataset)]
         if missing:
             raise ResultFileError(f"{path}: has no field {missing[0]!r}")
-        return {"x": f["x"][...], "y": f["y"][...], **{n: f[n][...] for n in names}}
+        axes = _axis_names(f)
+        out = {}
+        for n in (*axes, *names):
+            if n not in f or not isinstance(f[n], h5py.Dataset) or f[n].dtype.kind not in "biuf":
+                raise ResultFileError(f"{path}: {n!r} is missing or not numeric")
+            out[n] = f[n][...]
+        return out
 
 
 def read_robot_yaml(path: Path) -> str:
     """The robot file text a result was computed from (root attribute ``robot_yaml``)."""
-    with _open(path) as f:
+    path = Path(path)
+    with _open(path) as f, _reading(path):
         if "robot_yaml" not in f.attrs:
             raise ResultFileError(f"{path}: has no attribute 'robot_yaml' (the robot it was computed for)")
-        return _plain(f.attrs["robot_yaml"])
+        text = _plain(f.attrs["robot_yaml"])
+    if not isinstance(text, str):
+        raise ResultFileError(f"{path}: attribute 'robot_yaml' is not text")
+    return text
 
 
 # ---------------------------------------------------------------- design studies
@@ -393,7 +772,8 @@ def _read(ds: h5py.Dataset) -> np.ndarray:
 def read_study(path: Path) -> dict[str, Any]:
     """A study file in memory: ``attrs`` (plain values; text arrays as lists), ``anchors``,
     ``anchor_names``, ``designs`` and ``cases`` (dicts of columns), ``front``, ``file``."""
-    with _open(path, STUDY_FORMAT, STUDY_FORMAT_VERSION) as f:
+    path = Path(path)
+    with _open(path, STUDY_FORMAT, (STUDY_FORMAT_VERSION,)) as f, _reading(path):
         try:
             attrs = {}
             for key, value in f.attrs.items():

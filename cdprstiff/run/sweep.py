@@ -1,8 +1,15 @@
-"""Grid -> chunks of whole rows -> an executor -> results streamed into the store."""
+"""Grid -> chunks of whole rows -> an executor -> results streamed into the store.
+
+A grid is a tuple of named axes from the slowest to the fastest (``grid_axes``); a *row* is
+one value of every leading axis (nx points along the last one), and a chunk is a range of
+flat rows. The task that computes a chunk is ``task(r0, r1, out) -> Chunk``, with ``out``
+arrays of shape (>= r1 - r0, nx, *extra) to write the fields into.
+"""
 
 from __future__ import annotations
 
 import math
+import sys
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import partial
@@ -10,14 +17,18 @@ from pathlib import Path
 
 import numpy as np
 
+from ..errors import CdprError, SweepError
 from ..kernels.fields import FIELDS, SPECS, Options, empty_fields, evaluate, evaluate_options
 from ..kernels.kinematics import Geometry, geometry_from_robot
 from ..robot.schema import Robot
-from .executors import default_workers, run_dask, run_local
+from . import interrupt
+from .executors import default_workers, open_executor
+from .files import partial_path
 
-__all__ = ["default_workers", "evaluate_rows", "iter_chunks", "plan_chunks", "run_sweep"]
+__all__ = ["default_workers", "evaluate_rows", "grid_axes", "iter_chunks", "plan_chunks", "run_sweep", "sweep_grid"]
 
 DEFAULT_CHUNK = 65536  # grid points per task
+MAX_POLYGON = 1024  # vertices: beyond, the polygon is within 5e-6 of the disk's radius
 SOLVER_CHUNK = 2048  # at most this many per task when every point costs an LP or QP (about 0.5 s)
 _BLOCK = 15000  # grid points per kernel call: arrays under 128 KiB stay off mmap and in cache
 STAT_FIELDS = ("lambda_min", "lambda_max", "ratio")
@@ -34,6 +45,16 @@ class Chunk:
     n_wfw: np.ndarray  # (rows,) int64
     sums: dict[str, np.ndarray]  # (rows,) sums over the WCW points of each row
     counts: dict[str, np.ndarray] = field(default_factory=dict)  # (rows,) int64, with Options
+    crc: np.ndarray | None = None  # (fields + 1,) uint32: store.checksums of the fields and the rows
+
+    def rows(self) -> dict[str, np.ndarray]:
+        """The per-row statistics by name, in the order of ``store.Layout.row_keys``."""
+        return {
+            "n_wcw": self.n_wcw,
+            "n_wfw": self.n_wfw,
+            **{f"sum_{k}": self.sums[k] for k in STAT_FIELDS},
+            **self.counts,
+        }
 
 
 def rows_per_chunk(nx: int, chunk_size: int) -> int:
@@ -41,10 +62,19 @@ def rows_per_chunk(nx: int, chunk_size: int) -> int:
     return max(1, chunk_size // nx)
 
 
-def plan_chunks(ny: int, nx: int, chunk_size: int, rows: int | None = None) -> list[tuple[int, int]]:
-    """Row ranges of ``rows`` rows (default: about ``chunk_size`` points) each."""
+def plan_chunks(n_rows: int, nx: int, chunk_size: int, rows: int | None = None) -> list[tuple[int, int]]:
+    """Flat row ranges of ``rows`` rows (default: about ``chunk_size`` points) each."""
     rows = rows or rows_per_chunk(nx, chunk_size)
-    return [(r0, min(r0 + rows, ny)) for r0 in range(0, ny, rows)]
+    return [(r0, min(r0 + rows, n_rows)) for r0 in range(0, n_rows, rows)]
+
+
+def grid_axes(grid) -> tuple[tuple[str, np.ndarray], ...]:
+    """The grid as named axes from the slowest to the fastest: ``grid.axes`` where the robot
+    model has it (spatial and rigid-body grids), else ``(("y", ys), ("x", xs))``."""
+    axes = getattr(grid, "axes", None)
+    if axes is not None:
+        return tuple((str(name), np.asarray(values, dtype=float)) for name, values in axes)
+    return (("y", grid.ys), ("x", grid.xs))
 
 
 def evaluate_rows(
@@ -144,12 +174,12 @@ class Statistics:
     ``wfw_exact_coverage``.
     """
 
-    def __init__(self, ny: int, nx: int, counts: tuple[str, ...] = ()):
+    def __init__(self, n_rows: int, nx: int, counts: tuple[str, ...] = ()):
         self.nx = nx
-        self.n_wcw = np.zeros(ny, dtype=np.int64)
-        self.n_wfw = np.zeros(ny, dtype=np.int64)
-        self.sums = {name: np.zeros(ny) for name in STAT_FIELDS}
-        self.counts = {name: np.zeros(ny, dtype=np.int64) for name in counts}
+        self.n_wcw = np.zeros(n_rows, dtype=np.int64)
+        self.n_wfw = np.zeros(n_rows, dtype=np.int64)
+        self.sums = {name: np.zeros(n_rows) for name in STAT_FIELDS}
+        self.counts = {name: np.zeros(n_rows, dtype=np.int64) for name in counts}
 
     def add(self, chunk: Chunk) -> None:
         sl = slice(chunk.r0, chunk.r1)
@@ -170,7 +200,7 @@ class Statistics:
         }
 
     def load_rows(self, rows: dict[str, np.ndarray]) -> None:
-        """Restore the per-row arrays saved by ``rows``."""
+        """Restore the per-row arrays saved by ``rows`` (those of a resumed partial file)."""
         self.n_wcw[:] = rows["n_wcw"]
         self.n_wfw[:] = rows["n_wfw"]
         for name in STAT_FIELDS:
@@ -217,6 +247,63 @@ def solver_chunk(chunk_size: int, options: Options | None, n_cables: int) -> int
     return chunk_size
 
 
+# ---------------------------------------------------------------- the work of one chunk
+
+
+def _free(buffers: dict[str, np.ndarray]) -> bool:
+    # nothing but the pool refers to these arrays: no chunk's fields are views of them
+    return all(sys.getrefcount(a) <= _FREE_REFS for a in buffers.values())
+
+
+_FREE_REFS = max(sys.getrefcount(a) for a in {"probe": np.empty(1)}.values())
+_MAX_BUFFERS = 8
+
+
+def output_buffers(state: dict, rows: int, nx: int, specs: dict) -> dict[str, np.ndarray]:
+    """Output arrays (rows, nx, *extra) for a task, reused from ``state`` when no result
+    still refers to them (a dask worker may hold a few results until they are fetched):
+    fresh whole-chunk arrays cost page faults on every task."""
+    pool = state.setdefault("buffers", {}).setdefault((rows, nx, tuple(specs)), [])
+    for buffers in pool:
+        if _free(buffers):
+            return buffers
+    buffers = {name: np.empty((rows, nx, *s.extra), dtype=s.dtype) for name, s in specs.items()}
+    if len(pool) < _MAX_BUFFERS:
+        pool.append(buffers)
+    return buffers
+
+
+@dataclass(frozen=True)
+class ChunkWork:
+    """The executors' work for a sweep: run ``task`` on rows r0:r1 into a reused buffer (or
+    the shared ``slot``), add the chunk's checksums, and write its fields through the
+    ``sink`` of the worker's state when there is one (the worker writes its own chunks into
+    the result file). Returns the Chunk, with its fields unless they were written or are in
+    the slot."""
+
+    task: Callable
+    rows: int
+    nx: int
+    specs: dict
+
+    def __call__(self, r0: int, r1: int, state: dict, slot: int | None = None) -> Chunk:
+        from .store import checksums
+
+        if slot is not None:
+            out = state["slots"].views(slot)
+        else:
+            out = output_buffers(state, self.rows, self.nx, self.specs)
+        chunk = self.task(r0, r1, out)
+        chunk.crc = checksums([chunk.fields[name] for name in self.specs], list(chunk.rows().values()))
+        sink = state.get("sink")
+        if sink is not None:
+            sink.write(r0, chunk.fields)
+            chunk.fields = {}
+        elif slot is not None:
+            chunk.fields = {}  # the data is in the shared slot
+        return chunk
+
+
 def iter_chunks(
     geom: Geometry,
     xs: np.ndarray,
@@ -232,7 +319,153 @@ def iter_chunks(
     """
     task, specs = _task_and_specs(geom, xs, ys, options)
     chunk_size = solver_chunk(chunk_size, options, geom.n_cables)
-    yield from run_local(task, plan_chunks(ys.size, xs.size, chunk_size), workers, specs, xs.size)
+    plan = plan_chunks(ys.size, xs.size, chunk_size)
+    rows = max(r1 - r0 for r0, r1 in plan)
+    work = ChunkWork(task, rows, xs.size, specs)
+    with open_executor("local", work, workers, slots=(rows, xs.size, specs)) as pool:
+        yield from pool.map(plan)
+
+
+# ---------------------------------------------------------------- a sweep into a file
+
+
+def _kept(tmp: Path, done: int, total: int) -> str:
+    if not done:
+        return f"no chunk was finished ({tmp} keeps the grid's layout)"
+    return f"the {done} finished chunk{'s' if done != 1 else ''} of {total} are kept in {tmp}"
+
+
+def sweep_grid(
+    out: Path,
+    axes: tuple[tuple[str, np.ndarray], ...],
+    task: Callable,
+    specs: dict,
+    attrs: dict,
+    *,
+    counts: tuple[str, ...] = (),
+    chunk_size: int = DEFAULT_CHUNK,
+    workers: int = 1,
+    executor: str = "local",
+    scheduler: str | None = None,
+    resume: bool = False,
+    compress: str | None = None,
+    progress: Callable[[int, int], None] | None = None,
+    note: Callable[[str], None] | None = None,
+) -> dict[str, float | int]:
+    """Sweep a grid given as named ``axes`` (slowest to fastest) into the result file ``out``
+    with ``task(r0, r1, out) -> Chunk`` on flat rows; returns the summary. ``attrs`` are the
+    root attributes describing the run (``store.run_attrs``), ``counts`` the further per-row
+    counts of the chunks (``count_keys``).
+
+    The order of things is what makes every interruption resumable: check the output; take
+    its lock (a second writer is refused here, before it touches anything); with
+    ``resume``, read and verify the partial file (read-only); start the executor (the
+    workers fork before the result file is opened, so none holds it); create or reopen the
+    partial file; stream the chunks into it (the local pool's workers write their own
+    fields); finish (summary, rename); release the lock. ``note`` is told what the user
+    should know (a stale lock taken over, damaged chunks computed again).
+
+    Raises CdprError (exit code 2) for a bad output, a busy lock or a partial file that
+    cannot be resumed; SweepError (exit code 1) naming the chunk when a chunk fails, a
+    worker dies or the disk is full (the partial file is kept); ``interrupt.Interrupted``
+    saying what is kept on Ctrl-C or SIGTERM. A signal that arrives once the final step has
+    begun does not stop it: the sweep completes (``interrupt.received()`` tells that one
+    came; ``interrupt.absorb``).
+    """
+    from . import files, store
+
+    interrupt.arm()
+    out = Path(out)
+    if compress is not None and compress not in store.COMPRESSIONS:
+        raise CdprError(f"--compress: unknown compression {compress!r}; choose one of {', '.join(store.COMPRESSIONS)}")
+    files.check_output(out)
+    nx = len(axes[-1][1])
+    layout = store.Layout(tuple(axes), dict(specs), rows_per_chunk(nx, chunk_size), tuple(counts), compress)
+    tmp = partial_path(out)
+    writer: store.SweepWriter | None = None
+    state = None
+    finished = False
+    try:
+        with files.OutputLock(out, note) as lock:
+            if resume:
+                state = store.inspect_partial(out, layout, attrs)
+                layout = store.Layout(layout.axes, layout.specs, state.rows_per_chunk, layout.counts, state.compress)
+                if state.damaged and note:
+                    ranges = ", ".join(f"{r0}:{r1}" for r0, r1 in state.damaged[:5])
+                    more = f" and {len(state.damaged) - 5} more" if len(state.damaged) > 5 else ""
+                    note(
+                        f"{tmp}: {len(state.damaged)} finished chunk(s) failed their checksum (rows {ranges}{more}); "
+                        "they are computed again"
+                    )
+            plan = layout.plan()
+            done = state.done if state else set()
+            todo = [rc for i, rc in enumerate(plan) if i not in done]
+            stats = Statistics(layout.n_rows, nx, layout.counts)
+            if state:
+                stats.load_rows(state.rows)
+            work = ChunkWork(task, layout.rows_per_chunk, nx, layout.specs)
+            slots = (layout.rows_per_chunk, nx, layout.specs) if layout.compress else None
+            with open_executor(executor, work, workers, scheduler, slots=slots, close_fds=(lock.fd,)) as ex:
+                writer = store.SweepWriter(out, layout, attrs, state)
+                with writer:
+                    sink = writer.sink()
+                    local = executor != "dask" and not scheduler
+                    if sink is not None and local:
+                        ex.configure(sink=sink)  # the workers write their chunks themselves
+                    total = layout.n_rows * nx
+                    count = sum(r1 - r0 for i, (r0, r1) in enumerate(plan) if i in done) * nx
+                    if progress:
+                        progress(count, total)
+                    for chunk in ex.map(todo):
+                        try:
+                            if chunk.fields:
+                                writer.write_fields(chunk.r0, chunk.fields, sink)
+                            stats.add(chunk)
+                            writer.add(chunk.r0 // layout.rows_per_chunk, chunk.crc, stats.rows())
+                        except OSError as exc:
+                            raise _write_failed(tmp, chunk.r0, chunk.r1, exc) from None
+                        count += (chunk.r1 - chunk.r0) * nx
+                        if progress:
+                            progress(count, total)
+                    interrupt.absorb()  # the last step: a signal now does not stop it
+                    summary = stats.summary()
+                    try:
+                        writer.finish(summary)
+                    except OSError as exc:
+                        raise _write_failed(tmp, None, None, exc) from None
+                    finished = True
+    except KeyboardInterrupt as exc:
+        if finished:  # it came while the workers stopped, after the result was in place
+            return summary
+        signum = getattr(exc, "signum", 2)
+        if writer is not None and (writer.created or state is not None):
+            kept = _kept(tmp, writer.n_done, layout.n_chunks)
+            raise interrupt.Interrupted(signum, f"{kept}; run the same command with --resume to continue") from None
+        if state is not None:
+            raise interrupt.Interrupted(
+                signum, f"{tmp} is unchanged; run the same command with --resume to continue"
+            ) from None
+        raise interrupt.Interrupted(signum, "nothing was written") from None
+    except SweepError as exc:
+        failure = getattr(exc, "failure", None)
+        if failure is not None and failure.errno is not None and files.disk_full(OSError(failure.errno, "")):
+            exc = _write_failed(tmp, *exc.where, OSError(failure.errno, failure.message))
+        kept = _kept(tmp, writer.n_done if writer is not None else 0, layout.n_chunks)
+        if getattr(exc, "disk_full", False):
+            raise SweepError(f"{exc}; {kept}: free some space and run the same command with --resume") from None
+        raise SweepError(f"{exc}; {kept} (--resume continues)") from None
+    return summary
+
+
+def _write_failed(tmp: Path, r0: int | None, r1: int | None, exc: OSError) -> SweepError:
+    from .files import describe, disk_full
+
+    where = f"writing the chunk of rows {r0}:{r1}" if r0 is not None else "in the final step"
+    if disk_full(exc):
+        err = SweepError(f"{tmp}: the disk is full ({where})")
+        err.disk_full = True  # type: ignore[attr-defined]
+        return err
+    return SweepError(f"{tmp}: cannot write ({where}): {describe(exc)}")
 
 
 def run_sweep(
@@ -248,20 +481,36 @@ def run_sweep(
     wfw_method: str = "exact",
     polygon: int = 32,
     model: str = "elastic",
+    compress: str | None = None,
+    note: Callable[[str], None] | None = None,
 ) -> dict[str, float | int]:
     """Sweep the robot's grid into the result file ``out``; returns the summary.
 
     ``wfw_method`` "lp" decides the WFW by one LP per point (a ``polygon``-gon about the
-    force disk); ``model`` "full" adds the tension term to K (see ``fields.evaluate_options``).
-    Both need clarabel; a missing or failing solver raises SolverError before the file is made.
+    force disk, at most MAX_POLYGON vertices); ``model`` "full" adds the tension term to K
+    (see ``fields.evaluate_options``). Both need clarabel; a missing or failing solver
+    raises SolverError before the file is made. ``compress`` ("lzf", "gzip") stores the
+    fields compressed.
 
     Finished chunks go into ``out.partial`` as they arrive, with a record of which are done;
     the file is renamed to ``out`` when every chunk is in. With ``resume`` the chunks already
-    in the partial file are kept (the file must come from the same robot, grid and model).
-    Results do not depend on ``workers``, ``chunk_size``, the executor or resuming.
+    in the partial file are kept (the file must come from the same robot, grid and model;
+    chunks whose checksum fails are computed again). Results do not depend on ``workers``,
+    ``chunk_size``, the executor, the compression or resuming. See ``sweep_grid``.
     """
     from . import store
 
+    if executor not in ("local", "dask"):
+        raise CdprError(f"--executor: unknown executor {executor!r}; choose one of local, dask")
+    if scheduler:
+        from .executors import check_scheduler
+
+        check_scheduler(scheduler)  # a malformed address fails before anything starts
+    if wfw_method == "lp" and polygon > MAX_POLYGON:
+        raise CdprError(
+            f"--polygon: at most {MAX_POLYGON} vertices, got {polygon} (with {MAX_POLYGON} the polygon is already "
+            "within 5e-6 of the force disk's radius)"
+        )
     geom = geometry_from_robot(robot)
     xs, ys = robot.grid.xs, robot.grid.ys
     options = Options(wfw_method=wfw_method, polygon=polygon, model=model)
@@ -275,36 +524,20 @@ def run_sweep(
         extra = {"wfw_method": wfw_method, "solver": solver_version()}
         if wfw_method == "lp":
             extra["polygon"] = polygon
-    counts = count_keys(options)
-    stats = Statistics(ys.size, xs.size, counts)
-    chunk_size = solver_chunk(chunk_size, options, geom.n_cables)
-    rows = rows_per_chunk(xs.size, chunk_size)
-    specs = options.specs(geom.n_cables)
-    with store.SweepWriter(
-        out, robot, xs, ys, specs, rows, model=model, resume=resume, attrs=extra, counts=counts
-    ) as writer:
-        if writer.rows_per_chunk != rows:  # a resumed file keeps its own chunking
-            rows = writer.rows_per_chunk
-        plan = plan_chunks(ys.size, xs.size, chunk_size, rows)
-        done = writer.done_chunks()
-        if done:
-            stats.load_rows(writer.saved_rows())
-        todo = [rc for i, rc in enumerate(plan) if i not in done]
-        task, _ = _task_and_specs(geom, xs, ys, options)
-        if executor == "dask" or scheduler:
-            chunks = run_dask(task, todo, workers, scheduler)
-        else:
-            chunks = run_local(task, todo, workers, specs, xs.size)
-        count = sum(min(r1, ys.size) - r0 for i, (r0, r1) in enumerate(plan) if i in done) * xs.size
-        total = xs.size * ys.size
-        if progress:
-            progress(count, total)
-        for chunk in chunks:
-            stats.add(chunk)
-            writer.write_chunk(chunk.r0 // rows, chunk.r0, chunk.fields, stats.rows())
-            count += chunk.fields["wcw"].size
-            if progress:
-                progress(count, total)
-        summary = stats.summary()
-        writer.finish(summary)
-    return summary
+    task, specs = _task_and_specs(geom, xs, ys, options)
+    return sweep_grid(
+        out,
+        grid_axes(robot.grid),
+        task,
+        specs,
+        store.run_attrs(robot, model, extra),
+        counts=count_keys(options),
+        chunk_size=solver_chunk(chunk_size, options, geom.n_cables),
+        workers=workers,
+        executor=executor,
+        scheduler=scheduler,
+        resume=resume,
+        compress=compress,
+        progress=progress,
+        note=note,
+    )
