@@ -8,7 +8,7 @@ import math
 
 import h5py
 import pytest
-from helpers import MINIMAL_YAML, invoke, ok, strict_json
+from helpers import MINIMAL_YAML, assert_one_error_line, invoke, ok, strict_json
 
 from cdprstiff import __version__
 from cdprstiff.run.store import read_summary
@@ -109,6 +109,34 @@ def test_sweep_grid_too_small(tmp_path, n):
     result = invoke("sweep", "case1", "--n", n, "-o", tmp_path / "x.h5")
     assert result.exit_code == 2
     assert not (tmp_path / "x.h5").exists()
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["sweep", "case1", "--n", "-5"], "Invalid value for '--n'"),
+        (["sweep", "case1", "--workers", "0"], "Invalid value for '--workers'"),
+        (["sweep", "case1", "--chunk-size", "zero"], "Invalid value for '--chunk-size'"),
+        (["sweep", "case1", "--bogus"], "No such option: --bogus"),
+        (["sweep"], "Missing argument"),
+        (["nosuchcommand"], "No such command"),
+        (["point", "case1", "0.1"], "Missing argument"),
+    ],
+)
+def test_usage_errors_are_one_error_line(tmp_path, args, message):
+    # typer drew these in a box of several lines; the README promises one `error:` line
+    result = invoke(*args, *(["-o", tmp_path / "x.h5"] if args[0] == "sweep" and len(args) > 1 else []))
+    assert_one_error_line(result)
+    assert message in result.output
+    assert not any(tmp_path.iterdir())
+
+
+def test_polygon_has_an_upper_bound(tmp_path):
+    # --polygon 10000000 ran for minutes
+    result = invoke("sweep", "case1", "--n", 5, "--wfw-method", "lp", "--polygon", 10_000_000, "-o", tmp_path / "p.h5")
+    assert_one_error_line(result)
+    assert "--polygon: at most 1024 vertices" in result.output
+    assert not any(tmp_path.iterdir())
 
 
 BAD_ROBOTS = {

@@ -547,3 +547,49 @@ def test_designs_on_a_dask_cluster(family):
     ) as cluster:
         remote = evaluate_designs(study, designs, scheduler=cluster.scheduler_address)
     assert json.dumps(remote) == json.dumps(local)
+
+
+# ---------------------------------------------------------------- families far too large
+
+
+@pytest.mark.parametrize(
+    ("anchors", "shapes"), [(3000, ["classic", "two-segment"]), (3000, None), (100_000, None), (10**9, ["classic"])]
+)
+def test_a_family_far_too_large_is_refused_at_once(tmp_path, anchors, shapes):
+    # main enumerated the cables first: 43 s and 1.8 GB for 3000 anchors, forever for 100000
+    import subprocess
+    import sys
+    import time
+    from pathlib import Path
+
+    study = {"name": "big", "anchors": {"circle": {"count": anchors}}, "cables": 3}
+    if shapes:
+        study["shapes"] = shapes
+    path = tmp_path / "big.yaml"
+    path.write_text(yaml.safe_dump(study))
+    cli = Path(sys.executable).parent / "cdprstiff"
+    t0 = time.monotonic()
+    result = subprocess.run(
+        [str(cli), "study", str(path), "-o", str(tmp_path / "s.h5")], capture_output=True, text=True, timeout=30
+    )
+    assert time.monotonic() - t0 < 10  # a hang guard, not a timing test: the count is arithmetic
+    assert result.returncode == 2, result.stderr
+    assert result.stderr.startswith(f"error: {path}: max_designs: the family has ")
+    assert f"({anchors} anchors), more than 100000" in result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["big.yaml"]
+
+
+def test_the_lower_bound_never_exceeds_the_exact_count():
+    from cdprstiff.run.study import _Family, design_lower_bound
+
+    for count, cables, symmetry, mirror in [(6, 2, 1, False), (12, 3, 3, False), (8, 4, 2, True), (5, 3, 1, False)]:
+        text = yaml.safe_dump(
+            {"name": "f", "anchors": {"circle": {"count": count}}, "cables": cables, "symmetry": symmetry}
+            | ({"mirror": True} if mirror else {})
+            | {"cases": []}
+        )
+        study = parse_study(text)
+        exact = len(enumerate_designs(study))
+        bound, _ = design_lower_bound(count, study.shapes, cables, symmetry, mirror)
+        assert bound <= exact <= _Family(study).count(), (count, cables, symmetry)

@@ -595,6 +595,8 @@ def _open(path: Path, fmt: str = FORMAT, versions: tuple[int, ...] = READS) -> h
                 raise ResultFileError(f"{path}: format_version {version} is newer than this cdprstiff reads")
             if version not in versions:
                 raise ResultFileError(f"{path}: format_version {version} is not one this cdprstiff reads")
+            if fmt == FORMAT and _plain(f.attrs.get("complete", 1)) != 1:
+                raise ResultFileError(f"{path}: the sweep is not complete (a partial file?); finish it with --resume")
     except BaseException:
         f.close()
         raise
@@ -629,8 +631,6 @@ def read_summary(path: Path) -> dict[str, Any]:
         out = {k: _plain(v) for k, v in f.attrs.items() if k != "robot_yaml"}
         if "summary" not in f:
             raise ResultFileError(f"{path}: has no summary group (incomplete file?)")
-        if out.get("complete", 1) != 1:
-            raise ResultFileError(f"{path}: the sweep is not complete (a partial file?); finish it with --resume")
         summary = {k: _plain(v) for k, v in f["summary"].attrs.items()}
     if not isinstance(out.get("name"), str) or not out["name"]:
         raise ResultFileError(f"{path}: attribute 'name' is {out.get('name')!r}, not a robot name")

@@ -56,6 +56,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from contextlib import closing
 from dataclasses import dataclass, field, replace
 from functools import partial
 from itertools import combinations, combinations_with_replacement, pairwise
@@ -209,15 +210,11 @@ def parse_study(text: str, path: str = "<study>") -> Study:
     if not isinstance(description, str):
         c.fail("description", "must be text", line(data, "description"))
 
-    names, points = _anchors(c, data)
     n_cables = c.integer(data["cables"], "cables", line(data, "cables"))
     if n_cables < 2:
         c.fail("cables", f"at least 2 cables are needed, got {n_cables}", line(data, "cables"))
     shapes = _shapes(c, data)
-    tol = MATCH_RTOL * max(1.0, max(abs(v) for xy in points for v in xy))
-
     symmetry = 1
-    rotation: tuple[int, ...] = ()
     if "symmetry" in data:
         symmetry = c.integer(data["symmetry"], "symmetry", line(data, "symmetry"))
         if symmetry < 1:
@@ -229,6 +226,30 @@ def parse_study(text: str, path: str = "<study>") -> Study:
             f"{360 / symmetry:g} degrees): the number of cables must be a multiple of the order",
             line(data, "symmetry"),
         )
+    mirror = data.get("mirror", False)
+    if not isinstance(mirror, bool):
+        c.fail("mirror", f"expected true or false, got {mirror!r}", line(data, "mirror"))
+    max_designs = DEFAULT_MAX_DESIGNS
+    if "max_designs" in data:
+        max_designs = c.integer(data["max_designs"], "max_designs", line(data, "max_designs"))
+        if max_designs < 1:
+            c.fail("max_designs", f"must be >= 1, got {max_designs}", line(data, "max_designs"))
+    # Count before enumerating: a family far too large is refused now, in microseconds,
+    # from the number of anchors alone (listing its cables could take minutes and gigabytes).
+    k = _anchor_count(c, data)
+    at_least, routes = design_lower_bound(k, shapes, n_cables, symmetry, mirror)
+    if at_least > max_designs and routes > CHEAP_ROUTES:
+        shown = f"at least {at_least}" if at_least < _BIG else "more than 1e30"
+        c.fail(
+            "max_designs",
+            f"the family has {shown} designs ({k} anchors), more than {max_designs}: add a symmetry, "
+            "use fewer anchors or shapes, or raise max_designs",
+            line(data, "max_designs") if "max_designs" in data else None,
+        )
+
+    names, points = _anchors(c, data)
+    tol = MATCH_RTOL * max(1.0, max(abs(v) for xy in points for v in xy))
+    rotation: tuple[int, ...] = ()
     if symmetry > 1:
         angle = 2 * math.pi / symmetry
         cs, sn = math.cos(angle), math.sin(angle)
@@ -240,10 +261,7 @@ def parse_study(text: str, path: str = "<study>") -> Study:
                 f"themselves ({names[lost]} goes to a point that is not an anchor)",
                 line(data, "symmetry"),
             )
-    mirror = data.get("mirror", False)
     reflection: tuple[int, ...] = ()
-    if not isinstance(mirror, bool):
-        c.fail("mirror", f"expected true or false, got {mirror!r}", line(data, "mirror"))
     if mirror:
         reflection, lost = _permutation(points, [(x, -y) for x, y in points], tol)
         if lost is not None:
@@ -266,11 +284,6 @@ def parse_study(text: str, path: str = "<study>") -> Study:
             ny=grid.ny if "ny" in raw_grid else DEFAULT_GRID_N,
         )
     cases = _cases(c, data, path)
-    max_designs = DEFAULT_MAX_DESIGNS
-    if "max_designs" in data:
-        max_designs = c.integer(data["max_designs"], "max_designs", line(data, "max_designs"))
-        if max_designs < 1:
-            c.fail("max_designs", f"must be >= 1, got {max_designs}", line(data, "max_designs"))
 
     study = Study(
         name=name,
@@ -308,17 +321,76 @@ def parse_study(text: str, path: str = "<study>") -> Study:
     return study
 
 
+_ANCHORS_WHAT = "{circle: {count: K, radius: r, phase: rad}}, a list of [x, y] or a mapping of names to [x, y]"
+CHEAP_ROUTES = 20_000  # routes listed in well under a second: below, the exact count is made
+_BIG = 10**30
+
+
+def _circle(c: _Checker, data: _Map) -> tuple[_Map, int]:
+    raw, line = data["anchors"], c.line_of(data, "anchors")
+    c.mapping(raw, "anchors", ("circle",), line)
+    circle = c.mapping(raw["circle"], "anchors.circle", ("count", "radius", "phase"), c.line_of(raw, "circle"))
+    if "count" not in circle:
+        c.fail("anchors.circle.count", "required key is missing", c.line_of(raw, "circle"))
+    count = c.integer(circle["count"], "anchors.circle.count", c.line_of(circle, "count"))
+    if count < 2:
+        c.fail("anchors.circle.count", f"at least 2 anchors are needed, got {count}", c.line_of(circle, "count"))
+    return circle, count
+
+
+def _anchor_count(c: _Checker, data: _Map) -> int:
+    """How many anchors the study file names, without making them."""
+    raw = data["anchors"]
+    if isinstance(raw, dict) and isinstance(raw.get("circle"), dict):
+        return _circle(c, data)[1]
+    if isinstance(raw, dict | list):
+        return len(raw)
+    c.fail("anchors", f"must be {_ANCHORS_WHAT}", c.line_of(data, "anchors"))
+    return 0  # not reached
+
+
+def _multisets(n: int, q: int, cap: int) -> int:
+    """C(n + q - 1, q), the multisets of q of n things; cap + 1 if it is larger than cap."""
+    if n <= 0:
+        return 0
+    k = min(q, n - 1)
+    top = n + q - 1
+    value = 1
+    for i in range(1, k + 1):  # C(top - k + i, i) grows with i
+        value = value * (top - k + i) // i
+        if value > cap:
+            return cap + 1
+    return value
+
+
+def design_lower_bound(k: int, shapes: tuple[str, ...], n_cables: int, symmetry: int, mirror: bool) -> tuple[int, int]:
+    """At least how many designs a family of ``k`` anchors has (capped at 10^30), and how
+    many routes listing its cables would take; from the counts alone, in microseconds.
+
+    The distinct cables are at least k (classic), k (superposed), C(k, 2) (two-segment) and
+    C(k, 3) (three-segment: a triple of anchors gives one to three cables, one per distinct
+    side length left passive); a symmetry of order m ties them in orbits of at most m, a
+    design is a multiset of n / m orbits, and a mirror image pairs at most two designs.
+    """
+    cables = {
+        "classic": k,
+        "superposed": k,
+        "two-segment": math.comb(k, 2),
+        "three-segment": math.comb(k, 3),
+    }
+    routes = {"classic": k, "superposed": k, "two-segment": math.comb(k, 2), "three-segment": k * math.comb(k - 1, 2)}
+    n = sum(cables[s] for s in shapes)
+    designs = _multisets(-(-n // symmetry), n_cables // symmetry, _BIG)
+    if mirror:
+        designs = -(-designs // 2)
+    return designs, sum(routes[s] for s in shapes)
+
+
 def _anchors(c: _Checker, data: _Map) -> tuple[list[str], list[tuple[float, float]]]:
     raw, line = data["anchors"], c.line_of(data, "anchors")
-    what = "{circle: {count: K, radius: r, phase: rad}}, a list of [x, y] or a mapping of names to [x, y]"
+    what = _ANCHORS_WHAT
     if isinstance(raw, dict) and isinstance(raw.get("circle"), dict):
-        c.mapping(raw, "anchors", ("circle",), line)
-        circle = c.mapping(raw["circle"], "anchors.circle", ("count", "radius", "phase"), c.line_of(raw, "circle"))
-        if "count" not in circle:
-            c.fail("anchors.circle.count", "required key is missing", c.line_of(raw, "circle"))
-        count = c.integer(circle["count"], "anchors.circle.count", c.line_of(circle, "count"))
-        if count < 2:
-            c.fail("anchors.circle.count", f"at least 2 anchors are needed, got {count}", c.line_of(circle, "count"))
+        circle, count = _circle(c, data)
         radius = _positive(c, circle.get("radius", 1.0), "anchors.circle.radius", c.line_of(circle, "radius"))
         phase = c.number(circle.get("phase", 0.0), "anchors.circle.phase", c.line_of(circle, "phase"))
         names = [f"A{k}" for k in range(count)]
@@ -715,12 +787,13 @@ def evaluate_designs(
         batches = run_dask(task, plan, max(1, workers), scheduler, what="designs")
     else:
         batches = run_local(task, plan, max(1, workers), what="designs")
-    for results in batches:
-        for i, summary in results:
-            out[i] = summary
-        done += len(results) * xs.size * ys.size
-        if progress:
-            progress(done, total)
+    with closing(batches):  # its workers stop when this block ends, however it ends
+        for results in batches:
+            for i, summary in results:
+                out[i] = summary
+            done += len(results) * xs.size * ys.size
+            if progress:
+                progress(done, total)
     return out  # type: ignore[return-value]
 
 
