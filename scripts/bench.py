@@ -26,7 +26,13 @@ Prints one table of measured figures and the issue's targets (PASS/FAIL):
    cvxpy's import time; and the full model (``--model full``, closed-form tensions) with 2
    workers. ``--lp-only`` runs this section alone (about a minute);
 7. the dask executor (scripts/bench_dask.py): local pool against a local dask cluster of 1
-   and 2 workers, the overhead of a sweep through a running cluster.
+   and 2 workers, the overhead of a sweep through a running cluster;
+8. the limit: ``cdprstiff sweep case1 --n 4001 --workers 2`` from process start to exit
+   beside scripts/limit_serial.py, a plain serial process that loads the robot, runs the
+   same kernel over blocks of 256 rows into a reused buffer, writes each block with one
+   h5py call per field and renames the file (first and best of 3 each), as project/limit;
+   and the cost of ``--compress lzf|gzip`` (time and size against no compression).
+   ``--limit-only`` runs this section alone (about 30 s).
 
 Everything is written into a temporary directory that is removed at the end. Only the
 standard library, numpy and cdprstiff are used. The full run takes about 1.5 to 3 minutes on
@@ -245,11 +251,14 @@ def main(argv=None) -> int:
     ap.add_argument("--repeat", type=int, default=None, help="kernel calls per configuration (default 3, quick 2)")
     ap.add_argument("--study-only", action="store_true", help="only section 5, the design study (seconds)")
     ap.add_argument("--lp-only", action="store_true", help="only section 6, the LPs and the full model (a minute)")
+    ap.add_argument("--limit-only", action="store_true", help="only section 8, the limit and compression (30 s)")
     args = ap.parse_args(argv)
     if args.study_only:
         return study_main(args)
     if args.lp_only:
         return lp_main(args)
+    if args.limit_only:
+        return limit_main(args)
     q = args.quick
     n_kernel = 501 if q else 2001
     n_e2e = (301, 501) if q else (1001, 2001)
@@ -368,6 +377,9 @@ def main(argv=None) -> int:
         # 7. dask executor ----------------------------------------------------------
         dask_section(table, q)
 
+        # 8. the limit, compression ---------------------------------------------------
+        ratio = limit_section(table, cli, tmp, q)
+
     table.section("targets")
     table.add(
         "kernel, case1, 2 workers (best; pool start included)",
@@ -390,6 +402,7 @@ def main(argv=None) -> int:
     table.add("heavy imports on the sweep path", ", ".join(heavy) or "none", "none", not heavy)
     study_target(table, study_e2e, q)
     lp_target(table, lp_rate)
+    limit_target(table, ratio, q)
 
     print(table.render())
     if q:
@@ -571,6 +584,78 @@ def lp_main(args) -> int:
     lp_target(table, rate)
     print(table.render())
     print(f"note: load average (1 min): {load_start:.2f} at the start, {os.getloadavg()[0]:.2f} at the end")
+    return 0
+
+
+# ------------------------------------------------------------------ 8. the limit, compression
+
+LIMIT = ROOT / "scripts" / "limit_serial.py"
+
+
+def _first_best(cmd: list[str], cwd: Path, repeat: int = 3) -> tuple[float, float, subprocess.CompletedProcess]:
+    times, proc = [], None
+    for _ in range(repeat):
+        t, proc = timed(cmd, 1, cwd)
+        times.append(t)
+    return times[0], min(times), proc
+
+
+def limit_section(table: Table, cli: str, tmp: Path, quick: bool) -> float:
+    """The sweep end to end beside the serial limit process; the cost of compression.
+    Returns project / limit (best of 3 each)."""
+    n = 1001 if quick else 4001
+    load = os.getloadavg()[0]
+    table.section(f"the limit: case1 --n {n}, process start to exit (first / best of 3; load {load:.2f})")
+    print(f"  limit: scripts/limit_serial.py case1 {n}", file=sys.stderr)
+    lim_first, lim_best, proc = _first_best([sys.executable, str(LIMIT), "case1", str(n), str(tmp / "lim.h5")], tmp)
+    parts = json.loads(proc.stdout)
+    print(f"  limit: cdprstiff sweep case1 --n {n} --workers 2", file=sys.stderr)
+    cmd = [cli, "sweep", "case1", "--n", str(n), "--workers", "2", "-q", "-o", str(tmp / "proj.h5")]
+    pro_first, pro_best, _ = _first_best(cmd, tmp)
+    npts = n * n
+    table.add(
+        "limit: serial, 256-row blocks, one h5py write per field",
+        f"{lim_first:6.2f} / {lim_best:5.2f} s  (kernel {parts['kernel_s']:.2f} s, writes {parts['write_s']:.2f} s)",
+    )
+    table.add(
+        "cdprstiff sweep --workers 2 (pool, checksums, record of chunks)",
+        f"{pro_first:6.2f} / {pro_best:5.2f} s  ({npts / pro_best / 1e6:.2f} M pts/s)",
+    )
+    ratio = pro_best / lim_best
+    table.add("  project / limit (best of 3 each)", f"{ratio:6.2f}")
+    nc = 501 if quick else 2001
+    table.section(f"--compress: case1 --n {nc}, 2 workers, process start to exit (best of 3)")
+    base = None
+    for compress in (None, "lzf", "gzip"):
+        out = tmp / f"c{compress}.h5"
+        extra = ["--compress", compress] if compress else []
+        cmd = [cli, "sweep", "case1", "--n", str(nc), "--workers", "2", "-q", "-o", str(out), *extra]
+        print(f"  {' '.join(cmd[1:])}", file=sys.stderr)
+        _, best, _ = _first_best(cmd, tmp)
+        size = out.stat().st_size
+        if base is None:
+            base = (best, size)
+        table.add(
+            f"{compress or 'uncompressed'}",
+            f"{best:6.2f} s ({best / base[0]:.1f} x)  {mb(size)} ({100 * size / base[1]:.0f} %)",
+        )
+    return ratio
+
+
+def limit_target(table: Table, ratio: float, quick: bool) -> None:
+    n = 1001 if quick else 4001
+    table.add(f"end to end, sweep case1 --n {n} -w 2 / the serial limit", f"{ratio:6.2f}", "<= 1.0", ratio <= 1.0)
+
+
+def limit_main(args) -> int:
+    cli = str(Path(sys.executable).parent / "cdprstiff")
+    table = Table()
+    with tempfile.TemporaryDirectory(prefix="cdprstiff-bench-") as tmpname:
+        ratio = limit_section(table, cli, Path(tmpname), args.quick)
+    table.section("targets")
+    limit_target(table, ratio, args.quick)
+    print(table.render())
+    print(f"note: load average (1 min) at the end: {os.getloadavg()[0]:.2f}")
     return 0
 
 

@@ -225,3 +225,32 @@ def test_progress_lines_when_not_a_terminal(tmp_path, monkeypatch):
     assert "points/s" in result.output
     quiet = CliRunner().invoke(cli.app, ["sweep", "case1", "--n", "301", "-q", "-o", str(tmp_path / "q.h5")])
     assert quiet.output == ""
+
+
+# ---------------------------------------------------------------- reused output buffers
+
+
+def test_tasks_reuse_their_output_buffers_only_when_no_result_holds_them():
+    # a dask worker keeps results until the client fetches them: a buffer is reused only
+    # once nothing refers to it, so a held result is never overwritten
+    import numpy as np
+
+    from cdprstiff.kernels.kinematics import geometry_from_robot
+
+    robot = load_robot(resolve("case1")).with_grid(n=21)
+    task, specs = sweep._task_and_specs(geometry_from_robot(robot), robot.grid.xs, robot.grid.ys, None)
+    work = sweep.ChunkWork(task, 5, 21, specs)
+    state: dict = {}
+    held = work(0, 5, state)
+    want = held.fields["lambda_min"].copy()
+    for r0 in range(5, 20, 5):
+        chunk = work(r0, r0 + 5, state)
+        assert not np.shares_memory(chunk.fields["lambda_min"], held.fields["lambda_min"])
+        del chunk
+    assert np.array_equal(held.fields["lambda_min"], want)  # untouched while held
+    pools = list(state["buffers"].values())
+    assert [len(p) for p in pools] == [2]  # the one held, and one reused for the others
+    del held
+    again = work(0, 5, state)
+    assert [len(p) for p in state["buffers"].values()] == [2]
+    assert np.array_equal(again.fields["lambda_min"], want)
