@@ -9,9 +9,8 @@ way), unless they come more than ``HARD_EXIT_AFTER`` seconds later: then the pro
 at once with the signal's exit code, as a way out of a stop that hangs (a partial file is
 then as after ``kill -9``: resumable).
 
-Once the final step of a sweep begins (``absorb``), signals are only noted: the sweep
-completes and the command exits normally with a note; the next sweep of the same process
-(``arm``) raises a signal noted in between.
+Once the final step of a sweep begins (``absorb``), signals are only noted until the sweep
+returns (``release``): the sweep completes and the command exits normally with a note.
 
 Without ``install`` (the library used from Python, the tests' CliRunner) Python's own
 KeyboardInterrupt applies and ``shielded`` defers nothing.
@@ -83,9 +82,11 @@ def _raise(signum: int) -> None:
 
 
 def install() -> None:
-    """Handle SIGINT and SIGTERM in this (main) thread from now on; idempotent."""
+    """Handle SIGINT and SIGTERM in this (main) thread from now on; idempotent. A signal
+    ignored when the process started (``nohup``, a background job of a script) stays ignored."""
     for sig in SIGNALS:
-        signal.signal(sig, _handler)
+        if signal.getsignal(sig) is not signal.SIG_IGN:
+            signal.signal(sig, _handler)
     _state.installed = True
 
 
@@ -123,17 +124,15 @@ def shielded() -> Iterator[None]:
 
 def absorb() -> None:
     """From now on a signal no longer stops anything: the final step of a sweep has begun,
-    and what is left (renaming, stopping the workers, printing the summary) completes.
-    ``received()`` tells that one came; the next ``arm()`` raises it."""
+    and what is left (renaming, stopping the workers) completes. ``received()`` tells that
+    one came. Until ``release``."""
     _state.absorbing = True
 
 
-def arm() -> None:
-    """Signals raise again (a new sweep starts); one noted while absorbing is raised now."""
+def release() -> None:
+    """Signals raise again; one that came while absorbing is not raised (it came too late)."""
     _state.absorbing = False
-    if _state.absorbed is not None:
-        signum, _state.absorbed = _state.absorbed, None
-        _raise(signum)
+    _state.absorbed = None
 
 
 def check() -> None:

@@ -374,7 +374,6 @@ def sweep_grid(
     """
     from . import files, store
 
-    interrupt.arm()
     out = Path(out)
     if compress is not None and compress not in store.COMPRESSIONS:
         raise CdprError(f"--compress: unknown compression {compress!r}; choose one of {', '.join(store.COMPRESSIONS)}")
@@ -454,6 +453,8 @@ def sweep_grid(
         if getattr(exc, "disk_full", False):
             raise SweepError(f"{exc}; {kept}: free some space and run the same command with --resume") from None
         raise SweepError(f"{exc}; {kept} (--resume continues)") from None
+    finally:
+        interrupt.release()
     return summary
 
 
