@@ -9,7 +9,8 @@ workers inherit:
 - ``--slow S``: every chunk takes S seconds more (a sleep before the kernel), so that a
   test can stop a sweep half way however fast the kernel becomes;
 - ``--pause-at WHERE``: print ``PAUSE WHERE`` on stderr and sleep 2 s at one moment of the
-  final step, so that a test can send a signal exactly there: ``finish`` (all chunks
+  final step, so that a test can send a signal exactly there: ``create`` (the new partial
+  file laid out under its temporary name, not yet renamed), ``finish`` (all chunks
   computed, before anything of the final step), ``rename`` (the complete file closed, just
   before it is renamed), ``unlock`` (the result in place, the lock not yet released).
 """
@@ -33,7 +34,7 @@ def _pause(where: str) -> None:
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--slow", type=float, default=0.0)
-    ap.add_argument("--pause-at", choices=("finish", "rename", "unlock"))
+    ap.add_argument("--pause-at", choices=("create", "finish", "rename", "unlock"))
     ap.add_argument("args", nargs=argparse.REMAINDER)
     opts = ap.parse_args()
     args = opts.args[1:] if opts.args[:1] == ["--"] else opts.args
@@ -56,12 +57,13 @@ def main() -> None:
             return real_finish(self, summary)
 
         store.SweepWriter.finish = finish
-    elif opts.pause_at == "rename":
+    elif opts.pause_at in ("rename", "create"):
         real_replace = os.replace
+        suffix = files.PARTIAL_SUFFIX + (files.NEW_SUFFIX if opts.pause_at == "create" else "")
 
         def replace(src, dst, *a, **k):
-            if str(src).endswith(files.PARTIAL_SUFFIX) and not str(src).endswith("png.partial"):
-                _pause("rename")
+            if str(src).endswith(suffix) and not str(src).endswith("png.partial"):
+                _pause(opts.pause_at)
             return real_replace(src, dst, *a, **k)
 
         store.os.replace = replace

@@ -261,6 +261,20 @@ def test_sigkill_during_the_final_step(tmp_path, clean, shm_clean, where):
     assert_same_results(out, clean)
 
 
+def test_sigkill_while_the_partial_file_is_made(tmp_path, clean, shm_clean):
+    out = tmp_path / "c.h5"
+    run = Sweep(tmp_path, out, pause="create")
+    run.wait_for_text("PAUSE create")
+    run.signal(signal.SIGKILL)
+    run.wait()
+    run.assert_no_survivors()
+    assert not partial_path(out).exists()  # only a laid-out file ever has the partial file's name
+    result = resume(tmp_path, out)
+    assert "starting from the beginning" in result.stderr
+    assert sorted(p.name for p in tmp_path.iterdir() if p.name.startswith("c.h5") and p.suffix != ".err") == ["c.h5"]
+    assert_same_results(out, clean)
+
+
 def test_probe_of_the_stop_hook(tmp_path, shm_clean):
     # the project's before-stop probe: kill -9 after 1.2 s, no child alive 2 s later, --resume works
     out = tmp_path / "p.h5"

@@ -20,6 +20,7 @@ from pathlib import Path
 from ..errors import CdprError
 
 PARTIAL_SUFFIX = ".partial"
+NEW_SUFFIX = ".new"  # OUT.partial.new: a partial file while it is laid out
 LOCK_SUFFIX = ".lock"
 _FULL = (errno.ENOSPC, getattr(errno, "EDQUOT", errno.ENOSPC))
 
@@ -72,12 +73,12 @@ def check_output(out: Path, *, what: str = "-o") -> None:
     file that is not a regular file. CdprError (exit code 2) naming the path; nothing is
     created."""
     out = Path(out)
-    longest = max(len(os.fsencode(p.name)) for p in (out, partial_path(out), lock_path(out)))
+    longest = max(len(os.fsencode(p.name)) for p in (out, partial_path(out), lock_path(out))) + len(NEW_SUFFIX)
     limit = _name_max(out)
     if longest > limit:
         raise CdprError(
             f"{out}: the file name is too long for this file system ({longest} bytes with the "
-            f"'{PARTIAL_SUFFIX}' suffix the sweep adds, at most {limit}); give a shorter name with {what}"
+            f"'{PARTIAL_SUFFIX}{NEW_SUFFIX}' suffix the sweep adds, at most {limit}); give a shorter name with {what}"
         )
     for path, role in ((out, "the output"), (partial_path(out), "the partial file")):
         try:

@@ -50,7 +50,7 @@ from .. import __version__
 from ..errors import ResultFileError
 from ..kernels.fields import FIELDS
 from . import interrupt
-from .files import describe, disk_full, partial_path
+from .files import NEW_SUFFIX, describe, disk_full, partial_path
 
 __all__ = ["partial_path"]
 
@@ -386,14 +386,21 @@ class SweepWriter:
                 self._close()
                 if self.resume is None:
                     with suppress(OSError):
-                        self.tmp.unlink()
+                        self.new.unlink()
                 raise ResultFileError(f"{self.tmp}: cannot write the result file: {_reason(exc)}") from None
         return self
 
+    @property
+    def new(self) -> Path:
+        """Where a new partial file is laid out; renamed to ``tmp`` once whole, so that a
+        partial file always has its layout (a kill -9 while it is made leaves only this)."""
+        return partial_path(self.out).with_name(partial_path(self.out).name + NEW_SUFFIX)
+
     def _create(self) -> None:
         lay = self.layout
-        self.created = True
-        f = self.file = h5py.File(self.tmp, "w")
+        with suppress(FileNotFoundError):  # left by a sweep killed while it made its file
+            self.new.unlink()
+        f = self.file = h5py.File(self.new, "w")
         f.attrs.update(
             format=FORMAT,
             format_version=FORMAT_VERSION,
@@ -453,6 +460,8 @@ class SweepWriter:
             dtype = np.float64 if key.startswith("sum_") else np.int64
             g.create_dataset(key, data=np.zeros(lay.n_rows, dtype=dtype))
         f.flush()
+        os.replace(self.new, self.tmp)  # the open file keeps its descriptor
+        self.created = True
 
     def _reopen(self) -> None:
         f = self.file = h5py.File(self.tmp, "r+")
