@@ -285,6 +285,7 @@ class ChunkWork:
     rows: int
     nx: int
     specs: dict
+    checksum: bool = True  # in memory (iter_chunks) there is nothing to check later
 
     def __call__(self, r0: int, r1: int, state: dict, slot: int | None = None) -> Chunk:
         from .store import checksums
@@ -294,7 +295,8 @@ class ChunkWork:
         else:
             out = output_buffers(state, self.rows, self.nx, self.specs)
         chunk = self.task(r0, r1, out)
-        chunk.crc = checksums([chunk.fields[name] for name in self.specs], list(chunk.rows().values()))
+        if self.checksum:
+            chunk.crc = checksums([chunk.fields[name] for name in self.specs], list(chunk.rows().values()))
         sink = state.get("sink")
         if sink is not None:
             sink.write(r0, chunk.fields)
@@ -321,7 +323,7 @@ def iter_chunks(
     chunk_size = solver_chunk(chunk_size, options, geom.n_cables)
     plan = plan_chunks(ys.size, xs.size, chunk_size)
     rows = max(r1 - r0 for r0, r1 in plan)
-    work = ChunkWork(task, rows, xs.size, specs)
+    work = ChunkWork(task, rows, xs.size, specs, checksum=False)
     with open_executor("local", work, workers, slots=(rows, xs.size, specs)) as pool:
         yield from pool.map(plan)
 
