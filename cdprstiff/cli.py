@@ -248,7 +248,8 @@ def sweep(
     except KeyboardInterrupt as exc:  # interrupt.Interrupted says what is kept
         if show:
             show.close()
-        typer.echo(f"interrupted: {getattr(exc, 'note', '') or 'nothing was written'}", err=True)
+        then = "; run the same command with --resume to continue" if getattr(exc, "resumable", False) else ""
+        typer.echo(f"interrupted: {getattr(exc, 'note', '') or 'nothing was written'}{then}", err=True)
         raise typer.Exit(getattr(exc, "exit_code", 130)) from None
     except CdprError as exc:  # exit code 1: failed while running, the message says what is kept
         if show:

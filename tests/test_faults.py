@@ -456,7 +456,8 @@ DASK = pytest.mark.skipif(not shutil.which(str(Path(sys.executable).parent / "da
 
 
 @DASK
-def test_dask_ctrl_c_is_one_line(tmp_path, shm_clean):
+def test_dask_ctrl_c_is_one_line(tmp_path, clean, shm_clean):
+    # main printed about 50 lines of worker tracebacks (KeyboardInterrupt, CancelledError)
     pytest.importorskip("distributed")
     out = tmp_path / "d.h5"
     run = Sweep(tmp_path, out, "--executor", "dask", slow=0.05)
@@ -465,10 +466,12 @@ def test_dask_ctrl_c_is_one_line(tmp_path, shm_clean):
     assert run.wait() == 130, run.stderr()
     assert one_line(run.stderr()).startswith("interrupted: ")
     run.assert_no_survivors(within=5.0)
+    resume(tmp_path, out)
+    assert_same_results(out, clean)
 
 
 @DASK
-def test_dask_kill_9_leaves_no_leak_warning(tmp_path, shm_clean):
+def test_dask_kill_9_leaves_no_leak_warning(tmp_path, clean, shm_clean):
     pytest.importorskip("distributed")
     out = tmp_path / "d.h5"
     run = Sweep(tmp_path, out, "--executor", "dask", slow=0.05)
@@ -477,8 +480,10 @@ def test_dask_kill_9_leaves_no_leak_warning(tmp_path, shm_clean):
     run.wait()
     run.assert_no_survivors()
     time.sleep(0.5)
-    assert "leaked" not in run.stderr()
+    assert "leaked" not in run.stderr()  # main: "12 leaked semaphore objects to clean up at shutdown"
     assert "Traceback" not in run.stderr()
+    resume(tmp_path, out)
+    assert_same_results(out, clean)
 
 
 @pytest.mark.parametrize("address", ["garbage", "tcp://garbage", "tcp://127.0.0.1:1", "udp://x:1"])

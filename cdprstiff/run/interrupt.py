@@ -29,12 +29,14 @@ HARD_EXIT_AFTER = 3.0  # s
 
 
 class Interrupted(KeyboardInterrupt):
-    """SIGINT (exit code 130) or SIGTERM (exit code 143) arrived; ``note`` says what is kept."""
+    """SIGINT (exit code 130) or SIGTERM (exit code 143) arrived; ``note`` says what is kept,
+    ``resumable`` whether a partial file is there to resume."""
 
-    def __init__(self, signum: int = signal.SIGINT, note: str = ""):
+    def __init__(self, signum: int = signal.SIGINT, note: str = "", resumable: bool = False):
         super().__init__(signal.Signals(signum).name)
         self.signum = signum
         self.note = note
+        self.resumable = resumable
 
     @property
     def exit_code(self) -> int:

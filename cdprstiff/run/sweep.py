@@ -441,11 +441,9 @@ def sweep_grid(
         signum = getattr(exc, "signum", 2)
         if writer is not None and (writer.created or state is not None):
             kept = _kept(tmp, writer.n_done, layout.n_chunks)
-            raise interrupt.Interrupted(signum, f"{kept}; run the same command with --resume to continue") from None
+            raise interrupt.Interrupted(signum, kept, resumable=True) from None
         if state is not None:
-            raise interrupt.Interrupted(
-                signum, f"{tmp} is unchanged; run the same command with --resume to continue"
-            ) from None
+            raise interrupt.Interrupted(signum, f"{tmp} is unchanged", resumable=True) from None
         raise interrupt.Interrupted(signum, "nothing was written") from None
     except SweepError as exc:
         failure = getattr(exc, "failure", None)
