@@ -342,7 +342,7 @@ def test_sigterm_and_sigint_keep_the_finished_chunks(tmp_path, clean, shm_clean,
 
 
 @pytest.mark.parametrize(("sig", "group"), [(signal.SIGTERM, False), (signal.SIGINT, True)])
-@pytest.mark.parametrize("where", ["finish", "rename"])
+@pytest.mark.parametrize("where", ["finish", "rename", "unlock"])
 def test_a_signal_during_the_final_step_does_not_undo_it(tmp_path, clean, shm_clean, sig, group, where):
     out = tmp_path / "s.h5"
     run = Sweep(tmp_path, out, pause=where)
