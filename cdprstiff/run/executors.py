@@ -314,7 +314,8 @@ class LocalPool:
         """Put ``state`` into the state of every worker (and of the in-process run)."""
         self.state.update(state)
         for p in self.procs:
-            p.conn.send(("set", state))
+            with suppress(OSError):  # a worker that died is named by map()
+                p.conn.send(("set", state))
 
     def map(self, plan: list[tuple[int, int]]) -> Iterator:
         """Results of ``work`` for each range of ``plan``, as they finish."""
@@ -354,7 +355,7 @@ class LocalPool:
                 p = next(q for q in busy if q.conn is conn)
                 try:
                     k, ok, result = conn.recv()
-                except (EOFError, OSError):
+                except (EOFError, OSError, ValueError, TypeError):  # closed, or cut short as it died
                     ranges = ", ".join(f"{r0}:{r1}" for r0, r1, _ in sorted(p.running.values()))
                     raise SweepError(
                         f"a worker process died unexpectedly ({self._death(p)}) while running the chunk of "
