@@ -355,7 +355,7 @@ class LocalPool:
                 p = next(q for q in busy if q.conn is conn)
                 try:
                     k, ok, result = conn.recv()
-                except (EOFError, OSError, ValueError, TypeError):  # closed, or cut short as it died
+                except Exception:  # closed, or cut short as it died
                     ranges = ", ".join(f"{r0}:{r1}" for r0, r1, _ in sorted(p.running.values()))
                     raise SweepError(
                         f"a worker process died unexpectedly ({self._death(p)}) while running the chunk of "
