@@ -206,6 +206,51 @@ def run_attrs(robot, model: str, extra: dict[str, Any] | None = None) -> dict[st
     }
 
 
+def _filters(layout: Layout) -> dict[str, Any]:
+    """The HDF5 filters of compressed fields: byte shuffle, then lzf or gzip."""
+    opts = {"compression_opts": GZIP_LEVEL} if layout.compress == "gzip" else {}
+    return {"compression": layout.compress, "shuffle": True, **opts}
+
+
+def packs_chunks(layout: Layout) -> bool:
+    """Whether the workers can compress whole HDF5 chunks themselves (``Packer``): the
+    fields are compressed and an HDF5 chunk is a sweep chunk (a planar grid)."""
+    return bool(layout.compress) and len(layout.leading) == 1
+
+
+@dataclass(frozen=True)
+class Packer:
+    """Compresses a chunk's fields into the bytes of the result file's HDF5 chunk, with
+    HDF5's own filters (an in-memory HDF5 file per process, in ``state``), so that the
+    workers compress in parallel and the main process only stores the bytes
+    (``SweepWriter.write_packed``). Picklable (dask tasks use it too)."""
+
+    layout: Layout
+
+    def pack(self, state: dict, fields: dict[str, np.ndarray]) -> dict[str, tuple[int, bytes]]:
+        lay = self.layout
+        rows = min(lay.rows_per_chunk, lay.n_rows)  # the file's HDF5 chunk: a sweep chunk
+        key = ("packer", rows, lay.nx, lay.compress, tuple((n, s.dtype, s.extra) for n, s in lay.specs.items()))
+        f = state.get(key)
+        if f is None:
+            # no chunk cache: a written chunk goes through the filters at once
+            f = state[key] = h5py.File(
+                f"packer-{os.getpid()}.h5", "w", driver="core", backing_store=False, rdcc_nbytes=0
+            )
+            for name, spec in lay.specs.items():
+                shape = (rows, lay.nx, *spec.extra)
+                fill = np.nan if np.issubdtype(spec.dtype, np.floating) else 0
+                f.create_dataset(name, shape=shape, dtype=spec.dtype, chunks=shape, fillvalue=fill, **_filters(lay))
+        out = {}
+        for name, block in fields.items():
+            d = f[name]
+            d[: block.shape[0]] = block
+            if block.shape[0] < rows:  # the last chunk: the rest of the HDF5 chunk is padding
+                d[block.shape[0] :] = d.fillvalue
+            out[name] = d.id.read_direct_chunk((0,) * d.ndim)
+        return out
+
+
 class RawSink:
     """Writes flat row ranges of uncompressed fields straight into a result file at the
     fixed offsets HDF5 gave them (contiguous, allocated when the file was made, never
@@ -420,16 +465,8 @@ class SweepWriter:
             if lay.compress:
                 rows = min(lay.rows_per_chunk, lay.leading[-1]) if lay.leading else 1
                 chunks = (*(1,) * (len(lay.leading) - 1), rows, lay.nx, *spec.extra)
-                opts = {"compression_opts": GZIP_LEVEL} if lay.compress == "gzip" else {}
                 d = f.create_dataset(
-                    name,
-                    shape=shape,
-                    dtype=spec.dtype,
-                    chunks=chunks,
-                    compression=lay.compress,
-                    shuffle=True,
-                    fillvalue=fill,
-                    **opts,
+                    name, shape=shape, dtype=spec.dtype, chunks=chunks, fillvalue=fill, **_filters(lay)
                 )
             else:
                 # Allocated now (no metadata changes later) and never filled: every row is
@@ -496,6 +533,13 @@ class SweepWriter:
                 for box, s0, s1 in row_boxes(lead, r0, r0 + block.shape[0]):
                     part = block[s0 - r0 : s1 - r0]
                     d[box] = part.reshape(*_box_shape(box, lead), *part.shape[1:])
+
+    def write_packed(self, r0: int, packed: dict[str, tuple[int, bytes]]) -> None:
+        """Store a chunk's fields compressed by a ``Packer``: one HDF5 chunk each, at row r0."""
+        with interrupt.shielded():
+            for name, (mask, data) in packed.items():
+                d = self.datasets[name]
+                d.id.write_direct_chunk((r0, *(0,) * (d.ndim - 1)), data, mask)
 
     def add(self, index: int, crc: np.ndarray, rows: dict[str, np.ndarray]) -> None:
         """Record chunk ``index`` (its data is written) with its checksums; ``rows`` are the

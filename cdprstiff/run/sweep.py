@@ -14,6 +14,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import partial
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -46,6 +47,7 @@ class Chunk:
     sums: dict[str, np.ndarray]  # (rows,) sums over the WCW points of each row
     counts: dict[str, np.ndarray] = field(default_factory=dict)  # (rows,) int64, with Options
     crc: np.ndarray | None = None  # (fields + 1,) uint32: store.checksums of the fields and the rows
+    packed: dict | None = None  # the fields compressed as HDF5 chunks (store.Packer), instead of fields
 
     def rows(self) -> dict[str, np.ndarray]:
         """The per-row statistics by name, in the order of ``store.Layout.row_keys``."""
@@ -286,6 +288,7 @@ class ChunkWork:
     nx: int
     specs: dict
     checksum: bool = True  # in memory (iter_chunks) there is nothing to check later
+    packer: Any = None  # a store.Packer: compress the fields here, in parallel, for the main process to store
 
     def __call__(self, r0: int, r1: int, state: dict, slot: int | None = None) -> Chunk:
         from .store import checksums
@@ -298,7 +301,10 @@ class ChunkWork:
         if self.checksum:
             chunk.crc = checksums([chunk.fields[name] for name in self.specs], list(chunk.rows().values()))
         sink = state.get("sink")
-        if sink is not None:
+        if self.packer is not None:
+            chunk.packed = self.packer.pack(state, chunk.fields)
+            chunk.fields = {}
+        elif sink is not None:
             sink.write(r0, chunk.fields)
             chunk.fields = {}
         elif slot is not None:
@@ -404,8 +410,9 @@ def sweep_grid(
             stats = Statistics(layout.n_rows, nx, layout.counts)
             if state:
                 stats.load_rows(state.rows)
-            work = ChunkWork(task, layout.rows_per_chunk, nx, layout.specs)
-            slots = (layout.rows_per_chunk, nx, layout.specs) if layout.compress else None
+            packer = store.Packer(layout) if store.packs_chunks(layout) else None
+            work = ChunkWork(task, layout.rows_per_chunk, nx, layout.specs, packer=packer)
+            slots = (layout.rows_per_chunk, nx, layout.specs) if layout.compress and packer is None else None
             with open_executor(executor, work, workers, scheduler, slots=slots, close_fds=(lock.fd,)) as ex:
                 writer = store.SweepWriter(out, layout, attrs, state)
                 with writer:
@@ -419,7 +426,9 @@ def sweep_grid(
                         progress(count, total)
                     for chunk in ex.map(todo):
                         try:
-                            if chunk.fields:
+                            if chunk.packed:
+                                writer.write_packed(chunk.r0, chunk.packed)
+                            elif chunk.fields:
                                 writer.write_fields(chunk.r0, chunk.fields, sink)
                             stats.add(chunk)
                             writer.add(chunk.r0 // layout.rows_per_chunk, chunk.crc, stats.rows())
