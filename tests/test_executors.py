@@ -203,6 +203,9 @@ def test_local_dask_executor_equals_the_local_run(tmp_path, reference):
     out = tmp_path / "l.h5"
     sweep.run_sweep(_robot(), out, workers=2, executor="dask")
     assert_same_results(out, reference)
+    packed = tmp_path / "z.h5"  # the dask workers compress the HDF5 chunks themselves
+    sweep.run_sweep(_robot(), packed, workers=2, executor="dask", compress="gzip", chunk_size=301 * 40)
+    assert_same_results(packed, reference)
 
 
 @DASK_WARNINGS[0]
