@@ -396,7 +396,7 @@ def test_sigint_races_at_pool_start(tmp_path, shm_clean):
 
 def test_a_second_writer_is_refused_before_it_touches_anything(tmp_path, clean, shm_clean):
     out = tmp_path / "two.h5"
-    first = Sweep(tmp_path, out, slow=0.2)  # about 4 s
+    first = Sweep(tmp_path, out, slow=0.6)  # about 12 s: two more CLI starts must fit in it on a loaded machine
     first.wait_for_chunks(2)
     before = partial_path(out).stat()
     for extra in ([], ["--resume"]):
