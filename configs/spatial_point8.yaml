@@ -13,6 +13,6 @@ points:
   A8: [-2, -1.5, 0]
 cables: [[A1, P], [A2, P], [A3, P], [A4, P], [A5, P], [A6, P], [A7, P], [A8, P]]
 cable: {E: 1.0e11, A: 1.26e-5}         # Pa, m^2
-tension: {min: 10, max: 1000}          # N
+tension: {min: 10, max: 300}           # N
 force: {radius: 50, center: [0, 0, 98.1]}   # N
 grid: {x: [-1.8, 1.8], y: [-1.3, 1.3], z: [0.2, 2.8], n: 41}

@@ -79,7 +79,10 @@ OPTION_SUMMARY_KEYS = (
 OPTION_ATTRS = ("wfw_method", "polygon", "solver")  # root attributes of sweeps with options
 CHUNKS = "chunks"  # group: the record of the chunks (format 2)
 PROGRESS = "_progress"  # format 1: the record of a partial file, deleted when it was complete
-ROW_KEYS = ("n_wcw", "n_wfw", "sum_lambda_min", "sum_lambda_max", "sum_ratio")  # per-row statistics
+BASE_STATS = ("lambda_min", "lambda_max", "ratio")  # the paper's Table 3; every class has them
+ROW_KEYS = ("n_wcw", "n_wfw", *(f"sum_{s}" for s in BASE_STATS))  # per-row statistics (every class)
+TOTALS = ("wcw_total", "wfw_total")  # (ny, nx) fields of an orientation sweep: inside for every phi
+TOTAL_SUMMARY_KEYS = ("n_wcw_total", "n_wfw_total", "wcw_total_coverage", "wfw_total_coverage")
 COMPRESSIONS = ("lzf", "gzip")
 GZIP_LEVEL = 1
 AXIS_UNITS = {"phi": "rad"}  # the others are in m
@@ -142,6 +145,10 @@ class Layout:
     rows_per_chunk : int, flat rows per chunk
     counts : tuple of str, further per-row int64 counts (``sweep.count_keys``)
     compress : None, "lzf" or "gzip"
+    stats : tuple of str, the fields whose means over the WCW are kept (per-row sums
+        ``sum_<name>``, summary ``mean_<name>``): BASE_STATS, then the class's others
+    totals : bool, an orientation sweep (leading axis phi): the fields TOTALS of shape (ny, nx)
+        and the summary keys TOTAL_SUMMARY_KEYS
     """
 
     axes: tuple[tuple[str, np.ndarray], ...]
@@ -149,6 +156,8 @@ class Layout:
     rows_per_chunk: int
     counts: tuple[str, ...] = ()
     compress: str | None = None
+    stats: tuple[str, ...] = BASE_STATS
+    totals: bool = False
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -180,14 +189,16 @@ class Layout:
         return [(r0, min(r0 + r, self.n_rows)) for r0 in range(0, self.n_rows, r)]
 
     def row_keys(self) -> tuple[str, ...]:
-        return (*ROW_KEYS, *self.counts)
+        return ("n_wcw", "n_wfw", *(f"sum_{s}" for s in self.stats), *self.counts)
 
     def summary_keys(self) -> tuple[str, ...]:
         extra = {"n_wfw_exact": ("n_wfw_exact", "wfw_exact_coverage")}
-        keys = [*SUMMARY_KEYS]
+        keys = [*SUMMARY_KEYS, *(f"mean_{s}" for s in self.stats if s not in BASE_STATS)]
         for key in OPTION_SUMMARY_KEYS:
             if key in self.counts:
                 keys += extra.get(key, (key,))
+        if self.totals:
+            keys += TOTAL_SUMMARY_KEYS
         return tuple(keys)
 
 
@@ -202,6 +213,7 @@ def run_attrs(robot, model: str, extra: dict[str, Any] | None = None) -> dict[st
         "model": model,
         "cdprstiff_version": __version__,
         "n_cables": robot.n_cables,
+        "robot_class": robot.robot_class,
         **(extra or {}),
     }
 
@@ -484,6 +496,14 @@ class SweepWriter:
             d.attrs["units"] = spec.units
             d.attrs["long_name"] = spec.long_name
             self.datasets[name] = d
+        if lay.totals:  # inside for every phi: (ny, nx), written by totals() at the end
+            for name in TOTALS:
+                d = f.create_dataset(name, shape=lay.shape[1:], dtype=np.uint8, fillvalue=0)
+                for i, axis in enumerate(lay.names[1:]):
+                    d.dims[i].attach_scale(f[axis])
+                d.attrs["units"] = "1"
+                what = "wrench-closure" if name == "wcw_total" else "wrench-feasible"
+                d.attrs["long_name"] = f"1 where the pose is in the {what} workspace for every sampled phi"
         s = f.create_group("summary")
         for key in lay.summary_keys():  # placeholders, overwritten in place by finish()
             s.attrs[key] = np.int64(0) if key.startswith("n_") else np.float64(np.nan)
@@ -567,6 +587,25 @@ class SweepWriter:
             f.flush()
             self.queue.clear()
             self.last_commit = time.monotonic()
+
+    def totals(self) -> dict[str, int]:
+        """The total-orientation workspaces of an orientation sweep (leading axis phi): the
+        AND of ``wcw`` and ``wfw`` over phi, written as TOTALS; returns their point counts
+        (``n_wcw_total``, ``n_wfw_total``). Call once every chunk is in."""
+        assert self.file is not None
+        assert self.layout.totals
+        self.commit()
+        out = {}
+        with interrupt.shielded():
+            self.file.flush()
+            for name, total in (("wcw", "wcw_total"), ("wfw", "wfw_total")):
+                d = self.file[name]
+                acc = np.ones(d.shape[1:], dtype=bool)
+                for i in range(d.shape[0]):  # one phi at a time: (ny, nx) in memory
+                    acc &= d[i].astype(bool)
+                self.file[total][...] = acc
+                out[f"n_{total}"] = int(np.count_nonzero(acc))
+        return out
 
     def finish(self, summary: dict[str, Any]) -> None:
         """Record the last chunks, store the summary, close the file and move it into place."""
@@ -695,9 +734,9 @@ def read_summary(path: Path) -> dict[str, Any]:
     missing = [k for k in SUMMARY_KEYS if k not in summary]
     if missing:
         raise ResultFileError(f"{path}: summary: no {missing[0]!r} (an incomplete or damaged file)")
-    for key in (*SUMMARY_KEYS, *OPTION_SUMMARY_KEYS):
-        if key in summary:
-            summary[key] = _number(path, "summary.", key, summary[key], integer=key.startswith("n_"))
+    for key in summary:
+        summary[key] = _number(path, "summary.", key, summary[key], integer=key.startswith("n_"))
+    out.setdefault("robot_class", "planar_point")  # files before the four classes
     out.update(summary)
     out["file"] = str(path)
     return out

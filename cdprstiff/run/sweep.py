@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 import sys
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import partial
 from pathlib import Path
 from typing import Any
@@ -19,10 +19,12 @@ from typing import Any
 import numpy as np
 
 from ..errors import CdprError, SweepError
+from ..kernels.compiled import empty_fields as empty_class_fields
 from ..kernels.compiled import evaluate_rows as kernel_rows
 from ..kernels.compiled import warm_up
 from ..kernels.fields import FIELDS, SPECS, Options, empty_fields, evaluate_options
 from ..kernels.kinematics import Geometry, geometry_from_robot
+from ..kernels.specs import field_specs
 from ..robot.schema import Robot
 from . import interrupt
 from .executors import default_workers, open_executor
@@ -34,7 +36,19 @@ DEFAULT_CHUNK = 65536  # grid points per task
 MAX_POLYGON = 1024  # vertices: beyond, the polygon is within 5e-6 of the disk's radius
 SOLVER_CHUNK = 2048  # at most this many per task when every point costs an LP or QP (about 0.5 s)
 _BLOCK = 15000  # grid points per kernel call: arrays under 128 KiB stay off mmap and in cache
-STAT_FIELDS = ("lambda_min", "lambda_max", "ratio")
+STAT_FIELDS = ("lambda_min", "lambda_max", "ratio")  # the paper's Table 3: every class has them
+# The further fields of each class whose means over the WCW a sweep keeps.
+CLASS_STATS = {
+    "planar_point": (),
+    "spatial_point": ("lambda_mid",),
+    "planar_rigid": ("rot",),
+    "spatial_rigid": ("lambda_mid", "rot_min", "rot_max"),
+}
+
+
+def stat_fields(robot_class: str = "planar_point") -> tuple[str, ...]:
+    """The fields whose means over the WCW a sweep of this class reports, Table 3's first."""
+    return (*STAT_FIELDS, *CLASS_STATS[robot_class])
 
 
 @dataclass
@@ -56,7 +70,7 @@ class Chunk:
         return {
             "n_wcw": self.n_wcw,
             "n_wfw": self.n_wfw,
-            **{f"sum_{k}": self.sums[k] for k in STAT_FIELDS},
+            **{f"sum_{k}": v for k, v in self.sums.items()},
             **self.counts,
         }
 
@@ -108,8 +122,15 @@ def evaluate_rows(
     return _chunk(r0, r1, fields, fields["wcw"].view(bool))
 
 
-def _chunk(r0: int, r1: int, fields: dict[str, np.ndarray], mask: np.ndarray, counts: dict | None = None) -> Chunk:
-    """A Chunk with its per-row statistics; the stiffness means run over the points of ``mask``."""
+def _chunk(
+    r0: int,
+    r1: int,
+    fields: dict[str, np.ndarray],
+    mask: np.ndarray,
+    counts: dict | None = None,
+    stats: tuple[str, ...] = STAT_FIELDS,
+) -> Chunk:
+    """A Chunk with its per-row statistics; the means of ``stats`` run over the points of ``mask``."""
     # Per-row sums: a row's sum does not depend on how rows are chunked, so the final
     # statistics (an exact fsum over rows) are bitwise the same for any chunk size.
     return Chunk(
@@ -118,7 +139,7 @@ def _chunk(r0: int, r1: int, fields: dict[str, np.ndarray], mask: np.ndarray, co
         fields=fields,
         n_wcw=np.count_nonzero(fields["wcw"], axis=1),
         n_wfw=np.count_nonzero(fields["wfw"], axis=1),
-        sums={name: np.where(mask, fields[name], 0.0).sum(axis=1) for name in STAT_FIELDS},
+        sums={name: np.where(mask, fields[name], 0.0).sum(axis=1) for name in stats},
         counts={k: v.astype(np.int64) for k, v in (counts or {}).items()},
     )
 
@@ -174,18 +195,19 @@ class Statistics:
     ``wfw_exact_coverage``.
     """
 
-    def __init__(self, n_rows: int, nx: int, counts: tuple[str, ...] = ()):
+    def __init__(self, n_rows: int, nx: int, counts: tuple[str, ...] = (), stats: tuple[str, ...] = STAT_FIELDS):
         self.nx = nx
         self.n_wcw = np.zeros(n_rows, dtype=np.int64)
         self.n_wfw = np.zeros(n_rows, dtype=np.int64)
-        self.sums = {name: np.zeros(n_rows) for name in STAT_FIELDS}
+        self.sums = {name: np.zeros(n_rows) for name in stats}
         self.counts = {name: np.zeros(n_rows, dtype=np.int64) for name in counts}
+        self.extra: dict[str, int] = {}  # counts added at the end (the total-orientation workspaces)
 
     def add(self, chunk: Chunk) -> None:
         sl = slice(chunk.r0, chunk.r1)
         self.n_wcw[sl] = chunk.n_wcw
         self.n_wfw[sl] = chunk.n_wfw
-        for name in STAT_FIELDS:
+        for name in self.sums:
             self.sums[name][sl] = chunk.sums[name]
         for name, values in self.counts.items():
             values[sl] = chunk.counts[name]
@@ -203,7 +225,7 @@ class Statistics:
         """Restore the per-row arrays saved by ``rows`` (those of a resumed partial file)."""
         self.n_wcw[:] = rows["n_wcw"]
         self.n_wfw[:] = rows["n_wfw"]
-        for name in STAT_FIELDS:
+        for name in self.sums:
             self.sums[name][:] = rows[f"sum_{name}"]
         for name, values in self.counts.items():
             values[:] = rows[name]
@@ -216,7 +238,7 @@ class Statistics:
         totals = {name: int(values.sum()) for name, values in self.counts.items()}
         n_mean = totals.get("n_mean", n_wcw)
         out: dict[str, float | int] = {}
-        for name in STAT_FIELDS:
+        for name in self.sums:
             out[f"mean_{name}"] = math.fsum(self.sums[name].tolist()) / n_mean if n_mean else math.nan
         out.update(
             wcw_coverage=n_wcw / n_points,
@@ -228,11 +250,41 @@ class Statistics:
         out.update(totals)
         if "n_wfw_exact" in totals:
             out["wfw_exact_coverage"] = totals["n_wfw_exact"] / n_points
+        if self.extra:  # an orientation sweep: coverages of the (ny, nx) positions
+            positions = n_points // self.n_phi
+            out.update(self.extra)
+            out["wcw_total_coverage"] = self.extra["n_wcw_total"] / positions
+            out["wfw_total_coverage"] = self.extra["n_wfw_total"] / positions
         return out
 
+    n_phi = 1  # set with ``extra``: the orientations an orientation sweep samples
 
-def _task_and_specs(geom: Geometry, xs, ys, options: Options | None):
-    """The picklable chunk task and the stored fields of a sweep with ``options``."""
+
+@dataclass(frozen=True)
+class RowTask:
+    """The chunk task of a plain sweep (exact WFW, elastic K) of a robot of any class: flat
+    rows r0:r1 of ``grid`` through the compiled kernels, with their per-row statistics.
+    Picklable (the executors send it to their workers once)."""
+
+    geom: Geometry
+    grid: Any  # robot.model.Grid
+
+    def __call__(self, r0: int, r1: int, out: dict[str, np.ndarray] | None = None) -> Chunk:
+        cls = self.geom.robot_class
+        specs = field_specs(cls)
+        rows = r1 - r0
+        if out is None:
+            out = empty_class_fields(cls, (rows, self.grid.nx))
+        fields = {name: out[name][:rows] for name in specs}
+        kernel_rows(self.geom, self.grid.xs, self.grid.row_coords(r0, r1), fields)
+        return _chunk(r0, r1, fields, fields["wcw"].view(bool), stats=stat_fields(cls))
+
+
+def _task_and_specs(geom: Geometry, xs, ys, options: Options | None, grid=None):
+    """The picklable chunk task and the stored fields of a sweep with ``options`` (``grid``:
+    the robot's grid, for the classes other than the planar point mass)."""
+    if geom.robot_class != "planar_point" and (options is None or options.plain):
+        return RowTask(geom, grid), field_specs(geom.robot_class)
     if options is None or options.plain:
         return partial(evaluate_rows, geom, xs, ys), SPECS
     task = partial(evaluate_rows, geom, xs, ys, options=options, solvers=options.solver_set(geom))
@@ -358,11 +410,15 @@ def sweep_grid(
     compress: str | None = None,
     progress: Callable[[int, int], None] | None = None,
     note: Callable[[str], None] | None = None,
+    stats: tuple[str, ...] = STAT_FIELDS,
+    totals: bool = False,
 ) -> dict[str, float | int]:
     """Sweep a grid given as named ``axes`` (slowest to fastest) into the result file ``out``
     with ``task(r0, r1, out) -> Chunk`` on flat rows; returns the summary. ``attrs`` are the
     root attributes describing the run (``store.run_attrs``), ``counts`` the further per-row
-    counts of the chunks (``count_keys``).
+    counts of the chunks (``count_keys``), ``stats`` the fields whose means over the WCW the
+    chunks sum (``stat_fields``); ``totals``: the leading axis is an orientation phi, and the
+    workspaces for every phi are added at the end (``store.SweepWriter.totals``).
 
     The order of things is what makes every interruption resumable: check the output; take
     its lock (a second writer is refused here, before it touches anything); with
@@ -386,7 +442,9 @@ def sweep_grid(
         raise CdprError(f"--compress: unknown compression {compress!r}; choose one of {', '.join(store.COMPRESSIONS)}")
     files.check_output(out)
     nx = len(axes[-1][1])
-    layout = store.Layout(tuple(axes), dict(specs), rows_per_chunk(nx, chunk_size), tuple(counts), compress)
+    layout = store.Layout(
+        tuple(axes), dict(specs), rows_per_chunk(nx, chunk_size), tuple(counts), compress, tuple(stats), totals
+    )
     tmp = partial_path(out)
     writer: store.SweepWriter | None = None
     state = None
@@ -395,7 +453,7 @@ def sweep_grid(
         with files.OutputLock(out, note) as lock:
             if resume:
                 state = store.inspect_partial(out, layout, attrs)
-                layout = store.Layout(layout.axes, layout.specs, state.rows_per_chunk, layout.counts, state.compress)
+                layout = replace(layout, rows_per_chunk=state.rows_per_chunk, compress=state.compress)
                 if state.damaged and note:
                     ranges = ", ".join(f"{r0}:{r1}" for r0, r1 in state.damaged[:5])
                     more = f" and {len(state.damaged) - 5} more" if len(state.damaged) > 5 else ""
@@ -406,9 +464,9 @@ def sweep_grid(
             plan = layout.plan()
             done = state.done if state else set()
             todo = [rc for i, rc in enumerate(plan) if i not in done]
-            stats = Statistics(layout.n_rows, nx, layout.counts)
+            statistics = Statistics(layout.n_rows, nx, layout.counts, layout.stats)
             if state:
-                stats.load_rows(state.rows)
+                statistics.load_rows(state.rows)
             packer = store.Packer(layout) if store.packs_chunks(layout) else None
             work = ChunkWork(task, layout.rows_per_chunk, nx, layout.specs, packer=packer)
             slots = (layout.rows_per_chunk, nx, layout.specs) if layout.compress and packer is None else None
@@ -429,15 +487,20 @@ def sweep_grid(
                                 writer.write_packed(chunk.r0, chunk.packed)
                             elif chunk.fields:
                                 writer.write_fields(chunk.r0, chunk.fields, sink)
-                            stats.add(chunk)
-                            writer.add(chunk.r0 // layout.rows_per_chunk, chunk.crc, stats.rows())
+                            statistics.add(chunk)
+                            writer.add(chunk.r0 // layout.rows_per_chunk, chunk.crc, statistics.rows())
                         except OSError as exc:
                             raise _write_failed(tmp, chunk.r0, chunk.r1, exc) from None
                         count += (chunk.r1 - chunk.r0) * nx
                         if progress:
                             progress(count, total)
                     interrupt.absorb()  # the last step: a signal now does not stop it
-                    summary = stats.summary()
+                    try:
+                        if layout.totals:
+                            statistics.extra, statistics.n_phi = writer.totals(), layout.leading[0]
+                    except OSError as exc:
+                        raise _write_failed(tmp, None, None, exc) from None
+                    summary = statistics.summary()
                     try:
                         writer.finish(summary)
                     except OSError as exc:
@@ -533,7 +596,7 @@ def run_sweep(
         extra = {"wfw_method": wfw_method, "solver": solver_version()}
         if wfw_method == "lp":
             extra["polygon"] = polygon
-    task, specs = _task_and_specs(geom, xs, ys, options)
+    task, specs = _task_and_specs(geom, xs, ys, options, robot.grid)
     warm_up(geom)  # load the compiled kernels before the pool forks
     return sweep_grid(
         out,
@@ -541,6 +604,8 @@ def run_sweep(
         task,
         specs,
         store.run_attrs(robot, model, extra),
+        stats=stat_fields(robot.robot_class),
+        totals=getattr(robot.grid, "phi", None) is not None,
         counts=count_keys(options),
         chunk_size=solver_chunk(chunk_size, options, geom.n_cables),
         workers=workers,
