@@ -261,14 +261,10 @@ def sweep(
     if interrupt.received():  # too late to stop anything: the result is complete
         _note(f"{interrupt.signal_name()} came as the sweep finished; the result is complete in {out}")
     if not quiet:
-        typer.echo(
-            f"{out}: {summary['n_points']} points, WCW {100 * summary['wcw_coverage']:.2f} %, "
-            f"WFW {100 * summary['wfw_coverage']:.2f} %, mean min {summary['mean_lambda_min']:.4g} N/m, "
-            f"mean max {summary['mean_lambda_max']:.4g} N/m, mean ratio {summary['mean_ratio']:.4g}"
-        )
-        if "n_mean" in summary:
-            from .views.report import solver_note
+        from .views.report import solver_note, summary_line
 
+        typer.echo(f"{out}: {summary_line(summary)}")
+        if "n_mean" in summary:
             typer.echo(solver_note(summary))
 
 

@@ -13,10 +13,15 @@ from helpers import MINIMAL_YAML, assert_one_error_line, invoke, ok, strict_json
 from cdprstiff import __version__
 from cdprstiff.run.store import read_summary
 
+# the first keys of `table --format json/csv` for a plain sweep, in this order; every other
+# root attribute and summary key of the file follows (issue 13: nothing is dropped)
 JSON_KEYS = [
     "name",
     "file",
+    "robot_class",
+    "grid",
     "model",
+    "wfw_method",
     "n_points",
     "mean_lambda_min",
     "mean_lambda_max",
@@ -24,6 +29,7 @@ JSON_KEYS = [
     "wcw_coverage",
     "wfw_coverage",
 ]
+SUMMARY = ["n_wcw", "n_wfw", "cdprstiff_version", "created", "n_cables", "format_version"]
 TWO_CABLES = "name: my_robot\npoints: {A: [-1, 0], B: [1, 0]}\ncables: [[A, P], [B, P]]\ngrid: {n: 11}\n"
 
 
@@ -219,7 +225,9 @@ def test_table_csv(results):
     files = [results / "case3.h5", results / "two.h5", results / "case1.h5"]
     out = ok("table", *files, "-f", "csv").stdout
     rows = list(csv.DictReader(io.StringIO(out)))
-    assert list(rows[0]) == JSON_KEYS
+    assert list(rows[0])[: len(JSON_KEYS)] == JSON_KEYS
+    assert set(SUMMARY) <= set(rows[0])
+    assert rows[0]["grid"] == "51 51"
     assert [r["name"] for r in rows] == ["case3", "my_robot", "case1"]
     assert rows[1]["mean_lambda_min"] == ""  # undefined for an empty WCW
     s = read_summary(files[2])
@@ -231,7 +239,9 @@ def test_table_json(results):
     files = [results / "two.h5", results / "case1.h5", results / "case3.h5"]
     rows = strict_json(ok("table", *files, "--format", "json").stdout)
     assert isinstance(rows, list)
-    assert [list(r) for r in rows] == [JSON_KEYS] * 3  # keys in this order
+    assert [list(r)[: len(JSON_KEYS)] for r in rows] == [JSON_KEYS] * 3  # keys in this order
+    assert all(set(SUMMARY) <= set(r) for r in rows)  # and every other key of the file
+    assert all(r["wfw_method"] == "exact" and r["robot_class"] == "planar_point" for r in rows)
     assert [r["name"] for r in rows] == ["my_robot", "case1", "case3"]  # argument order
     assert [r["file"] for r in rows] == [str(f) for f in files]
     assert all(r["model"] == "elastic" for r in rows)
@@ -242,7 +252,7 @@ def test_table_json(results):
     assert case1["n_points"] == 2601
     assert isinstance(case1["n_points"], int)
     s = read_summary(files[1])
-    for key in JSON_KEYS[3:]:
+    for key in JSON_KEYS[6:]:
         assert case1[key] == s[key], key  # fractions, not percent
     assert 0.3 < case1["wcw_coverage"] < 0.45
 

@@ -721,6 +721,9 @@ def read_summary(path: Path) -> dict[str, Any]:
     path = Path(path)
     with _open(path) as f, _reading(path):
         out = {k: _plain(v) for k, v in f.attrs.items() if k != "robot_yaml"}
+        axes = _axis_names(f)
+        out["axes"] = axes
+        out["grid"] = [int(f[a].size) for a in axes if a in f and isinstance(f[a], h5py.Dataset)]
         if "summary" not in f:
             raise ResultFileError(f"{path}: has no summary group (incomplete file?)")
         summary = {k: _plain(v) for k, v in f["summary"].attrs.items()}

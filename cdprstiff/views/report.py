@@ -9,10 +9,16 @@ import math
 from typing import Any
 
 FORMATS = ("text", "markdown", "csv", "json", "latex")
+# The first keys of a JSON object or CSV row, in this order; every other root attribute and
+# summary key of the file follows (the robot file's text stays out).
 JSON_KEYS = (
     "name",
     "file",
+    "robot_class",
+    "grid",
     "model",
+    "wfw_method",
+    "polygon",
     "n_points",
     "mean_lambda_min",
     "mean_lambda_max",
@@ -20,8 +26,22 @@ JSON_KEYS = (
     "wcw_coverage",
     "wfw_coverage",
 )
-TABLE3 = (("mean_lambda_min", "min (N/m)"), ("mean_lambda_max", "max (N/m)"), ("mean_ratio", "ratio"))
-TABLE4 = (("wcw_coverage", "WCW (%)"), ("wfw_coverage", "WFW (%)"))
+_SKIP = {"robot_yaml", "format", "axes", "complete"}
+TABLE3 = (
+    ("mean_lambda_min", "min (N/m)"),
+    ("mean_lambda_mid", "mid (N/m)"),
+    ("mean_lambda_max", "max (N/m)"),
+    ("mean_ratio", "ratio"),
+    ("mean_rot", "rot (N m/rad)"),
+    ("mean_rot_min", "rot min (N m/rad)"),
+    ("mean_rot_max", "rot max (N m/rad)"),
+)
+TABLE4 = (
+    ("wcw_coverage", "WCW (%)"),
+    ("wfw_coverage", "WFW (%)"),
+    ("wcw_total_coverage", "WCW all phi (%)"),
+    ("wfw_total_coverage", "WFW all phi (%)"),
+)
 
 
 def _number(value: Any) -> float | None:
@@ -46,6 +66,40 @@ def _label(row: dict[str, Any]) -> str:
     return f"{row['name']} ({', '.join(tags)})" if tags else row["name"]
 
 
+def grid_text(row: dict[str, Any]) -> str:
+    """``401 x 401``: the grid's points per axis, x first (``grid`` is slowest first)."""
+    grid = row.get("grid")
+    return " x ".join(str(n) for n in reversed(grid)) if grid else "?"
+
+
+_LINE = (
+    ("mean_lambda_min", "mean min", "N/m"),
+    ("mean_lambda_mid", "mean mid", "N/m"),
+    ("mean_lambda_max", "mean max", "N/m"),
+    ("mean_ratio", "mean ratio", ""),
+    ("mean_rot", "mean rot", "N m/rad"),
+    ("mean_rot_min", "mean rot min", "N m/rad"),
+    ("mean_rot_max", "mean rot max", "N m/rad"),
+)
+
+
+def summary_line(summary: dict[str, Any]) -> str:
+    """A sweep's summary on one line: points, coverages, the means it has (n/a for an empty WCW)."""
+    parts = [
+        f"{summary['n_points']} points",
+        f"WCW {_cell('wcw_coverage', summary['wcw_coverage'])} %",
+        f"WFW {_cell('wfw_coverage', summary['wfw_coverage'])} %",
+    ]
+    for key, label in (("wcw_total_coverage", "WCW for every phi"), ("wfw_total_coverage", "WFW for every phi")):
+        if key in summary:
+            parts.append(f"{label} {_cell(key, summary[key])} %")
+    for key, label, unit in _LINE:
+        if key in summary:
+            value = _cell(key, summary[key])
+            parts.append(f"{label} {value}" + (f" {unit}" if unit and value != "n/a" else ""))
+    return ", ".join(parts)
+
+
 def solver_note(row: dict[str, Any]) -> str:
     """One line on a sweep with options: what the means are over and the points whose LP or
     QP did not solve (they are outside the WFW, or have no stiffness, and are not hidden)."""
@@ -61,18 +115,29 @@ def solver_note(row: dict[str, Any]) -> str:
     return f"{_label(row)}: {text}" if "name" in row else text
 
 
+def _columns(rows: list[dict[str, Any]], columns) -> list[tuple[str, str]]:
+    """The columns some row has a value for (Table 3's first three always)."""
+    always = {"mean_lambda_min", "mean_lambda_max", "mean_ratio", "wcw_coverage", "wfw_coverage"}
+    return [(k, title) for k, title in columns if k in always or any(k in r for r in rows)]
+
+
 def _grid(rows: list[dict[str, Any]], columns) -> tuple[list[str], list[list[str]]]:
-    header = ["robot", "points"] + [title for _, title in columns]
-    body = [[_label(r), str(r["n_points"])] + [_cell(k, r.get(k)) for k, _ in columns] for r in rows]
+    columns = _columns(rows, columns)
+    header = ["robot", "file", "grid", "points"] + [title for _, title in columns]
+    body = [
+        [_label(r), str(r.get("file", "")), grid_text(r), str(r["n_points"])] + [_cell(k, r.get(k)) for k, _ in columns]
+        for r in rows
+    ]
     return header, body
 
 
 def _text(title: str, header: list[str], body: list[list[str]]) -> str:
     widths = [max(len(h), *(len(b[i]) for b in body)) for i, h in enumerate(header)]
+    left = {0, 1}  # robot and file
 
     def line(cells):
         return "  ".join(
-            c.ljust(w) if i == 0 else c.rjust(w) for i, (c, w) in enumerate(zip(cells, widths, strict=True))
+            c.ljust(w) if i in left else c.rjust(w) for i, (c, w) in enumerate(zip(cells, widths, strict=True))
         )
 
     rule = "  ".join("-" * w for w in widths)
@@ -106,16 +171,37 @@ TITLE3 = "Table 3: means over the WCW of the minimum and maximum stiffness and o
 TITLE4 = "Table 4: WCW and WFW coverage of the grid (% of all grid points)"
 
 
+def record(row: dict[str, Any]) -> dict[str, Any]:
+    """Every root attribute and summary key of a result (as read by ``store.read_summary``),
+    JSON_KEYS first, the defaults of older files filled in (``wfw_method`` exact); NaN as None."""
+    row = {"wfw_method": "exact", **row}
+    keys = [k for k in JSON_KEYS if k in row] + [k for k in row if k not in JSON_KEYS and k not in _SKIP]
+    return {k: _number(row[k]) for k in keys}
+
+
 def render(rows: list[dict[str, Any]], fmt: str = "text") -> str:
-    """Tables 3 and 4 for the summaries ``rows`` (as read by ``store.read_summary``)."""
+    """Tables 3 and 4 for the summaries ``rows`` (as read by ``store.read_summary``).
+
+    text, markdown, latex: one row per file with its file name and grid, the stiffness
+    columns some row has (lambda_mid of spatial classes, the rotational stiffness of rigid
+    bodies), the coverages (and the total-orientation ones of phi sweeps). json: an array of
+    ``record`` objects, every key of every file; csv: their union of keys as columns.
+    """
     if fmt == "json":
-        return json.dumps([{k: _number(r.get(k)) for k in JSON_KEYS} for r in rows], indent=2)
+        return json.dumps([record(r) for r in rows], indent=2)
     if fmt == "csv":
+        records = [record(r) for r in rows]
+        keys = list(dict.fromkeys(k for r in records for k in r))
         buf = io.StringIO()
         writer = csv.writer(buf, lineterminator="\n")
-        writer.writerow(JSON_KEYS)
-        for r in rows:
-            writer.writerow(["" if _number(r.get(k)) is None else r.get(k) for k in JSON_KEYS])
+        writer.writerow(keys)
+        for r in records:
+            writer.writerow(
+                [
+                    "" if r.get(k) is None else (" ".join(map(str, r[k])) if isinstance(r[k], list) else r[k])
+                    for k in keys
+                ]
+            )
         return buf.getvalue().rstrip("\n")
     draw = {"text": _text, "markdown": _markdown, "latex": _latex}[fmt]
     out = "\n\n".join(draw(title, *_grid(rows, cols)) for title, cols in ((TITLE3, TABLE3), (TITLE4, TABLE4)))
