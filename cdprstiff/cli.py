@@ -3,13 +3,12 @@
 from __future__ import annotations
 
 import sys
-import time
 from glob import glob
 from pathlib import Path
 from typing import Annotated
 
 import typer
-from typer.core import TyperGroup
+from typer.core import TyperArgument, TyperCommand, TyperGroup, TyperOption
 
 try:  # typer >= 0.20 carries its own click
     from typer._click.exceptions import ClickException, NoArgsIsHelpError, UsageError
@@ -18,13 +17,95 @@ except ImportError:  # pragma: no cover
 
 from . import __version__
 from .errors import CdprError
+from .options import Compression, Executor, Model, StudyFormat, SweepOptions, TableFormat, WfwMethod
+from .progress import Progress as _Progress
 from .run import interrupt
 from .views.paper import DEFAULT_N as PAPER_N
+
+# ---------------------------------------------------------------- help without typer's type names
+
+
+class _HelpOption(TyperOption):
+    """An option whose help shows its METAVAR, or its choices ``[a|b]``, or nothing for a
+    flag: not typer's ``<int range> [x>=2]``, ``<str>`` or ``<bool>``."""
+
+    def display_type_rich(self, ctx):
+        if self.metavar is not None:
+            return self.metavar
+        if self.is_flag or self.count:
+            return None
+        desc = self.type_descriptor
+        if desc.is_choice and desc.choices:
+            return "[" + "|".join(str(getattr(c, "value", c)) for c in desc.choices) + "]"
+        return (self.name or "value").upper()
+
+    def _get_number_range_help_str(self):
+        return None  # the help text says the bounds in words
+
+
+class _HelpArgument(TyperArgument):
+    """An argument shown by its name in capitals (``ROBOT``, ``[FILES]...``), without its type."""
+
+    @property
+    def display_name_raw(self) -> str:
+        return self.metavar or (self.name or "arg").upper()
+
+    def _shown(self) -> str:
+        return self.display_name_raw
+
+    def display_type_rich(self, ctx):
+        return None
+
+    def _rich_display_name(self) -> str:
+        return self._shown() + ("..." if self.nargs != 1 and not self.metavar else "")
+
+    def _usage_display_name(self) -> str:
+        name = self._shown() if self.required else f"[{self._shown()}]"
+        return name + ("..." if self.nargs != 1 else "")
+
+
+def _plain_param(param) -> None:
+    if type(param) is TyperOption:
+        param.__class__ = _HelpOption
+    elif type(param) is TyperArgument:
+        param.__class__ = _HelpArgument
+
+
+class _HelpCommand(TyperCommand):
+    """A command whose parameters, and help option, have the help display above."""
+
+    def get_help_option(self, ctx):
+        option = super().get_help_option(ctx)
+        _plain_param(option)
+        return option
+
+
+def _plain_help(command) -> None:
+    """Give ``command`` and its parameters the help display above."""
+    if type(command) is TyperCommand:
+        command.__class__ = _HelpCommand
+    for param in getattr(command, "params", ()):
+        _plain_param(param)
 
 
 class _OneLineErrors(TyperGroup):
     """Usage errors (a value out of range, an unknown option) as one ``error:`` line with
-    exit code 2, like every other error, instead of click's boxed panel."""
+    exit code 2, like every other error, instead of click's boxed panel; and help texts that
+    show METAVARs and choices, not typer's type names (``-h`` works too)."""
+
+    def get_command(self, ctx, cmd_name):
+        command = super().get_command(ctx, cmd_name)
+        _plain_help(command)
+        return command
+
+    def get_help_option(self, ctx):
+        option = super().get_help_option(ctx)
+        _plain_param(option)
+        return option
+
+    def get_params(self, ctx):
+        _plain_help(self)
+        return super().get_params(ctx)
 
     def main(self, *args, standalone_mode: bool = True, **kwargs):
         try:
@@ -62,6 +143,7 @@ app = typer.Typer(
     add_completion=False,
     pretty_exceptions_enable=False,
     cls=_OneLineErrors,
+    context_settings={"help_option_names": ["-h", "--help"]},
 )
 
 
@@ -85,13 +167,6 @@ def main(
     """Sweep a robot's workspace (sweep) and tabulate the results (table)."""
 
 
-def _rate(per_second: float) -> str:
-    """12.3 M points/s, or 9.3 k points/s for the solver paths."""
-    if per_second >= 1e6:
-        return f"{per_second / 1e6:.2f} M points/s"
-    return f"{per_second / 1e3:.1f} k points/s"
-
-
 def _unraisable(info) -> None:
     # Python drops a KeyboardInterrupt raised while a weakref callback or __del__ runs; the
     # signal is not lost (interrupt.check at the next chunk): do not print it as a traceback
@@ -103,149 +178,127 @@ def _note(message: str) -> None:
     typer.echo(f"note: {message}", err=True)
 
 
-class _Progress:
-    """Progress of a sweep on stderr: a rich bar (points per second, ETA) on a terminal, one
-    plain line every few seconds otherwise, nothing with ``quiet``. Called after every chunk,
-    it is also where a Ctrl-C that Python dropped is raised. The bar (a thread) starts at
-    the first call, once the workers have forked."""
-
-    PLAIN_EVERY = 5.0  # s
-
-    def __init__(self, label: str, quiet: bool = False) -> None:
-        self.label = label
-        self.quiet = quiet
-        self.t0 = time.perf_counter()
-        self.last = self.t0
-        self.start_done: int | None = None
-        self.bar = None
-        if sys.stderr.isatty() and not quiet:
-            from rich.console import Console
-            from rich.progress import BarColumn, Progress, TaskProgressColumn, TextColumn, TimeRemainingColumn
-
-            self.bar = Progress(
-                TextColumn("{task.description}"),
-                BarColumn(),
-                TaskProgressColumn(),
-                TextColumn("{task.fields[rate]}"),
-                TimeRemainingColumn(),
-                console=Console(stderr=True),
-            )
-            self.task = self.bar.add_task(label, total=None, rate="")
-        self.started = False
-
-    def __call__(self, done: int, total: int) -> None:
-        interrupt.check()
-        if self.quiet:
-            return
-        if self.bar is not None and not self.started:
-            self.started = True
-            self.bar.start()
-        now = time.perf_counter()
-        if self.start_done is None:  # points already done by a resumed run do not count
-            # the clock starts here, not at creation: loading or compiling the kernels is no progress
-            self.start_done, self.t0, self.last = done, now, now
-        rate = (done - self.start_done) / max(now - self.t0, 1e-9)
-        if self.bar is not None:
-            self.bar.update(self.task, completed=done, total=total, rate=_rate(rate))
-            if done >= total:
-                self.close()
-        elif now - self.last >= self.PLAIN_EVERY and done < total:
-            self.last = now
-            eta = (total - done) / rate if rate > 0 else float("nan")
-            sys.stderr.write(
-                f"{self.label}: {100 * done / total:.1f} % ({done} of {total} points), {_rate(rate)}, ETA {eta:.0f} s\n"
-            )
-            sys.stderr.flush()
-
-    def close(self) -> None:
-        if self.bar is not None:
-            if self.started:
-                self.bar.stop()
-            self.bar = None
+_CHOICES = {"wfw": WfwMethod.metavar(), "model": Model.metavar()}
 
 
 @app.command()
 def sweep(
-    robot: Annotated[str, typer.Argument(help="Robot file (YAML), or the name of a bundled robot such as case1.")],
+    robot: Annotated[
+        str, typer.Argument(help="Robot file (YAML), or the name of a bundled robot such as case1.", metavar="ROBOT")
+    ],
     output: Annotated[
-        Path | None, typer.Option("--output", "-o", help="Result file (HDF5). Default: results/<name>.h5.")
+        Path | None,
+        typer.Option("--output", "-o", metavar="OUT.h5", help="Result file (HDF5). Default: results/<name>.h5."),
     ] = None,
     n: Annotated[
-        int | None, typer.Option("--n", help="Grid points per axis, overriding the robot file's grid.", min=2)
+        int | None,
+        typer.Option(
+            "--n", metavar="N", help="Grid points per axis (at least 2), overriding the robot file's grid.", min=2
+        ),
     ] = None,
     workers: Annotated[
         int | None,
-        typer.Option("--workers", "-w", help="Worker processes (default: all cores; 1 runs in-process).", min=1),
+        typer.Option(
+            "--workers", "-w", metavar="W", help="Worker processes (default: all cores; 1 runs in-process).", min=1
+        ),
     ] = None,
     chunk_size: Annotated[
-        int, typer.Option("--chunk-size", help="Grid points per parallel task (rounded to whole rows).", min=1)
-    ] = 65536,
+        int | None,
+        typer.Option(
+            "--chunk-size",
+            metavar="C",
+            help="Grid points per parallel task, rounded to whole rows (default: chosen from the work per point "
+            "and the workers, at most 65536; 2048 where each point solves an LP or QP).",
+            min=1,
+        ),
+    ] = None,
     executor: Annotated[
-        str, typer.Option("--executor", help="local (process pool) or dask (a local dask.distributed cluster).")
+        str,
+        typer.Option(
+            "--executor",
+            metavar=Executor.metavar(),
+            help="local (a pool of forked processes) or dask (a local dask.distributed cluster).",
+        ),
     ] = "local",
     scheduler: Annotated[
         str | None,
         typer.Option(
-            "--scheduler", help="Run the chunks on the dask.distributed cluster at this address (tcp://host:port)."
+            "--scheduler",
+            metavar="ADDRESS",
+            help="Run the chunks on the dask.distributed cluster at this address (tcp://host:port).",
         ),
     ] = None,
-    resume: Annotated[bool, typer.Option("--resume", help="Continue an interrupted sweep from OUT.partial.")] = False,
+    resume: Annotated[
+        bool, typer.Option("--resume", help="Continue an interrupted sweep from OUT.h5.partial.")
+    ] = False,
+    force: Annotated[
+        bool,
+        typer.Option(
+            "--force",
+            help="Start over although OUT.h5.partial holds an interrupted sweep, and replace an OUT.h5 made from "
+            "another robot, grid, model or WFW method.",
+        ),
+    ] = False,
     wfw_method: Annotated[
         str,
         typer.Option(
             "--wfw-method",
-            help="exact (capacity margin) or lp (one LP per point against a polygon about the force disk; clarabel).",
+            metavar=_CHOICES["wfw"],
+            help="exact (capacity margin) or lp (one LP per point against a polygon about the force disk).",
         ),
     ] = "exact",
     polygon: Annotated[
-        int, typer.Option("--polygon", help="Vertices of the polygon circumscribed about the force disk (lp, >= 3).")
+        int,
+        typer.Option("--polygon", metavar="M", help="Vertices of the polygon about the force disk (lp; 3 to 1024)."),
     ] = 32,
+    solver: Annotated[
+        str | None,
+        typer.Option(
+            "--solver",
+            metavar="NAME",
+            help="Solve the LP (lp) through cvxpy with this installed solver (HIGHS, SCS, ...; default: "
+            "clarabel's native API, the fastest).",
+        ),
+    ] = None,
     stiffness_model: Annotated[
         str,
-        typer.Option("--model", help="elastic (K = J^T D J, as in the paper) or full (plus the tension term, Eq. 12)."),
+        typer.Option(
+            "--model",
+            metavar=_CHOICES["model"],
+            help="elastic (K = J^T D J, as in the paper) or full (plus the tension term, Eq. 12).",
+        ),
     ] = "elastic",
     compress: Annotated[
         str | None,
-        typer.Option("--compress", help="Store the fields compressed: lzf or gzip (smaller, slower; default: off)."),
+        typer.Option(
+            "--compress",
+            metavar=Compression.metavar(),
+            help="Store the fields compressed: lzf or gzip (smaller, slower; default: off).",
+        ),
     ] = None,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress display and no summary.")] = False,
 ) -> None:
     """Sweep a robot's grid: stiffness eigenvalues, WCW, WFW and capacity margin, to HDF5."""
-    from .robot.bundled import resolve
-    from .robot.schema import load_robot
-    from .run.executors import EXECUTORS
-    from .run.files import check_output, partial_path
-    from .run.sweep import default_workers, run_sweep
+    from . import api
 
     show = None
     out: Path | None = None
     try:
-        if executor not in EXECUTORS:
-            raise CdprError(f"--executor: unknown executor {executor!r}; choose one of {', '.join(EXECUTORS)}")
-        model = load_robot(resolve(robot))
-        if n is not None:
-            model = model.with_grid(n=n)
-        out = output if output is not None else Path("results") / f"{model.name}.h5"
-        check_output(out)
-        if resume and not partial_path(out).exists():
-            typer.echo(f"note: no {partial_path(out)} to resume; starting from the beginning", err=True)
-            resume = False
-        show = _Progress(f"sweep {model.name}", quiet)
-        summary = run_sweep(
-            model,
-            out,
-            workers=workers or default_workers(),
-            chunk_size=chunk_size,
-            progress=show,
-            executor=executor,
-            scheduler=scheduler,
-            resume=resume,
+        options = SweepOptions(
+            model=stiffness_model,
             wfw_method=wfw_method,
             polygon=polygon,
-            model=stiffness_model,
+            solver=solver,
+            executor=executor,
+            scheduler=scheduler,
+            workers=workers,
+            chunk_size=chunk_size,
             compress=compress,
-            note=_note,
         )
+        model = api.load_robot(robot)
+        out = output if output is not None else Path("results") / f"{model.name}.h5"
+        show = _Progress(f"sweep {model.name}", quiet)
+        summary = api.sweep_file(model, out, options, n=n, resume=resume, force=force, progress=show, note=_note)
     except KeyboardInterrupt as exc:  # interrupt.Interrupted says what is kept
         if show:
             show.close()
@@ -270,31 +323,44 @@ def sweep(
 
 @app.command()
 def table(
-    files: Annotated[list[Path] | None, typer.Argument(help="Result files (default: results/*.h5).")] = None,
-    fmt: Annotated[str, typer.Option("--format", "-f", help="text, markdown, csv, json or latex.")] = "text",
+    files: Annotated[
+        list[Path] | None, typer.Argument(help="Result files (default: results/*.h5).", metavar="FILES")
+    ] = None,
+    fmt: Annotated[
+        str, typer.Option("--format", "-f", metavar=TableFormat.metavar(), help="The table's format.")
+    ] = "text",
 ) -> None:
     """Print the paper's Table 3 (mean min, max, ratio over the WCW) and Table 4 (coverage)."""
-    from .run.store import read_summary
-    from .views.report import FORMATS, render
+    from . import api
 
     try:
-        if fmt not in FORMATS:
-            raise CdprError(f"--format: unknown format {fmt!r}; choose one of {', '.join(FORMATS)}")
+        fmt = TableFormat.parse(fmt, "--format")
         paths = list(files) if files else [Path(p) for p in sorted(glob("results/*.h5"))]
         if not paths:
             raise CdprError("no result files given and results/*.h5 matches nothing; run `cdprstiff sweep` first")
-        rows = [read_summary(p) for p in paths]
+        text = api.table(paths, fmt)
     except CdprError as exc:
         raise _fail(exc) from None
-    typer.echo(render(rows, fmt))
+    typer.echo(text)
+
+
+PAPER_DIR = Path("results") / "paper"
 
 
 @app.command()
 def paper(
-    n: Annotated[int, typer.Option("--n", help="Grid points per axis for the six sweeps.", min=2)] = PAPER_N,
-    out: Annotated[Path, typer.Option("--out", help="Directory for the result files case1.h5 ... case6.h5.")] = Path(
-        "results"
-    ),
+    n: Annotated[
+        int, typer.Option("--n", metavar="N", help="Grid points per axis for the six sweeps (at least 2).", min=2)
+    ] = PAPER_N,
+    out: Annotated[
+        Path,
+        typer.Option(
+            "--out",
+            metavar="DIR",
+            help="Directory for the result files case1.h5 ... case6.h5, case1_full.h5 ... case6_full.h5 "
+            "(and the figures).",
+        ),
+    ] = PAPER_DIR,
     check: Annotated[
         bool, typer.Option("--check", help="Exit with code 1 if any value leaves its tolerance of the published one.")
     ] = False,
@@ -305,29 +371,35 @@ def paper(
         bool, typer.Option("--figures", help="Also write the paper's Figures 3 to 6 (PNG) into --out.")
     ] = False,
     workers: Annotated[
-        int | None, typer.Option("--workers", "-w", help="Worker processes (default: all cores).", min=1)
+        int | None,
+        typer.Option("--workers", "-w", metavar="W", help="Worker processes (default: all cores).", min=1),
     ] = None,
+    force: Annotated[
+        bool,
+        typer.Option("--force", help="Replace result files in DIR made from other robots, grids or models."),
+    ] = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress display.")] = False,
 ) -> None:
     """Reproduce the paper: sweep Cases 1 to 6; Tables 3 and 4 beside the published values."""
-    from .robot.bundled import resolve
-    from .robot.schema import load_robot
-    from .run.sweep import default_workers, run_sweep
+    from . import api
+    from .run.sweep import default_workers
     from .views import paper as reproduce
 
     nworkers = workers or default_workers()
     try:
-        robots = {case: load_robot(resolve(case)) for case in reproduce.CASES}
-        summaries = {}
-        for case, robot in robots.items():
-            show = _Progress(f"sweep {case}", quiet)
-            summaries[case] = run_sweep(robot.with_grid(n=n), out / f"{case}.h5", workers=nworkers, progress=show)
-        full = {}
-        for case, robot in robots.items():
-            show = _Progress(f"sweep {case} (full model)", quiet)
-            full[case] = run_sweep(
-                robot.with_grid(n=n), out / f"{case}_full.h5", workers=nworkers, progress=show, model="full"
-            )
+        robots = {case: api.load_robot(case) for case in reproduce.CASES}
+        summaries, full = {}, {}
+        runs = ((summaries, "", "", Model.ELASTIC), (full, " (full model)", "_full", Model.FULL))
+        for models, label, suffix, model in runs:
+            options = SweepOptions(model=model, workers=nworkers)
+            for case, robot in robots.items():
+                show = _Progress(f"sweep {case}{label}", quiet)
+                try:
+                    models[case] = api.sweep_file(
+                        robot, out / f"{case}{suffix}.h5", options, n=n, force=force, progress=show, note=_note
+                    )
+                finally:
+                    show.close()
     except CdprError as exc:
         raise _fail(exc) from None
     cells = reproduce.compare(summaries)
@@ -349,15 +421,16 @@ def paper(
         typer.echo("")
         typer.echo("Figures: " + ", ".join(str(p) for p in paths))
     if check:
+        # on stdout, with the tables: `make paper-check` saves both in results/paper-tables.txt
         failed = [c for c in cells if not c.ok]
+        typer.echo("")
         if failed:
             typer.echo(
                 f"check failed: {len(failed)} of {len(cells)} values outside their tolerance: "
-                + ", ".join(f"{c.case} {reproduce.LABELS[c.key]}" for c in failed),
-                err=True,
+                + ", ".join(f"{c.case} {reproduce.LABELS[c.key]}" for c in failed)
             )
             raise typer.Exit(1)
-        typer.echo(f"check passed: all {len(cells)} values within their tolerance", err=True)
+        typer.echo(f"check passed: all {len(cells)} values within their tolerance")
 
 
 @app.command()
@@ -413,30 +486,41 @@ def show(
 # ignore_unknown_options: lets X and Y be negative (-0.5) without a `--` before them
 @app.command(context_settings={"ignore_unknown_options": True})
 def point(
-    robot: Annotated[str, typer.Argument(help="Robot file (YAML), or the name of a bundled robot such as case1.")],
-    x: Annotated[float, typer.Argument(help="x of P (of the platform origin for a rigid body) [m].")],
-    y: Annotated[float, typer.Argument(help="y [m].")],
-    z: Annotated[float | None, typer.Argument(help="z [m], spatial robots only.")] = None,
+    robot: Annotated[
+        str, typer.Argument(help="Robot file (YAML), or the name of a bundled robot such as case1.", metavar="ROBOT")
+    ],
+    x: Annotated[float, typer.Argument(help="x of P (of the platform origin for a rigid body) [m].", metavar="X")],
+    y: Annotated[float, typer.Argument(help="y [m].", metavar="Y")],
+    z: Annotated[float | None, typer.Argument(help="z [m], spatial robots only.", metavar="Z")] = None,
     phi: Annotated[
         str | None,
-        typer.Option("--phi", help="Orientation of a planar rigid body [rad]; expressions such as deg(10) work."),
+        typer.Option(
+            "--phi", metavar="PHI", help="Orientation of a planar rigid body [rad]; expressions such as deg(10) work."
+        ),
     ] = None,
     orientation: Annotated[
         tuple[str, str, str] | None,
         typer.Option(
-            "--orientation", help="Roll, pitch and yaw of a spatial rigid body [rad], R = Rz(yaw) Ry(pitch) Rx(roll)."
+            "--orientation",
+            metavar="ROLL PITCH YAW",
+            help="Roll, pitch and yaw of a spatial rigid body [rad], R = Rz(yaw) Ry(pitch) Rx(roll).",
         ),
     ] = None,
     model: Annotated[
-        str, typer.Option("--model", help="Stiffness model: elastic (K = J^T D J) or full (plus the tension term).")
+        str,
+        typer.Option(
+            "--model",
+            metavar=_CHOICES["model"],
+            help="Stiffness model: elastic (K = J^T D J) or full (plus the tension term).",
+        ),
     ] = "elastic",
-    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object (nan as null).")] = False,
+    as_json: Annotated[
+        bool, typer.Option("--json", help="Print one JSON object (nan as null; eigenvectors as rows).")
+    ] = False,
 ) -> None:
     """Everything at one pose: lengths, J, W, D, K, stiffness values and directions, WCW, WFW, margin."""
-    from .robot.bundled import resolve
+    from . import api
     from .robot.expr import ExpressionError, evaluate
-    from .robot.schema import load_robot
-    from .views.probe import format_point, point_report, to_json
 
     try:
         try:
@@ -444,69 +528,82 @@ def point(
             angles = None if orientation is None else tuple(evaluate(v) for v in orientation)
         except ExpressionError as exc:
             raise CdprError(f"{'--phi' if phi is not None else '--orientation'}: {exc}") from None
-        report = point_report(load_robot(resolve(robot)), x, y, model, z=z, phi=angle, orientation=angles)
+        result = api.point(robot, x, y, z, phi=angle, orientation=angles, model=model)
     except CdprError as exc:
         raise _fail(exc) from None
-    typer.echo(to_json(report) if as_json else format_point(report))
+    typer.echo(result.to_json() if as_json else result.to_text())
 
 
 @app.command()
 def study(
     study_file: Annotated[
         str | None,
-        typer.Argument(help="Study file (YAML) naming a family of designs, or a bundled study: study_paper_family."),
+        typer.Argument(
+            help="Study file (YAML) naming a family of designs, or a bundled study: study_paper_family.",
+            metavar="STUDY",
+        ),
     ] = None,
     output: Annotated[
-        Path | None, typer.Option("--output", "-o", help="Study result (HDF5). Default: results/studies/<name>.h5.")
+        Path | None,
+        typer.Option(
+            "--output", "-o", metavar="OUT.h5", help="Study result (HDF5). Default: results/studies/<name>.h5."
+        ),
     ] = None,
     n: Annotated[
-        int | None, typer.Option("--n", help="Grid points per axis, overriding the study file's grid.", min=2)
+        int | None,
+        typer.Option(
+            "--n", metavar="N", help="Grid points per axis (at least 2), overriding the study file's grid.", min=2
+        ),
     ] = None,
     workers: Annotated[
         int | None,
-        typer.Option("--workers", "-w", help="Worker processes (default: all cores; 1 runs in-process).", min=1),
+        typer.Option(
+            "--workers", "-w", metavar="W", help="Worker processes (default: all cores; 1 runs in-process).", min=1
+        ),
     ] = None,
     scheduler: Annotated[
         str | None,
-        typer.Option("--scheduler", help="Sweep the designs on the dask.distributed cluster at this address."),
+        typer.Option(
+            "--scheduler", metavar="ADDRESS", help="Sweep the designs on the dask.distributed cluster at this address."
+        ),
     ] = None,
     report: Annotated[
-        Path | None, typer.Option("--report", help="Print the Pareto front of this study result instead of running.")
+        Path | None,
+        typer.Option(
+            "--report", metavar="OUT.h5", help="Print the Pareto front of this study result instead of running."
+        ),
     ] = None,
     plot_file: Annotated[
         Path | None,
-        typer.Option("--plot", help="Also draw stiffness against coverage, front and cases (.png, .pdf, .svg)."),
+        typer.Option(
+            "--plot", metavar="FILE", help="Also draw stiffness against coverage, front and cases (.png, .pdf, .svg)."
+        ),
     ] = None,
-    fmt: Annotated[str, typer.Option("--format", "-f", help="Report format: text, markdown, csv or json.")] = "text",
+    fmt: Annotated[
+        str, typer.Option("--format", "-f", metavar=StudyFormat.metavar(), help="Format of the --report.")
+    ] = "text",
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress display and no summary.")] = False,
 ) -> None:
     """Sweep every distinct design of a family; the Pareto front of stiffness against workspace."""
     from .run.store import read_study
-    from .views.report import STUDY_FORMATS, render_study
+    from .views.report import render_study
 
     show = None
     try:
-        if fmt not in STUDY_FORMATS:
-            raise CdprError(f"--format: unknown format {fmt!r}; choose one of {', '.join(STUDY_FORMATS)}")
+        fmt = StudyFormat.parse(fmt, "--format")
         if (study_file is None) == (report is None):
             raise CdprError("give a study file to run, or --report OUT.h5 to print a finished study (not both)")
         if report is not None and (output, n, workers, scheduler) != (None, None, None, None):
             raise CdprError("-o, --n, --workers and --scheduler are for running a study, not for --report")
         result = None
         if study_file is not None:
-            from .run.study import load_study, resolve_study, run_study
-            from .run.sweep import default_workers
+            from . import api
 
-            spec = load_study(resolve_study(study_file))
-            if n is not None:
-                spec = spec.with_grid(n)
+            spec = api.load_study(study_file)
             report = output if output is not None else Path("results") / "studies" / f"{spec.name}.h5"
-            if report.is_dir():
-                raise CdprError(f"{report}: is a directory; give a file name with -o")
             show = _Progress(f"study {spec.name}", quiet)
-            result = run_study(spec, report, workers=workers or default_workers(), progress=show, scheduler=scheduler)
-            if show:
-                show.close()
+            result = api.study_file(spec, report, n=n, workers=workers, scheduler=scheduler, progress=show)
+            show.close()
         data = read_study(report) if result is None or plot_file is not None else None
         if plot_file is not None:
             from .run.study import plot_study
@@ -522,7 +619,7 @@ def study(
             show.close()
         raise _fail(exc) from None
     if result is None:
-        typer.echo(render_study(data, fmt))
+        typer.echo(render_study(data, str(fmt)))
     elif not quiet:
         places = [
             f"{name} not in the family ({why})"
@@ -531,7 +628,7 @@ def study(
             for name, found, front, by, why in result["cases"]
         ]
         typer.echo(
-            f"{report}: {result['n_designs']} designs on {spec.grid.nx} x {spec.grid.ny} points, "
+            f"{report}: {result['n_designs']} designs on {result['nx']} x {result['ny']} points, "
             f"{result['n_front']} on the Pareto front" + "".join(f"; {p}" for p in places)
         )
         typer.echo(f"print the front with: cdprstiff study --report {report}")

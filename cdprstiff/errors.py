@@ -26,7 +26,7 @@ class RobotFileError(CdprError):
     """
 
     def __init__(self, path: str, key: str | None, message: str, line: int | None = None):
-        self.path, self.key, self.line = path, key, line
+        self.path, self.key, self.line, self.message = path, key, line, message
         where = f"{path}: {key}: " if key else f"{path}: "
         at = f" (line {line})" if line else ""
         super().__init__(f"{where}{message}{at}")

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from typing import Any
 
 import numpy as np
 
@@ -243,6 +244,36 @@ class Robot:
             label = "--n" if n is not None else "--" + next(iter(counts), "n")
             raise RobotFileError(self.path, label, problem)
         return replace(self, grid=grid)
+
+    def replace(self, **changes: Any) -> Robot:
+        """A validated copy with ``changes``, checked as a robot file is (RobotFileError).
+
+        Keywords (each optional; mappings are merged into what the robot has):
+
+        - ``tension={"min": 0.2, "max": 2.0}`` or ``(0.2, 2.0)``: every cable's limits [N];
+          ``{"max": 2.0}`` changes only the upper ones;
+        - ``force={"radius": 0.2, "center": [0, -1]}`` or a radius [N]; ``moment=`` likewise
+          for rigid bodies [N m];
+        - ``grid={"n": 201}``, ``{"x": [-0.5, 0.5], "nx": 101}`` or a ``Grid``: ``n`` sets
+          every count not given apart;
+        - ``cable={"E": 2e11, "A": 1e-6}``: every cable's material [Pa, m^2];
+          ``cables={0: {"E": 2e11}}`` changes cable 0 (its ``route``, ``E``, ``A``,
+          ``tension``); a list replaces every cable (routes or mappings, as in a robot file);
+        - ``points={"B1": [0.5, 0.9]}``, ``platform=...``: move or add points [m];
+        - ``orientation=``, ``name=``, ``description=``.
+
+        The copy's ``source`` is the robot file of the result (``to_yaml``), which is what a
+        sweep records; its ``path`` stays the original's.
+        """
+        from .edit import replaced
+
+        return replaced(self, **changes)
+
+    def to_yaml(self) -> str:
+        """The robot as a complete robot file: every value explicit, numbers exact."""
+        from .edit import dump, to_mapping
+
+        return dump(to_mapping(self))
 
 
 def rotation_rpy(roll: float, pitch: float, yaw: float) -> np.ndarray:

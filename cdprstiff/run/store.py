@@ -393,6 +393,20 @@ def inspect_partial(out: Path, layout: Layout, attrs: dict[str, Any]) -> ResumeS
     return ResumeState(rows_per_chunk, compress, done, damaged, rows, crc)
 
 
+def partial_record(out: Path) -> tuple[int, int] | None:
+    """(chunks done, chunks) as recorded in ``out.partial`` (unchecked), or None when there
+    is no partial file or its record cannot be read."""
+    tmp = partial_path(out)
+    if not tmp.is_file():
+        return None
+    try:
+        with h5py.File(tmp, "r") as f:
+            done = f[CHUNKS]["done"][...]
+            return int(np.count_nonzero(done)), int(done.size)
+    except Exception:  # any damage: there is a partial file, its record is unknown
+        return None
+
+
 # ---------------------------------------------------------------- writing
 
 

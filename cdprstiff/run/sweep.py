@@ -30,7 +30,17 @@ from . import interrupt
 from .executors import default_workers, open_executor
 from .files import partial_path
 
-__all__ = ["default_workers", "evaluate_rows", "grid_axes", "iter_chunks", "plan_chunks", "run_sweep", "sweep_grid"]
+__all__ = [
+    "choose_chunk_size",
+    "default_workers",
+    "evaluate_rows",
+    "grid_axes",
+    "iter_chunks",
+    "plan_chunks",
+    "run_sweep",
+    "sweep_grid",
+    "sweep_memory",
+]
 
 DEFAULT_CHUNK = 65536  # grid points per task
 MAX_POLYGON = 1024  # vertices: beyond, the polygon is within 5e-6 of the disk's radius
@@ -412,6 +422,7 @@ def sweep_grid(
     note: Callable[[str], None] | None = None,
     stats: tuple[str, ...] = STAT_FIELDS,
     totals: bool = False,
+    guard: Callable[[Path, bool], None] | None = None,
 ) -> dict[str, float | int]:
     """Sweep a grid given as named ``axes`` (slowest to fastest) into the result file ``out``
     with ``task(r0, r1, out) -> Chunk`` on flat rows; returns the summary. ``attrs`` are the
@@ -426,7 +437,10 @@ def sweep_grid(
     workers fork before the result file is opened, so none holds it); create or reopen the
     partial file; stream the chunks into it (the local pool's workers write their own
     fields); finish (summary, rename); release the lock. ``note`` is told what the user
-    should know (a stale lock taken over, damaged chunks computed again).
+    should know (a stale lock taken over, damaged chunks computed again, the chunks a resumed
+    file gives back). ``guard(out, resume)``, called once the lock is held and before
+    anything is read or written, may refuse the output by raising CdprError (an existing
+    result of another robot, a partial file that a run without ``resume`` would discard).
 
     Raises CdprError (exit code 2) for a bad output, a busy lock or a partial file that
     cannot be resumed; SweepError (exit code 1) naming the chunk when a chunk fails, a
@@ -451,6 +465,8 @@ def sweep_grid(
     finished = False
     try:
         with files.OutputLock(out, note) as lock:
+            if guard is not None:
+                guard(out, resume)
             if resume:
                 state = store.inspect_partial(out, layout, attrs)
                 layout = replace(layout, rows_per_chunk=state.rows_per_chunk, compress=state.compress)
@@ -461,6 +477,10 @@ def sweep_grid(
                         f"{tmp}: {len(state.damaged)} finished chunk(s) failed their checksum (rows {ranges}{more}); "
                         "they are computed again"
                     )
+                if note:
+                    kept = len(state.done)
+                    total = -(-layout.n_rows // state.rows_per_chunk)
+                    note(f"{tmp}: resuming: {kept} of {total} chunk{'s' if total != 1 else ''} recovered")
             plan = layout.plan()
             done = state.done if state else set()
             todo = [rc for i, rc in enumerate(plan) if i not in done]
@@ -555,6 +575,7 @@ def run_sweep(
     model: str = "elastic",
     compress: str | None = None,
     note: Callable[[str], None] | None = None,
+    guard: Callable[[Path, bool], None] | None = None,
 ) -> dict[str, float | int]:
     """Sweep the robot's grid into the result file ``out``; returns the summary.
 
@@ -615,4 +636,139 @@ def run_sweep(
         compress=compress,
         progress=progress,
         note=note,
+        guard=guard,
     )
+
+
+# ---------------------------------------------------------------- the chunking, chosen
+
+
+TASKS_PER_WORKER = 4  # tasks a worker gets at least, where the grid allows: the load stays even
+MIN_TASK_POINTS = 8192  # the compiled kernels: below, a task costs more in messages than in work
+
+
+def choose_chunk_size(robot: Robot, workers: int, wfw_method: str = "exact", model: str = "elastic") -> int:
+    """Grid points per task for a sweep of ``robot``'s grid on ``workers`` processes, from
+    the work per point: about TASKS_PER_WORKER tasks per worker (so that every core is busy
+    to the end, on small grids too), at most DEFAULT_CHUNK points per task, and at most
+    SOLVER_CHUNK where every point costs an LP or QP (about 0.5 s a task); at least
+    MIN_TASK_POINTS points (one row with a solver). Results do not depend on it."""
+    options = Options(wfw_method=str(wfw_method), polygon=32, model=str(model))
+    solves = options.solves_per_point(robot.n_cables)
+    cap = SOLVER_CHUNK if solves else DEFAULT_CHUNK
+    if workers <= 1:
+        return cap
+    least = robot.grid.nx if solves else MIN_TASK_POINTS
+    share = -(-robot.grid.n_points // (workers * TASKS_PER_WORKER))
+    return max(least, min(cap, share))
+
+
+# ---------------------------------------------------------------- a sweep in memory
+
+
+@dataclass
+class MemorySweep:
+    """A sweep's result in memory, as a result file holds it.
+
+    axes : tuple of (name, values), slowest to fastest
+    fields : dict of name -> ndarray, shape (*grid, *extra), the file's fields (and the
+        total-orientation workspaces ``wcw_total``, ``wfw_total`` (ny, nx) of a phi sweep)
+    specs : dict of name -> FieldSpec, the units and descriptions of ``fields``
+    attrs : dict, the root attributes the file would have (``store.run_attrs``)
+    summary : dict, the summary the file would have
+    """
+
+    axes: tuple[tuple[str, np.ndarray], ...]
+    fields: dict[str, np.ndarray]
+    specs: dict
+    attrs: dict[str, Any]
+    summary: dict[str, float | int]
+
+
+def sweep_memory(
+    robot: Robot,
+    *,
+    workers: int = 1,
+    chunk_size: int = DEFAULT_CHUNK,
+    progress: Callable[[int, int], None] | None = None,
+    executor: str = "local",
+    scheduler: str | None = None,
+    wfw_method: str = "exact",
+    polygon: int = 32,
+    model: str = "elastic",
+) -> MemorySweep:
+    """``run_sweep`` without a file: the same tasks, executors and statistics, the fields
+    gathered into arrays of the grid's shape. Every field and the summary are bitwise those
+    of the file ``run_sweep`` writes for the same arguments. Nothing is written; an
+    interrupt (KeyboardInterrupt) loses everything."""
+    from . import store
+    from .executors import check_scheduler
+
+    if executor not in ("local", "dask"):
+        raise CdprError(f"--executor: unknown executor {executor!r}; choose one of local, dask")
+    if scheduler:
+        check_scheduler(scheduler)
+    if wfw_method == "lp" and polygon > MAX_POLYGON:
+        raise CdprError(f"--polygon: at most {MAX_POLYGON} vertices, got {polygon}")
+    geom = geometry_from_robot(robot)
+    xs, ys = robot.grid.xs, robot.grid.ys
+    options = Options(wfw_method=wfw_method, polygon=polygon, model=model)
+    options.check()
+    extra = {}
+    if not options.plain:
+        from ..kernels.solvers import solver_version
+
+        options.solver_set(geom).start()
+        extra = {"wfw_method": wfw_method, "solver": solver_version()}
+        if wfw_method == "lp":
+            extra["polygon"] = polygon
+    task, specs = _task_and_specs(geom, xs, ys, options, robot.grid)
+    warm_up(geom)
+    axes = grid_axes(robot.grid)
+    layout = store.Layout(
+        tuple(axes),
+        dict(specs),
+        rows_per_chunk(xs.size, solver_chunk(chunk_size, options, geom.n_cables)),
+        count_keys(options),
+        None,
+        stat_fields(robot.robot_class),
+        getattr(robot.grid, "phi", None) is not None,
+    )
+    nx, n_rows = layout.nx, layout.n_rows
+    fields = {name: np.empty((*layout.shape, *s.extra), dtype=s.dtype) for name, s in specs.items()}
+    flat = {name: a.reshape(n_rows, nx, *a.shape[len(layout.shape) :]) for name, a in fields.items()}
+    statistics = Statistics(n_rows, nx, layout.counts, layout.stats)
+    rows = layout.rows_per_chunk
+    work = ChunkWork(task, rows, nx, specs, checksum=False)
+    local = executor != "dask" and not scheduler
+    slots = (rows, nx, specs) if local else None
+    total, count = n_rows * nx, 0
+    if progress:
+        progress(0, total)
+    with open_executor(executor, work, workers, scheduler, slots=slots) as ex:
+        for chunk in ex.map(layout.plan()):
+            for name, block in chunk.fields.items():
+                flat[name][chunk.r0 : chunk.r1] = block  # a copy: a slot is reused for the next chunk
+            statistics.add(chunk)
+            count += (chunk.r1 - chunk.r0) * nx
+            if progress:
+                progress(count, total)
+    out_specs = dict(specs)
+    if layout.totals:  # inside for every phi, as SweepWriter.totals
+        from ..kernels.specs import FieldSpec
+
+        counts = {}
+        for name, total_name in (("wcw", "wcw_total"), ("wfw", "wfw_total")):
+            acc = np.ones(layout.shape[1:], dtype=bool)
+            for i in range(layout.shape[0]):
+                acc &= fields[name][i].astype(bool)
+            fields[total_name] = acc.astype(np.uint8)
+            counts[f"n_{total_name}"] = int(np.count_nonzero(acc))
+            what = "wrench-closure" if name == "wcw" else "wrench-feasible"
+            out_specs[total_name] = FieldSpec(
+                np.uint8, "1", f"1 where the pose is in the {what} workspace for every sampled phi"
+            )
+        statistics.extra, statistics.n_phi = counts, layout.leading[0]
+    summary = statistics.summary()
+    summary = {key: summary[key] for key in layout.summary_keys()}
+    return MemorySweep(tuple(axes), fields, out_specs, store.run_attrs(robot, model, extra), summary)

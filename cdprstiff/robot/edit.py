@@ -1,0 +1,246 @@
+"""Changed copies of a robot without writing YAML by hand: ``Robot.replace`` and ``Robot.to_yaml``.
+
+A robot is written back as a complete robot file (``to_mapping``: every value explicit, the
+numbers exactly, so that parsing it gives the same robot), the changes are applied to that
+mapping, and the result is validated by ``schema.parse_robot``, the same checks and messages
+as a robot file. The changed robot keeps the generated text as its ``source``, which is what a
+result file records (``robot_yaml``) and what ``--resume`` compares.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING, Any
+
+import yaml
+
+if TYPE_CHECKING:
+    from .model import Grid, Robot
+
+CHANGES = (
+    "name",
+    "description",
+    "points",
+    "platform",
+    "cables",
+    "cable",
+    "tension",
+    "force",
+    "moment",
+    "orientation",
+    "grid",
+)
+# the order of a robot file's top-level keys
+TOP_ORDER = (
+    "name",
+    "description",
+    "points",
+    "platform",
+    "cables",
+    "cable",
+    "tension",
+    "force",
+    "moment",
+    "orientation",
+    "grid",
+)
+
+
+def _numbers(values) -> list[float]:
+    return [float(v) for v in values]
+
+
+def grid_mapping(grid: Grid) -> dict[str, Any]:
+    """A grid as the ``grid:`` mapping of a robot file (ranges and every count explicit)."""
+    out: dict[str, Any] = {"x": _numbers(grid.x), "y": _numbers(grid.y)}
+    if grid.z is not None:
+        out["z"] = _numbers(grid.z)
+    if grid.phi is not None:
+        out["phi"] = _numbers(grid.phi)
+    out["nx"], out["ny"] = grid.nx, grid.ny
+    if grid.z is not None:
+        out["nz"] = grid.nz
+    if grid.phi is not None:
+        out["nphi"] = grid.nphi
+    return out
+
+
+def to_mapping(robot: Robot) -> dict[str, Any]:
+    """The robot as the mapping of a robot file: every value explicit, numbers as floats.
+
+    Material and tension data shared by every cable are written once (``cable:``,
+    ``tension:``), the rest per cable. ``parse_robot(yaml.safe_dump(to_mapping(r)))`` is ``r``
+    (except ``source`` and ``path``).
+    """
+    out: dict[str, Any] = {"name": robot.name}
+    if robot.description:
+        out["description"] = robot.description
+    out["points"] = {name: _numbers(xy) for name, xy in robot.points.items()}
+    if robot.rigid:
+        out["platform"] = {name: _numbers(xy) for name, xy in robot.platform.items()}
+    same_material = len({(c.E, c.A) for c in robot.cables}) == 1
+    same_tension = len({(c.tmin, c.tmax) for c in robot.cables}) == 1
+    cables: list[Any] = []
+    for c in robot.cables:
+        item: dict[str, Any] = {"route": list(c.route)}
+        if not same_material:
+            item.update(E=float(c.E), A=float(c.A))
+        if not same_tension:
+            item["tension"] = {"min": float(c.tmin), "max": float(c.tmax)}
+        cables.append(item if len(item) > 1 else item["route"])
+    out["cables"] = cables
+    first = robot.cables[0]
+    if same_material:
+        out["cable"] = {"E": float(first.E), "A": float(first.A)}
+    if same_tension:
+        out["tension"] = {"min": float(first.tmin), "max": float(first.tmax)}
+    out["force"] = {"radius": float(robot.force_radius), "center": _numbers(robot.force_center)}
+    if robot.rigid:
+        out["moment"] = {"radius": float(robot.moment_radius), "center": _numbers(robot.moment_center)}
+        if robot.grid.phi is None:
+            out["orientation"] = _numbers(robot.orientation)
+    out["grid"] = grid_mapping(robot.grid)
+    return out
+
+
+def dump(mapping: Mapping[str, Any]) -> str:
+    """A robot mapping as YAML text (keys in order, short lists inline)."""
+    order = {key: i for i, key in enumerate(TOP_ORDER)}
+    ordered = dict(sorted(mapping.items(), key=lambda kv: order.get(kv[0], len(order))))
+    return yaml.safe_dump(_plain(ordered), sort_keys=False, default_flow_style=None, allow_unicode=True, width=100)
+
+
+def _plain(value: Any) -> Any:
+    """Plain YAML-safe containers and scalars (tuples and numpy values included)."""
+    if isinstance(value, Mapping):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, str):
+        return value
+    if isinstance(value, Sequence) or hasattr(value, "tolist"):
+        items = value.tolist() if hasattr(value, "tolist") else value
+        return [_plain(v) for v in items] if isinstance(items, list) else _plain(items)
+    if hasattr(value, "item"):  # a numpy scalar
+        return value.item()
+    return value
+
+
+def _merged(base: Any, change: Any) -> Any:
+    """``change`` merged into the mapping ``base`` (one level), or ``change`` itself."""
+    if isinstance(base, dict) and isinstance(change, Mapping):
+        return {**base, **change}
+    return change
+
+
+def _pair(value: Any, lo: str, hi: str) -> Any:
+    """(a, b) as {lo: a, hi: b}; a mapping as it is."""
+    if isinstance(value, Sequence) and not isinstance(value, str | Mapping) and len(value) == 2:
+        return {lo: value[0], hi: value[1]}
+    return value
+
+
+def _explicit_cables(data: dict[str, Any]) -> list[dict[str, Any]]:
+    """Every cable as a mapping with its own E, A and tension (the shared ones folded in)."""
+    shared_cable = data.pop("cable", {})
+    shared_tension = data.pop("tension", {})
+    out = []
+    for item in data["cables"]:
+        c = dict(item) if isinstance(item, dict) else {"route": item}
+        c.setdefault("E", shared_cable.get("E"))
+        c.setdefault("A", shared_cable.get("A"))
+        c["tension"] = {**shared_tension, **c.get("tension", {})}
+        out.append(c)
+    return out
+
+
+def _folded(cables: list[dict[str, Any]]) -> dict[str, Any]:
+    """``cables:`` with the material and tension data every cable shares moved to ``cable:``
+    and ``tension:`` (so that a message names ``tension``, not ``cables[0].tension``)."""
+    out: dict[str, Any] = {}
+    shared_cable = {k: cables[0].get(k) for k in ("E", "A")} if cables else {}
+    if cables and all({k: c.get(k) for k in ("E", "A")} == shared_cable for c in cables):
+        out["cable"] = shared_cable
+        cables = [{k: v for k, v in c.items() if k not in ("E", "A")} for c in cables]
+    if cables and all(c.get("tension") == cables[0].get("tension") for c in cables):
+        out["tension"] = cables[0].get("tension")
+        cables = [{k: v for k, v in c.items() if k != "tension"} for c in cables]
+    out["cables"] = [c["route"] if set(c) == {"route"} else c for c in cables]
+    return {"cables": out.pop("cables"), **out}
+
+
+def replaced(robot: Robot, **changes: Any) -> Robot:
+    """A validated copy of ``robot`` with ``changes`` (see ``Robot.replace``)."""
+    from ..errors import RobotFileError
+    from .model import Grid
+    from .schema import parse_robot
+
+    unknown = sorted(set(changes) - set(CHANGES))
+    if unknown:
+        raise TypeError(f"replace() got unexpected keyword argument(s) {', '.join(unknown)}; allowed: {CHANGES}")
+    data = to_mapping(robot)
+    cables = _explicit_cables(data)
+    for key in ("name", "description"):
+        if changes.get(key) is not None:
+            data[key] = changes[key]
+    for key in ("points", "platform"):
+        if changes.get(key) is not None:
+            data[key] = {**data.get(key, {}), **dict(changes[key])}
+    if changes.get("cables") is not None:
+        new = changes["cables"]
+        if isinstance(new, Mapping):  # {index: changes of that cable}
+            for index, change in new.items():
+                if isinstance(index, bool) or not isinstance(index, int) or not -len(cables) <= index < len(cables):
+                    raise RobotFileError(
+                        f"{robot.name}.replace()", "cables", f"no cable {index!r}; cables are 0 ... {len(cables) - 1}"
+                    )
+                c = cables[index]
+                if not isinstance(change, Mapping):
+                    change = {"route": change}
+                for k, v in change.items():
+                    c[k] = _merged(c["tension"], _pair(v, "min", "max")) if k == "tension" else v
+        else:  # a whole new list of cables
+            cables = [dict(c) if isinstance(c, Mapping) else {"route": c} for c in new]
+            for c in cables:
+                c.setdefault("E", robot.cables[0].E)
+                c.setdefault("A", robot.cables[0].A)
+                c["tension"] = {"min": robot.cables[0].tmin, "max": robot.cables[0].tmax, **c.get("tension", {})}
+    if changes.get("cable") is not None:  # material of every cable
+        for c in cables:
+            c.update(dict(changes["cable"]))
+    if changes.get("tension") is not None:  # limits of every cable
+        new = _pair(changes["tension"], "min", "max")
+        for c in cables:
+            c["tension"] = _merged(c["tension"], new)
+    data.update(_folded(cables))
+    for key in ("force", "moment"):
+        if changes.get(key) is not None:
+            new = changes[key]
+            data[key] = _merged(data.get(key, {}), new if isinstance(new, Mapping) else {"radius": new})
+    if changes.get("orientation") is not None:
+        data["orientation"] = changes["orientation"]
+    if changes.get("grid") is not None:
+        new = changes["grid"]
+        if isinstance(new, Grid):
+            data["grid"] = grid_mapping(new)
+        else:
+            new = dict(new)
+            grid = dict(data["grid"])
+            if "n" in new:  # one count for every axis, unless given apart
+                for k in ("nx", "ny", "nz", "nphi"):
+                    grid.pop(k, None)
+            if "phi" in new or "nphi" in new:
+                data.pop("orientation", None)  # a phi sweep has no fixed orientation
+            grid.update(new)
+            data["grid"] = grid
+    label = f"{robot.name}.replace()"
+    try:
+        text = f"# {robot.name}, changed by Robot.replace() from {robot.path or 'a robot'}\n" + dump(data)
+        out = parse_robot(text, label)
+    except RobotFileError as exc:  # the generated text's line numbers mean nothing to the caller
+        raise RobotFileError(label, exc.key, exc.message) from None
+    return _with_path(out, robot.path)
+
+
+def _with_path(robot: Robot, path: str) -> Robot:
+    from dataclasses import replace
+
+    return replace(robot, path=path)
