@@ -14,7 +14,7 @@ numba, h5py, xarray, cvxpy or matplotlib). See ``cdprstiff.api`` and the README'
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+TYPE_CHECKING = False  # not typing's: importing typing alone costs more than the rest of this module
 
 __version__ = "0.1.0"
 
@@ -79,6 +79,8 @@ __all__ = [
 ]
 
 if TYPE_CHECKING:
+    from typing import Any
+
     from .api import (
         PointResult,
         evaluate,

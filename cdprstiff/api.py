@@ -607,7 +607,7 @@ def evaluate(
     for name in specs:
         spec = specs[name]
         d = (*dims, "cable") if spec.extra else dims
-        values_ = fields[name].reshape(*shape, *spec.extra)
+        values_ = fields[name].reshape((*shape, *spec.extra))
         data[name] = xr.Variable(d, values_, {"long_name": spec.long_name, "units": spec.units})
     for k, v in values.items():
         if k not in coords:
@@ -867,7 +867,8 @@ def open_study(path: str | os.PathLike) -> xr.Dataset:
     ``congruent``; ``front`` (rank): design numbers; ``reference_design`` (-1: not in the
     family), ``reference_path``, ``reference_note``; ``anchors`` (anchor, xy) [m]. The
     attributes are the file's (``n_designs``, ``n_front``, the grid, ``study_yaml``, ...).
-    ``ds.sel(design=ds.front).to_dataframe()`` gives the front as a pandas DataFrame.
+    The front, stiffest first, as a pandas DataFrame: ``ds.sel(design=ds.front)[["shape",
+    "mean_lambda_min", "mean_ratio", "wcw_coverage", "wfw_coverage"]].to_dataframe()``.
     """
     import numpy as np
     import xarray as xr

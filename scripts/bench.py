@@ -1,8 +1,9 @@
 """Benchmarks of cdprstiff: kernel throughput, end-to-end sweep time, peak memory.
 
-    python scripts/bench.py [--quick] [--repeat R]
+    .venv/bin/python scripts/bench.py [--quick] [--repeat R]     (or: make bench)
 
-Prints one table of measured figures and the issue's targets (PASS/FAIL):
+(run with another Python, it starts itself again with .venv/bin/python when cdprstiff is not
+importable there). Prints one table of measured figures and the project's targets (PASS/FAIL):
 
 1. kernel throughput: wall clock around the whole ``cdprstiff.run.sweep.iter_chunks`` over a
    grid, in memory, no file (K, eigenvalues, WCW, WFW and margin, plus the per-row
@@ -13,7 +14,9 @@ Prints one table of measured figures and the issue's targets (PASS/FAIL):
    (points, n, 2) arrays, angular-gap WCW, loop over facets), from process start to exit,
    and a second run with ``--check`` that compares it point by point with cdprstiff's file;
 3. ``cdprstiff sweep case1 --n N -o x.h5`` from process start to exit (best of 3), and the
-   fixed costs of the command (interpreter, imports, a 2 x 2 grid);
+   fixed costs of the command (interpreter, ``import cdprstiff``, the CLI's imports, a 2 x 2
+   grid), with the heavy packages that ``import cdprstiff`` and the sweep path load (none
+   expected). ``--imports-only`` runs these import rows alone (seconds);
 4. peak RSS of ``cdprstiff sweep case1 --n 4001``: the main process and the largest worker
    (VmHWM from /proc, polled), and the whole tree (wait4's ru_maxrss);
 5. the design study of the paper's family (configs/study_paper_family.yaml, 234 designs) at
@@ -35,8 +38,9 @@ Prints one table of measured figures and the issue's targets (PASS/FAIL):
    ``--limit-only`` runs this section alone (about 30 s).
 
 Everything is written into a temporary directory that is removed at the end. Only the
-standard library, numpy and cdprstiff are used. The full run takes about 1.5 to 3 minutes on
-a 2-core machine; --quick uses small grids (the targets are then not at their sizes).
+standard library, numpy and cdprstiff are used. The full run takes about 4 minutes on a
+2-core machine (227 s measured) and needs 3.4 GB of memory at its peak (the numpy baseline's
+whole grid); --quick uses small grids (the targets are then not at their sizes).
 """
 
 from __future__ import annotations
@@ -52,19 +56,33 @@ import threading
 import time
 from pathlib import Path
 
-import numpy as np
-
-from cdprstiff.kernels.kinematics import geometry_from_robot
-from cdprstiff.robot import load_robot, parse_robot
-from cdprstiff.run import sweep as sweep_mod
-
 ROOT = Path(__file__).resolve().parent.parent
+VENV_PYTHON = ROOT / ".venv" / "bin" / "python"
+
+try:
+    import numpy as np
+
+    import cdprstiff  # noqa: F401
+except ImportError:  # run with a Python that has not got cdprstiff: the project's venv has
+    if VENV_PYTHON.exists() and Path(sys.prefix).resolve() != VENV_PYTHON.parent.parent.resolve():
+        os.execv(str(VENV_PYTHON), [str(VENV_PYTHON), *sys.argv])
+    raise SystemExit(
+        "cdprstiff is not installed for this Python: run `make install`, then `.venv/bin/python scripts/bench.py` "
+        "(or `make bench`)"
+    ) from None
+
+from cdprstiff.kernels.kinematics import geometry_from_robot  # noqa: E402
+from cdprstiff.robot import load_robot, parse_robot  # noqa: E402
+from cdprstiff.run import sweep as sweep_mod  # noqa: E402
+
 CASE1 = ROOT / "configs" / "case1.yaml"
 BASELINE = ROOT / "scripts" / "baseline_numpy.py"
 CHUNK = getattr(sweep_mod, "DEFAULT_CHUNK", 65536)
 GB = 1e9
 # numba is the kernels' runtime dependency now, and it imports scipy's top level to check its version
 HEAVY = ("cvxpy", "clarabel", "pandas", "xarray", "matplotlib", "h5netcdf")
+# what `import cdprstiff` must not load: its functions import these on first use
+IMPORT_HEAVY = ("numpy", "numba", "h5py", "yaml", "typer", "rich", *HEAVY)
 
 
 # ------------------------------------------------------------------ robots
@@ -216,6 +234,54 @@ def heavy_imports(cli: str, out: Path, cwd: Path) -> list[str]:
     return proc.stdout.split()
 
 
+def import_cost(repeat: int = 5) -> tuple[float, float, list[str]]:
+    """``import cdprstiff`` in a fresh interpreter: best time of ``repeat`` (the interpreter's
+    start subtracted, measured alike) and the heavy packages it loaded (none expected)."""
+    t_py, _ = timed([sys.executable, "-c", "pass"], repeat)
+    loaded = f"sorted({{m.split('.')[0] for m in sys.modules}} & set({IMPORT_HEAVY!r}))"
+    code = f"import sys, cdprstiff; print(' '.join({loaded}))"
+    t_imp, proc = timed([sys.executable, "-c", code], repeat)
+    return t_py, max(t_imp - t_py, 0.0), proc.stdout.split()
+
+
+def import_rows(table: Table, cli: str, tmp: Path, repeat: int = 5) -> list[str]:
+    """The fixed costs: interpreter, import cdprstiff, CLI, the smallest sweep; heavy imports."""
+    t_py, t_imp, loaded = import_cost(repeat)
+    t_ver, _ = timed([cli, "--version"], repeat)
+    t_tiny, _ = timed([cli, "sweep", "case1", "--n", "2", "-o", str(tmp / "tiny.h5")], repeat, tmp)
+    table.add("  python -c pass (interpreter start)", f"{t_py:6.2f} s")
+    table.add("  import cdprstiff (lazy API), beyond the interpreter", f"{t_imp * 1e3:6.1f} ms")
+    table.add("  heavy packages `import cdprstiff` loads", ", ".join(loaded) or "none (they load on first use)")
+    table.add("  cdprstiff --version (+ typer, CLI imports)", f"{t_ver:6.2f} s")
+    table.add("  sweep --n 2 (+ numpy, yaml, h5py, file)", f"{t_tiny:6.2f} s")
+    heavy = heavy_imports(cli, tmp / "imports.h5", tmp)
+    table.add("  heavy imports on the sweep path", ", ".join(heavy) or "none")
+    return loaded + heavy
+
+
+def imports_main(args) -> int:
+    """Only the import-time rows (a few seconds)."""
+    cli = _cli()
+    table = Table()
+    load_start = os.getloadavg()[0]
+    table.section("fixed costs, best of 5, process start to exit")
+    with tempfile.TemporaryDirectory(prefix="cdprstiff-bench-") as tmpname:
+        heavy = import_rows(table, cli, Path(tmpname))
+    table.section("targets")
+    table.add("heavy imports by `import cdprstiff` and the sweep path", ", ".join(heavy) or "none", "none", not heavy)
+    print(table.render())
+    print(f"note: load average (1 min): {load_start:.2f} at the start, {os.getloadavg()[0]:.2f} at the end")
+    return 0
+
+
+def _cli() -> str:
+    bindir = Path(sys.executable).parent
+    cli = str(bindir / "cdprstiff") if (bindir / "cdprstiff").exists() else shutil.which("cdprstiff")
+    if cli is None:
+        raise SystemExit("the cdprstiff console script is not installed (run `make install`)")
+    return cli
+
+
 # ------------------------------------------------------------------ report
 
 
@@ -254,7 +320,10 @@ def main(argv=None) -> int:
     ap.add_argument("--lp-only", action="store_true", help="only section 6, the LPs and the full model (a minute)")
     ap.add_argument("--kernels-only", action="store_true", help="only the compiled kernels of every class (a minute)")
     ap.add_argument("--limit-only", action="store_true", help="only section 8, the limit and compression (30 s)")
+    ap.add_argument("--imports-only", action="store_true", help="only the import times and heavy imports (seconds)")
     args = ap.parse_args(argv)
+    if args.imports_only:
+        return imports_main(args)
     if args.kernels_only:
         import bench_kernels
 
@@ -331,13 +400,7 @@ def main(argv=None) -> int:
             e2e[n], _ = timed([cli, "sweep", "case1", "--n", str(n), "-o", str(tmp / f"x{n}.h5")], e2e_repeat, tmp)
             table.add(f"n = {n} ({n * n / 1e6:.1f} M points)", f"{e2e[n]:6.2f} s  ({n * n / e2e[n] / 1e6:.2f} M pts/s)")
         t_py, _ = timed([sys.executable, "-c", "pass"], e2e_repeat)
-        t_ver, _ = timed([cli, "--version"], e2e_repeat)
-        t_tiny, _ = timed([cli, "sweep", "case1", "--n", "2", "-o", str(tmp / "tiny.h5")], e2e_repeat, tmp)
-        table.add("  python -c pass (interpreter start)", f"{t_py:6.2f} s")
-        table.add("  cdprstiff --version (+ typer, CLI imports)", f"{t_ver:6.2f} s")
-        table.add("  sweep --n 2 (+ numpy, yaml, h5py, file)", f"{t_tiny:6.2f} s")
-        heavy = heavy_imports(cli, tmp / "imports.h5", tmp)
-        table.add("  heavy imports on the sweep path", ", ".join(heavy) or "none")
+        heavy = import_rows(table, cli, tmp, e2e_repeat)
 
         # 2. baseline -----------------------------------------------------------
         table.section(f"numpy baseline (scripts/baseline_numpy.py case1 {n_base}), process start to exit")
@@ -407,12 +470,12 @@ def main(argv=None) -> int:
         speedup >= 10,
     )
     table.add(
-        "  the same against the issue's 0.5 M pts/s baseline",
+        "  the same against a reference kernel of 0.5 M pts/s (n^2 / 0.5e6 s)",
         f"{ref / e2e[n_base]:6.1f} x  ({ref:.2f} s / {e2e[n_base]:.2f} s)",
     )
     table.add(f"peak RSS, sweep --n {n_rss}, any process", mb(peak), "< 1 GB", peak < GB)
     table.add("baseline agrees with cdprstiff", "yes" if agrees else "no", "yes", agrees)
-    table.add("heavy imports on the sweep path", ", ".join(heavy) or "none", "none", not heavy)
+    table.add("heavy imports by `import cdprstiff` and the sweep path", ", ".join(heavy) or "none", "none", not heavy)
     study_target(table, study_e2e, q)
     lp_target(table, lp_rate)
     limit_target(table, ratio, q)
@@ -450,7 +513,6 @@ def dask_section(table: Table, quick: bool) -> None:
 # ------------------------------------------------------------------ 5. design study
 
 STUDY = ROOT / "configs" / "study_paper_family.yaml"
-ISSUE_DESIGNS = 1900  # the issue's estimate of the family's size ("about 1,900")
 
 
 def study_section(table: Table, cli: str, tmp: Path, quick: bool, repeat: int) -> float:
@@ -479,10 +541,7 @@ def study_section(table: Table, cli: str, tmp: Path, quick: bool, repeat: int) -
             f"{best[workers]:6.2f} s  ({len(designs) / best[workers]:.0f} designs/s, "
             f"{points / best[workers] / 1e6:.2f} M pts/s)",
         )
-    table.add(
-        f"  extrapolated to the issue's {ISSUE_DESIGNS} designs, 2 workers",
-        f"{best[2] * ISSUE_DESIGNS / len(designs):6.2f} s",
-    )
+    table.add("  per 1000 designs, 2 workers", f"{best[2] * 1000 / len(designs):6.2f} s")
     cmd = [cli, "study", str(STUDY), "--n", str(n), "-o", str(tmp / "study.h5"), "-q"]
     print(f"  cdprstiff study {STUDY.name} --n {n}", file=sys.stderr)
     wall, _ = timed(cmd, 3, tmp)
@@ -514,7 +573,7 @@ def study_main(args) -> int:
 
 # ------------------------------------------------------------------ 6. LP wrench feasibility
 
-LP_TARGET = 5000  # grid points per second, Case 1, 2 workers (issue 4)
+LP_TARGET = 5000  # grid points per second, Case 1, 2 workers
 
 
 def lp_run(robot, workers: int, options) -> float:

@@ -356,10 +356,13 @@ class LocalPool:
                 try:
                     k, ok, result = conn.recv()
                 except Exception:  # closed, or cut short as it died
-                    ranges = ", ".join(f"{r0}:{r1}" for r0, r1, _ in sorted(p.running.values()))
+                    # the first task sent is the one it ran; the others waited in its pipe
+                    (r0, r1, _), *queued = [p.running[k] for k in sorted(p.running)]
+                    waiting = ", ".join(f"{a}:{b}" for a, b, _ in queued)
+                    also = f" ({'chunk' if len(queued) == 1 else 'chunks'} {waiting} waited for it)" if queued else ""
                     raise SweepError(
                         f"a worker process died unexpectedly ({self._death(p)}) while running the chunk of "
-                        f"{self.what} {ranges}"
+                        f"{self.what} {r0}:{r1}{also}"
                     ) from None
                 r0, r1, slot = p.running.pop(k)
                 if not ok:
