@@ -53,6 +53,14 @@ class _OneLineErrors(TyperGroup):
         except KeyboardInterrupt as exc:  # one the command did not handle itself
             typer.echo(f"interrupted: {getattr(exc, 'note', '') or 'stopped'}", err=True)
             raise typer.Exit(getattr(exc, "exit_code", 130)) from None
+        except RuntimeError as exc:
+            # Python 3.11 wraps an exception raised while a class body is set up (a Ctrl-C
+            # during an import) in a RuntimeError: it is still an interrupt
+            cause = exc.__cause__
+            if not isinstance(cause, KeyboardInterrupt):
+                raise
+            typer.echo(f"interrupted: {getattr(cause, 'note', '') or 'stopped'}", err=True)
+            raise typer.Exit(getattr(cause, "exit_code", 130)) from None
 
 
 app = typer.Typer(
@@ -216,6 +224,7 @@ def sweep(
     from .run.executors import EXECUTORS
     from .run.files import check_output, partial_path
     from .run.sweep import default_workers, run_sweep
+    from .views.report import solver_note, summary_line  # now: nothing is imported once workers run
 
     show = None
     out: Path | None = None
@@ -261,8 +270,6 @@ def sweep(
     if interrupt.received():  # too late to stop anything: the result is complete
         _note(f"{interrupt.signal_name()} came as the sweep finished; the result is complete in {out}")
     if not quiet:
-        from .views.report import solver_note, summary_line
-
         typer.echo(f"{out}: {summary_line(summary)}")
         if "n_mean" in summary:
             typer.echo(solver_note(summary))

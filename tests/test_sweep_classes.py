@@ -194,3 +194,41 @@ def test_cli_sweeps_and_tables_every_class(tmp_path):
     for name in SMALL:
         assert name in table
     assert math.isfinite(read_summary(outs[0])["mean_lambda_mid"])
+
+
+# ---------------------------------------------------------------- ParaView
+
+
+def test_a_3d_result_gets_an_xdmf_sidecar_that_names_its_datasets(swept):
+    import xml.etree.ElementTree as ET
+
+    robot, out, _ = swept
+    side = out.with_suffix(".xdmf")
+    if len(robot.grid.shape) == 2:
+        assert not side.exists()  # planar: no sidecar
+        return
+    assert side.is_file()
+    root = ET.parse(side).getroot()
+    grid = root.find("Domain/Grid")
+    topo = grid.find("Topology")
+    assert topo.get("TopologyType") == "3DRectMesh"
+    assert topo.get("Dimensions") == " ".join(map(str, robot.grid.shape))
+    with h5py.File(out, "r") as f:
+        coords = [item.text for item in grid.find("Geometry").findall("DataItem")]
+        assert coords == [f"{out.name}:/{a}" for a in reversed(robot.grid.names)]  # X, Y, Z
+        names = []
+        for attr in grid.findall("Attribute"):
+            item = attr.find("DataItem")
+            file, dataset = item.text.split(":")
+            assert file == out.name
+            d = f[dataset]
+            assert " ".join(map(str, d.shape)) == item.get("Dimensions")
+            assert int(item.get("Precision")) == d.dtype.itemsize
+            names.append(attr.get("Name"))
+    assert set(field_specs(robot.robot_class)) <= set(names)
+
+
+def test_a_planar_result_has_no_sidecar(tmp_path, case1):
+    out = tmp_path / "p.h5"
+    run_sweep(case1.with_grid(n=5), out, workers=1)
+    assert not out.with_suffix(".xdmf").exists()

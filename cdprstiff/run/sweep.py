@@ -506,6 +506,8 @@ def sweep_grid(
                     except OSError as exc:
                         raise _write_failed(tmp, None, None, exc) from None
                     finished = True
+                    if len(axes) == 3:
+                        _sidecar(out, note)
     except KeyboardInterrupt as exc:
         if finished:  # it came while the workers stopped, after the result was in place
             return summary
@@ -527,6 +529,18 @@ def sweep_grid(
     finally:
         interrupt.release()
     return summary
+
+
+def _sidecar(out: Path, note: Callable[[str], None] | None) -> None:
+    """The XDMF sidecar of a finished 3-D result (ParaView); a failure is a note, not an error:
+    the result itself is complete."""
+    from . import store
+
+    try:
+        store.write_xdmf(out)
+    except (OSError, CdprError) as exc:
+        if note:
+            note(f"{store.xdmf_path(out)}: not written ({exc}); the result {out} is complete")
 
 
 def _write_failed(tmp: Path, r0: int | None, r1: int | None, exc: OSError) -> SweepError:
