@@ -33,6 +33,8 @@ _LAZY = {
     "study": "cdprstiff.api",
     "study_file": "cdprstiff.api",
     "open_study": "cdprstiff.api",
+    "wfw_lp_problem": "cdprstiff.api",
+    "WfwProblem": "cdprstiff.api",
     "Robot": "cdprstiff.robot.model",
     "Grid": "cdprstiff.robot.model",
     "Cable": "cdprstiff.robot.model",
@@ -63,6 +65,7 @@ __all__ = [
     "SweepOptions",
     "TableFormat",
     "WfwMethod",
+    "WfwProblem",
     "__version__",
     "evaluate",
     "load_robot",
@@ -76,6 +79,7 @@ __all__ = [
     "sweep",
     "sweep_file",
     "table",
+    "wfw_lp_problem",
 ]
 
 if TYPE_CHECKING:
@@ -83,6 +87,7 @@ if TYPE_CHECKING:
 
     from .api import (
         PointResult,
+        WfwProblem,
         evaluate,
         load_robot,
         load_study,
@@ -95,6 +100,7 @@ if TYPE_CHECKING:
         sweep,
         sweep_file,
         table,
+        wfw_lp_problem,
     )
     from .errors import CdprError, ResultFileError, RobotFileError, SweepError
     from .options import Compression, Executor, Model, SweepOptions, TableFormat, WfwMethod

@@ -14,6 +14,7 @@ imported by the functions that return a Dataset, not before.
 from __future__ import annotations
 
 import logging
+import math
 import os
 import tempfile
 from collections.abc import Callable, Mapping
@@ -34,6 +35,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "PointResult",
+    "WfwProblem",
     "evaluate",
     "load_robot",
     "load_study",
@@ -46,6 +48,7 @@ __all__ = [
     "sweep",
     "sweep_file",
     "table",
+    "wfw_lp_problem",
 ]
 
 RobotSource = Union["Robot", str, os.PathLike, Mapping[str, Any]]
@@ -259,6 +262,7 @@ def sweep_file(
             compress=None if options.compress is None else str(options.compress),
             note=note,
             guard=_guard(model, options, force, note),
+            solver=options.solver,
         )
     finally:
         if show is not progress:
@@ -357,6 +361,7 @@ def _sweep_memory(robot: Robot, options: SweepOptions, progress: ProgressArg):
             wfw_method=str(options.wfw_method),
             polygon=options.polygon,
             model=str(options.model),
+            solver=options.solver,
         )
     finally:
         if show is not progress:
@@ -771,6 +776,112 @@ def point(
         report=report,
         **arrays,
     )
+
+
+# ---------------------------------------------------------------- the wrench-feasibility LP, in cvxpy
+
+
+@dataclass
+class WfwProblem:
+    """The wrench-feasibility LP at one pose, as a cvxpy problem to solve or to extend.
+
+    maximise alpha  subject to  W t_k = c0 + alpha (v_k - c0),  tmin <= t_k <= tmax,
+    k = 1 .. M: one tension vector per vertex v_k of the polygon (polytope) about the
+    required wrench set; the pose is wrench-feasible for it iff alpha >= 1 (the sweep's
+    ``--wfw-method lp`` decides ``wfw`` so, with ``wfw_alpha`` the optimum).
+
+    problem : cvxpy.Problem
+    alpha : cvxpy.Variable, scalar
+    t : cvxpy.Variable, shape (n, M) [N]
+        Column k: the cable tensions that apply vertex k (row i: cable i).
+    W : cvxpy.Parameter, shape (d, n)
+        The wrench matrix at the pose (set ``W.value`` for another pose: the problem is DPP).
+    vertices : ndarray, shape (M, d) [N, N m]
+    center : ndarray, shape (d,) [N, N m]
+    """
+
+    problem: Any
+    alpha: Any
+    t: Any
+    W: Any
+    vertices: np.ndarray
+    center: np.ndarray
+
+    def with_constraints(self, *constraints) -> WfwProblem:
+        """The same LP with further cvxpy ``constraints`` on ``t`` and ``alpha`` (the same
+        variables: solve the returned problem, read ``alpha.value`` and ``t.value``)."""
+        import cvxpy as cp
+
+        problem = cp.Problem(self.problem.objective, [*self.problem.constraints, *constraints])
+        return WfwProblem(problem, self.alpha, self.t, self.W, self.vertices, self.center)
+
+    def solve(self, solver: str | None = "CLARABEL", **kwargs: Any) -> float:
+        """Solve it (any installed cvxpy solver); alpha, -inf if infeasible (not even the
+        centre wrench), nan if not solved."""
+        import cvxpy as cp
+
+        self.problem.solve(solver=solver, **kwargs)
+        if self.problem.status == cp.OPTIMAL:
+            return float(self.alpha.value)
+        return -math.inf if self.problem.status == cp.INFEASIBLE else math.nan
+
+
+def wfw_lp_problem(
+    robot: RobotSource,
+    x: float,
+    y: float,
+    z: float | None = None,
+    *,
+    phi: float | None = None,
+    orientation: tuple[float, float, float] | None = None,
+    polygon: int = 32,
+) -> WfwProblem:
+    """The wrench-feasibility LP of ``--wfw-method lp`` at one pose, as a cvxpy model you
+    can add constraints to (``WfwProblem.with_constraints``) and solve with any solver.
+
+    The pose as for ``point``; ``polygon``: vertices of the polygon circumscribed about the
+    force disk. Example: may the pose keep the whole force disk if cable 1 pulls at most
+    0.6 N (whatever the force)?
+
+    >>> lp = cdprstiff.wfw_lp_problem("case1", -0.2, 0.1)
+    >>> lp.solve() >= 1, lp.with_constraints(lp.t[0] <= 0.6).solve() >= 1
+    """
+    import numpy as np
+
+    from .kernels.geometry import geometry_from_robot
+    from .kernels.pose import wrench_matrix
+    from .kernels.solvers import polygon_vertices, wfw_lp_model
+
+    robot = load_robot(robot)
+    SweepOptions(wfw_method="lp", polygon=polygon)  # the polygon's bounds, with the CLI's messages
+    _check_pose_args(robot, z, phi, orientation)
+    if z is None and robot.dim == 3:
+        raise CdprError(f"a {robot.robot_class.replace('_', ' ')} robot needs z")
+    geom = geometry_from_robot(robot)
+    pose: dict[str, Any] = {"x": float(x), "y": float(y)}
+    if z is not None:
+        pose["z"] = float(z)
+    if phi is not None:
+        pose["phi"] = float(phi)
+    if orientation is not None:
+        pose["orientation"] = tuple(float(v) for v in orientation)
+    center = np.array([*robot.force_center, *robot.moment_center], dtype=float)
+    if robot.robot_class == "planar_point":
+        if not robot.force_radius > 0:
+            raise CdprError("--wfw-method lp: the force disk has radius 0, so the polygon has no size")
+        vertices = polygon_vertices(center, robot.force_radius, polygon)
+    else:
+        try:
+            from .kernels.polytope import required_vertices
+        except ImportError:
+            raise CdprError(
+                f"the LP wrench feasibility is available for planar point masses only, not {robot.robot_class}"
+            ) from None
+        vertices = required_vertices(geom, polygon)
+    tmin = np.array([c.tmin for c in robot.cables])
+    tmax = np.array([c.tmax for c in robot.cables])
+    model = wfw_lp_model(wrench_matrix(geom, pose), tmin, tmax, center, vertices)
+    return WfwProblem(model["problem"], model["alpha"], model["t"], model["W"], model["vertices"], center)
 
 
 # ---------------------------------------------------------------- design studies

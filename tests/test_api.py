@@ -7,6 +7,7 @@ import json
 import subprocess
 import sys
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -343,3 +344,73 @@ def test_study_returns_the_designs_and_the_front(tmp_path):
     assert written.identical(cdprstiff.open_study(tmp_path / "s.h5"))
     for name in ("mean_lambda_min", "wcw_coverage", "pareto", "front"):
         np.testing.assert_array_equal(written[name], ds[name])
+
+
+# ---------------------------------------------------------------- the LP: a cvxpy model, and --solver
+
+
+def test_the_lp_is_a_cvxpy_model_that_gives_the_sweeps_alpha_and_takes_constraints():
+    ds = cdprstiff.sweep("case1", n=7, wfw_method="lp", polygon=16, workers=1)
+    for i, j in ((3, 3), (2, 4), (4, 2), (1, 3)):
+        x, y = float(ds.x[j]), float(ds.y[i])
+        lp = cdprstiff.wfw_lp_problem("case1", x, y, polygon=16)
+        want = float(ds.wfw_alpha[i, j])
+        got = lp.solve()
+        if np.isfinite(want):
+            assert got == pytest.approx(want, rel=1e-6, abs=1e-7)  # two solvers' tolerances
+        else:
+            assert got == want  # -inf: infeasible
+    # an extra constraint on one cable is the same as a robot with that cable's tmax lowered
+    lp = cdprstiff.wfw_lp_problem("case1", -0.2, 0.1)
+    limited = lp.with_constraints(lp.t[0] <= 0.6).solve()
+    robot = cdprstiff.load_robot("case1").replace(cables={0: {"tension": {"max": 0.6}}})
+    assert limited == pytest.approx(cdprstiff.wfw_lp_problem(robot, -0.2, 0.1).solve(), rel=1e-6)
+    assert limited < lp.solve()
+    assert lp.t.shape == (3, 32)
+    assert lp.vertices.shape == (32, 2)
+    # the problem is parametrised in W: another pose is a new W.value
+    other = cdprstiff.wfw_lp_problem("case1", 0.1, 0.3)
+    lp.W.value = other.W.value
+    assert lp.solve() == pytest.approx(other.solve(), rel=1e-9)
+    with pytest.raises(CdprError, match="--polygon: a polygon needs at least 3 vertices"):
+        cdprstiff.wfw_lp_problem("case1", 0.0, 0.0, polygon=2)
+
+
+def test_solver_solves_the_sweeps_lp_through_cvxpy(tmp_path):
+    native = tmp_path / "native.h5"
+    ok("sweep", "case1", "--n", 9, "--wfw-method", "lp", "--polygon", 8, "-o", native, "-w", 1, "-q")
+    runs = []
+    for workers in (1, 2):
+        out = tmp_path / f"highs{workers}.h5"
+        args = ["sweep", "case1", "--n", "9", "--wfw-method", "lp", "--polygon", "8", "--solver", "highs"]
+        # the real command: a banner a solver prints at descriptor 1 would show in its stdout
+        cli = Path(sys.executable).parent / "cdprstiff"
+        proc = subprocess.run([str(cli), *args, "-o", str(out), "-w", str(workers)], capture_output=True, text=True)
+        assert proc.returncode == 0, proc.stderr
+        assert proc.stdout.splitlines()[0].startswith(f"{out}: 81 points"), proc.stdout  # no banner first
+        runs.append(cdprstiff.open_result(out).load())
+    a, b = runs
+    assert a.attrs["solver"].startswith("cvxpy ")
+    assert a.attrs["solver"].endswith(" HIGHS")
+    assert a.wfw_alpha.values.tobytes() == b.wfw_alpha.values.tobytes()  # any worker count, bitwise
+    ref = cdprstiff.open_result(native).load()
+    np.testing.assert_array_equal(a.wfw, ref.wfw)
+    np.testing.assert_allclose(a.wfw_alpha, ref.wfw_alpha, rtol=1e-6, atol=1e-7)
+    assert a.attrs["n_lp_unsolved"] == 0
+    memory = cdprstiff.sweep("case1", n=9, wfw_method="lp", polygon=8, solver="HIGHS", workers=1)
+    assert memory.wfw_alpha.values.tobytes() == a.wfw_alpha.values.tobytes()
+
+
+def test_an_unknown_or_misplaced_solver_is_one_line(tmp_path):
+    from helpers import assert_one_error_line, invoke
+
+    out = tmp_path / "r.h5"
+    for args, message in (
+        (["--wfw-method", "lp", "--solver", "nope"], "--solver: 'NOPE' is not a cvxpy solver; the installed"),
+        (["--wfw-method", "lp", "--solver", "gurobi"], "--solver: 'GUROBI' is not installed"),
+        (["--solver", "highs"], "--solver: names the solver of the LP; use it with --wfw-method lp"),
+    ):
+        result = invoke("sweep", "case1", "--n", 5, "-o", out, *args)
+        assert_one_error_line(result)
+        assert message in result.output
+        assert not list(tmp_path.iterdir())

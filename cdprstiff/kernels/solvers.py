@@ -20,6 +20,9 @@ infeasible, an exception). Only the first two decide anything.
 from __future__ import annotations
 
 import math
+import os
+import sys
+from contextlib import contextmanager
 from typing import Any
 
 import numpy as np
@@ -378,3 +381,154 @@ class SolverSet:
 def solver_version() -> str:
     """``clarabel <version>``, for the result file."""
     return f"clarabel {_clarabel().__version__}"
+
+
+# ------------------------------------------------------------------ the LP through cvxpy, any solver
+
+
+def cvxpy_solver(name: str) -> str:
+    """The installed cvxpy solver ``name`` (any case), as cvxpy names it (``"HIGHS"``).
+
+    Raises SolverError (one line, exit code 2) for a name cvxpy does not know or a solver
+    that is not installed, listing the installed ones.
+    """
+    cp = _cvxpy()
+    key = str(name).strip().upper()
+    installed = cp.installed_solvers()
+    if key not in installed:
+        known = key in getattr(cp.settings, "SOLVERS", ())
+        why = "is not installed" if known else "is not a cvxpy solver"
+        raise SolverError(f"--solver: {name!r} {why}; the installed cvxpy solvers are {', '.join(installed)}")
+    return key
+
+
+def cvxpy_version(solver: str) -> str:
+    """``cvxpy <version> <SOLVER>``, for the result file."""
+    return f"cvxpy {_cvxpy().__version__} {solver}"
+
+
+def wfw_lp_model(w: np.ndarray, tmin, tmax, center, vertices) -> dict[str, Any]:
+    """The wrench-feasibility LP of one pose as a cvxpy problem, to solve or to extend.
+
+    maximise alpha  subject to  W t_k = c0 + alpha (v_k - c0),  tmin <= t_k <= tmax,
+    k = 1 .. M: one tension vector t_k per vertex v_k of a polytope about the required
+    wrench set's centre c0; the pose is wrench-feasible for the polytope iff alpha >= 1.
+    ``wfw_alpha_cvxpy`` states the same model; this one keeps W a cvxpy Parameter (the
+    problem is DPP: set ``W.value`` and solve again for another pose) and hands everything
+    out, so that constraints can be added.
+
+    Parameters
+    ----------
+    w : ndarray, shape (d, n)
+        Wrench matrix W = -J^T at the pose [-; m for moments].
+    tmin, tmax : array_like, shape (n,) [N]
+    center : array_like, shape (d,) [N, N m]
+    vertices : array_like, shape (M, d) [N, N m]
+
+    Returns
+    -------
+    dict with ``problem`` (cvxpy.Problem), ``alpha`` (Variable, scalar), ``t`` (Variable,
+    shape (n, M), column k the tensions for vertex k) [N], ``W`` (Parameter, shape (d, n)),
+    ``constraints`` (the list the problem was made of) and ``vertices`` (M, d).
+    """
+    cp = _cvxpy()
+    w = np.asarray(w, float)
+    d, n = w.shape
+    c0 = np.asarray(center, float).reshape(-1)
+    v = np.asarray(vertices, float).reshape(-1, d)
+    wpar = cp.Parameter((d, n), name="W", value=w)
+    t = cp.Variable((n, v.shape[0]), name="t")
+    alpha = cp.Variable(name="alpha")
+    constraints = [
+        wpar @ t == c0[:, None] + alpha * (v - c0).T,  # column k: W t_k = c0 + alpha (v_k - c0)
+        t >= np.asarray(tmin, float).reshape(-1, 1),
+        t <= np.asarray(tmax, float).reshape(-1, 1),
+    ]
+    problem = cp.Problem(cp.Maximize(alpha), constraints)
+    return {"problem": problem, "alpha": alpha, "t": t, "W": wpar, "constraints": constraints, "vertices": v}
+
+
+@contextmanager
+def _quiet_stdout():
+    """File descriptor 1 to /dev/null for the block (what a C library prints there too)."""
+    sys.stdout.flush()
+    try:
+        saved = os.dup(1)
+    except OSError:  # no descriptor 1
+        yield
+        return
+    try:
+        with open(os.devnull, "wb") as null:
+            os.dup2(null.fileno(), 1)
+        yield
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+
+
+class CvxpyWfwLP:
+    """The LP of ``wfw_lp_model`` solved through cvxpy with the installed ``solver``, point by
+    point: the interface of ``WfwLP`` (``solve``, ``solve_w``). One parametrised problem per
+    process, no warm start (a point's result does not depend on the points before it)."""
+
+    def __init__(self, tmin, tmax, center, vertices, solver: str):
+        tmin = np.asarray(tmin, float)
+        center = np.asarray(center, float).reshape(-1)
+        self.solver = solver
+        self.n, self.d = tmin.size, center.size
+        self.model = wfw_lp_model(np.zeros((self.d, self.n)), tmin, tmax, center, vertices)
+        cp = _cvxpy()
+        try:  # once now: a solver that cannot take an LP fails here, before any file is made
+            with _quiet_stdout():  # some solvers print a banner at their first solve (HiGHS)
+                self.model["problem"].solve(solver=solver, warm_start=False)
+        except (cp.error.SolverError, ValueError, TypeError) as exc:
+            raise SolverError(f"--solver {solver}: cannot solve the wrench-feasibility LP: {exc}") from None
+
+    def solve(self, jx, jy, todo: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """As ``WfwLP.solve``: alpha (k,) and status (k,) at the flat indices ``todo``."""
+        return self.solve_w(_w_rows(jx, jy, todo).reshape(-1, 2, self.n))
+
+    def solve_w(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """alpha (k,) (-inf infeasible, nan unsolved) and status (k,) from wrench matrices (k, d, n)."""
+        cp = _cvxpy()
+        w = np.asarray(w, float).reshape(-1, self.d, self.n)
+        problem, wpar, alpha_var = self.model["problem"], self.model["W"], self.model["alpha"]
+        alpha = np.full(w.shape[0], np.nan)
+        status = np.full(w.shape[0], UNSOLVED, dtype=np.uint8)
+        for p in range(w.shape[0]):
+            wpar.value = w[p]
+            try:
+                problem.solve(solver=self.solver, warm_start=False)
+            except cp.error.SolverError:
+                continue
+            if problem.status == cp.OPTIMAL:
+                status[p], alpha[p] = SOLVED, float(alpha_var.value)
+            elif problem.status == cp.INFEASIBLE:
+                status[p], alpha[p] = INFEASIBLE, -math.inf
+        return alpha, status
+
+
+class CvxpySolverSet(SolverSet):
+    """A ``SolverSet`` whose LP is solved through cvxpy with ``solver`` (``--solver NAME``);
+    the QP stays clarabel's native one. Made from the sweep's own solver set, so the LP's
+    polytope is the same."""
+
+    def __init__(self, base: SolverSet, solver: str):
+        self.__dict__.update(base.__dict__)
+        self.solver = solver
+        self._lp = None
+        self._qp = None
+
+    @property
+    def lp(self) -> CvxpyWfwLP:
+        if self._lp is None:
+            tmin, tmax, center, radius = self.args
+            vertices = getattr(self, "vertices", None)
+            if vertices is None:  # the planar point mass's m-gon about the force disk
+                if self.polygon < 3:
+                    raise SolverError(f"--polygon: a polygon needs at least 3 vertices, got {self.polygon}")
+                if not radius > 0:
+                    raise SolverError("--wfw-method lp: the force disk has radius 0, so the polygon has no size")
+                vertices = polygon_vertices(center, radius, self.polygon)
+            self._lp = CvxpyWfwLP(tmin, tmax, center, vertices, self.solver)
+        return self._lp

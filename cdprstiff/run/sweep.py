@@ -290,14 +290,16 @@ class RowTask:
         return _chunk(r0, r1, fields, fields["wcw"].view(bool), stats=stat_fields(cls))
 
 
-def _task_and_specs(geom: Geometry, xs, ys, options: Options | None, grid=None):
+def _task_and_specs(geom: Geometry, xs, ys, options: Options | None, grid=None, solvers=None):
     """The picklable chunk task and the stored fields of a sweep with ``options`` (``grid``:
-    the robot's grid, for the classes other than the planar point mass)."""
+    the robot's grid, for the classes other than the planar point mass; ``solvers``: the
+    solver set, default ``options.solver_set(geom)``)."""
     if geom.robot_class != "planar_point" and (options is None or options.plain):
         return RowTask(geom, grid), field_specs(geom.robot_class)
     if options is None or options.plain:
         return partial(evaluate_rows, geom, xs, ys), SPECS
-    task = partial(evaluate_rows, geom, xs, ys, options=options, solvers=options.solver_set(geom))
+    solvers = solvers if solvers is not None else options.solver_set(geom)
+    task = partial(evaluate_rows, geom, xs, ys, options=options, solvers=solvers)
     return task, options.specs(geom.n_cables)
 
 
@@ -563,6 +565,31 @@ def _sidecar(out: Path, note: Callable[[str], None] | None) -> None:
             note(f"{store.xdmf_path(out)}: not written ({exc}); the result {out} is complete")
 
 
+def _solver_set(geom: Geometry, options: Options, solver: str | None = None):
+    """The solver set of a sweep with ``options``, started (a missing or failing solver
+    raises SolverError now, before any file), and the root attributes that describe it;
+    (None, {}) for the plain sweep. ``solver``: a cvxpy solver for the LP (``--solver``)."""
+    if options.plain:
+        if solver:
+            raise CdprError("--solver: names the solver of the LP; use it with --wfw-method lp")
+        return None, {}
+    from ..kernels import solvers as solver_mod
+
+    solvers = options.solver_set(geom)
+    version = solver_mod.solver_version()
+    if solver:
+        if options.wfw_method != "lp":
+            raise CdprError("--solver: names the solver of the LP; use it with --wfw-method lp")
+        name = solver_mod.cvxpy_solver(solver)
+        solvers = solver_mod.CvxpySolverSet(solvers, name)
+        version = solver_mod.cvxpy_version(name) + (f", {version}" if options.model == "full" else "")
+    solvers.start()
+    extra = {"wfw_method": options.wfw_method, "solver": version}
+    if options.wfw_method == "lp":
+        extra["polygon"] = options.polygon
+    return solvers, extra
+
+
 def _write_failed(tmp: Path, r0: int | None, r1: int | None, exc: OSError) -> SweepError:
     from .files import describe, disk_full
 
@@ -590,14 +617,16 @@ def run_sweep(
     compress: str | None = None,
     note: Callable[[str], None] | None = None,
     guard: Callable[[Path, bool], None] | None = None,
+    solver: str | None = None,
 ) -> dict[str, float | int]:
     """Sweep the robot's grid into the result file ``out``; returns the summary.
 
     ``wfw_method`` "lp" decides the WFW by one LP per point (a ``polygon``-gon about the
     force disk, at most MAX_POLYGON vertices); ``model`` "full" adds the tension term to K
     (see ``fields.evaluate_options``). Both need clarabel; a missing or failing solver
-    raises SolverError before the file is made. ``compress`` ("lzf", "gzip") stores the
-    fields compressed.
+    raises SolverError before the file is made. ``solver`` names a cvxpy solver that solves
+    the LP instead of clarabel's native API (``_solver_set``). ``compress`` ("lzf", "gzip")
+    stores the fields compressed.
 
     Finished chunks go into ``out.partial`` as they arrive, with a record of which are done;
     the file is renamed to ``out`` when every chunk is in. With ``resume`` the chunks already
@@ -622,16 +651,8 @@ def run_sweep(
     xs, ys = robot.grid.xs, robot.grid.ys
     options = Options(wfw_method=wfw_method, polygon=polygon, model=model)
     options.check()
-    extra = {}
-    if not options.plain:
-        from ..kernels.solvers import solver_version
-
-        # start the solvers here once, so that a missing or failing one stops the sweep now
-        options.solver_set(geom).start()
-        extra = {"wfw_method": wfw_method, "solver": solver_version()}
-        if wfw_method == "lp":
-            extra["polygon"] = polygon
-    task, specs = _task_and_specs(geom, xs, ys, options, robot.grid)
+    solvers, extra = _solver_set(geom, options, solver)
+    task, specs = _task_and_specs(geom, xs, ys, options, robot.grid, solvers)
     warm_up(geom)  # load the compiled kernels before the pool forks
     return sweep_grid(
         out,
@@ -710,6 +731,7 @@ def sweep_memory(
     wfw_method: str = "exact",
     polygon: int = 32,
     model: str = "elastic",
+    solver: str | None = None,
 ) -> MemorySweep:
     """``run_sweep`` without a file: the same tasks, executors and statistics, the fields
     gathered into arrays of the grid's shape. Every field and the summary are bitwise those
@@ -728,15 +750,8 @@ def sweep_memory(
     xs, ys = robot.grid.xs, robot.grid.ys
     options = Options(wfw_method=wfw_method, polygon=polygon, model=model)
     options.check()
-    extra = {}
-    if not options.plain:
-        from ..kernels.solvers import solver_version
-
-        options.solver_set(geom).start()
-        extra = {"wfw_method": wfw_method, "solver": solver_version()}
-        if wfw_method == "lp":
-            extra["polygon"] = polygon
-    task, specs = _task_and_specs(geom, xs, ys, options, robot.grid)
+    solvers, extra = _solver_set(geom, options, solver)
+    task, specs = _task_and_specs(geom, xs, ys, options, robot.grid, solvers)
     warm_up(geom)
     axes = grid_axes(robot.grid)
     layout = store.Layout(
