@@ -33,7 +33,7 @@ lint: $(STAMP)  ## ruff check and format check
 	$(BIN)/ruff check cdprstiff tests scripts
 	$(BIN)/ruff format --check cdprstiff tests scripts
 
-bench: $(STAMP)  ## kernel and end-to-end benchmarks (prints a table)
+bench: $(STAMP)  ## kernel and end-to-end benchmarks (prints a table; about 4 minutes, 3.4 GB at its peak)
 	$(BIN)/python scripts/bench.py
 
 clean:  ## remove results and caches (keeps .venv)

@@ -146,7 +146,8 @@ class _OneLineErrors(TyperGroup):
 
 app = typer.Typer(
     name="cdprstiff",
-    help="Stiffness and workspace sweeps of planar cable-driven parallel robots with pulley differentials.",
+    help="Stiffness and workspace sweeps of cable-driven parallel robots (planar and spatial, point masses and "
+    "rigid platforms) with pulley differentials.",
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
