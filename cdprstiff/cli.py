@@ -538,7 +538,7 @@ def study(
             for name, found, front, by, why in result["cases"]
         ]
         typer.echo(
-            f"{report}: {result['n_designs']} designs on {spec.grid.nx} x {spec.grid.ny} points, "
+            f"{report}: {result['n_designs']} designs on {' x '.join(map(str, reversed(spec.grid.shape)))} points, "
             f"{result['n_front']} on the Pareto front" + "".join(f"; {p}" for p in places)
         )
         typer.echo(f"print the front with: cdprstiff study --report {report}")

@@ -420,7 +420,11 @@ BAD = {
     "radius": ({"anchors": {"circle": {"count": 4, "radius": 0}}}, "anchors.circle.radius", "> 0"),
     "circle key": ({"anchors": {"circle": {"count": 4, "radios": 1}}}, "anchors.circle.radios", "radius"),
     "same anchor twice": ({"anchors": [[1, 0], [0, 1], [1.0, 0.0]]}, "anchors", "A0 and A2 are the same point"),
-    "anchor not a pair": ({"anchors": [[1, 0], [0, 1, 2]]}, "anchors[1]", "two coordinates"),
+    "anchor not a pair": (
+        {"anchors": [[1, 0], [0, 1, 2]]},
+        "anchors[1]",
+        "3 coordinates where the other anchors have 2",
+    ),
     "anchor named P": ({"anchors": {"P": [1, 0], "B": [0, 1]}}, "anchors.P", "not P"),
     "bad expression": ({"anchors": [["cos(", 0], [0, 1]]}, "anchors[0][0]", "cannot parse"),
     "too many designs": ({"max_designs": 5}, "max_designs", "10 designs"),
@@ -593,3 +597,85 @@ def test_the_lower_bound_never_exceeds_the_exact_count():
         exact = len(enumerate_designs(study))
         bound, _ = design_lower_bound(count, study.shapes, cables, symmetry, mirror)
         assert bound <= exact <= _Family(study).count(), (count, cables, symmetry)
+
+
+# ---------------------------------------------------------------- spatial families (issue 11)
+
+SPATIAL_FAMILY = CONFIGS / "study_spatial_family.yaml"
+
+
+def test_a_spatial_family_from_circles_at_heights():
+    study = load_study(SPATIAL_FAMILY)
+    assert study.dim == 3
+    assert len(study.anchors) == 8
+    assert study.anchors[0] == (1.0, 0.0, 0.0)
+    np.testing.assert_allclose(study.anchors[4], (math.cos(math.pi / 4), math.sin(math.pi / 4), 1.5))
+    assert study.cases == ()  # the paper's cases are planar: none by default
+    assert study.grid.shape == (15, 15, 15)
+    # the 90-degree rotation about z maps the floor square onto itself and the top one too
+    assert study.rotation == (1, 2, 3, 0, 5, 6, 7, 4)
+    designs = enumerate_designs(study)
+    assert len(designs) == 55  # 8 classic + 28 two-segment cables: 9 orbits of 4; C(10, 2) pairs
+
+
+def test_spatial_designs_equal_a_plain_sweep_of_their_robot_file(tmp_path):
+    study = load_study(SPATIAL_FAMILY).with_grid(7)
+    designs = enumerate_designs(study)
+    picks = [0, 9, 25, len(designs) - 1]
+    summaries = evaluate_designs(study, [designs[i] for i in picks], workers=2)
+    for i, summary in zip(picks, summaries, strict=True):
+        path = tmp_path / f"d{i}.yaml"
+        path.write_text(design_yaml(study, designs[i], f"d{i}"))
+        robot = parse_robot(path.read_text(), str(path))
+        assert robot.robot_class == "spatial_point"
+        assert robot.grid.shape == (7, 7, 7)
+        plain = run_sweep(robot, tmp_path / f"d{i}.h5", workers=1)
+        for key in SUMMARY_KEYS:
+            assert plain[key] == summary[key] or (math.isnan(plain[key]) and math.isnan(summary[key])), (i, key)
+    assert any(s["n_wcw"] > 0 for s in summaries)
+
+
+def test_a_spatial_study_runs_from_the_cli(tmp_path):
+    out = tmp_path / "s.h5"
+    result = ok("study", "study_spatial_family", "--n", 5, "-o", out, "-w", 1)
+    assert "55 designs on 5 x 5 x 5 points" in result.stdout
+    report = ok("study", "--report", out).stdout
+    assert "grid 5 x 5 x 5" in report
+    data = read_study(out)
+    assert data["anchors"].shape == (8, 3)
+
+
+@pytest.mark.parametrize(
+    ("change", "key", "words"),
+    [
+        (
+            {"anchors": {"circles": [{"count": 4, "height": 0}, {"count": 4}]}},
+            "anchors",
+            "every circle a height",
+        ),
+        ({"anchors": {"circle": {"count": 4}, "circles": []}}, "anchors", "not both"),
+        ({"anchors": [[1, 0, 0], [0, 1]]}, "anchors[1]", "coordinates"),
+        ({"cases": ["case1"]}, "cases[0]", "planar point"),
+        ({"force": {"center": [0, 0]}}, "force.center", "3 coordinates"),
+    ],
+)
+def test_bad_spatial_study_file(tmp_path, change, key, words):
+    data = yaml.safe_load(SPATIAL_FAMILY.read_text())
+    data.update(change)
+    path = tmp_path / "bad.yaml"
+    path.write_text(yaml.safe_dump(data))
+    result = invoke("study", path, "-o", tmp_path / "out.h5", "-q")
+    assert_one_error_line(result)
+    assert f": {key}: " in result.stderr, result.stderr
+    assert words in result.stderr, result.stderr
+
+
+def test_congruence_in_space_keeps_the_vertical_axis():
+    from cdprstiff.run.study import _isometries
+
+    study = load_study(SPATIAL_FAMILY)
+    perms = _isometries(np.array(study.anchors), 1e-9)
+    # the square antiprism's symmetries that keep z: 4 rotations and 4 vertical mirrors
+    assert len(perms) == 8
+    for p in perms:  # floor anchors stay at the floor
+        assert set(p[:4]) == {0, 1, 2, 3}

@@ -920,7 +920,7 @@ def write_study(
             )
             for key, value in attrs.items():
                 f.attrs[key] = _stored(value)
-            d = f.create_dataset("anchors", data=np.asarray(anchors, dtype=float).reshape(-1, 2))
+            d = f.create_dataset("anchors", data=np.asarray(anchors, dtype=float).reshape(len(anchor_names), -1))
             d.attrs["units"] = "m"
             d.attrs["names"] = _strings(anchor_names)
             g = f.create_group("designs")

@@ -87,7 +87,7 @@ from ..robot.schema import (
     load_robot,
     read_input,
 )
-from .sweep import DEFAULT_CHUNK, Statistics, evaluate_rows, plan_chunks
+from .sweep import DEFAULT_CHUNK, RowTask, Statistics, plan_chunks, stat_fields
 
 SHAPES = {
     "classic": ("B", "P"),
@@ -99,6 +99,7 @@ OBJECTIVES = ("mean_lambda_min", "mean_ratio", "wcw_coverage", "wfw_coverage")  
 SUMMARY_KEYS = ("mean_lambda_min", "mean_lambda_max", "mean_ratio", "wcw_coverage", "wfw_coverage", "n_wcw", "n_wfw")
 DEFAULT_CASES = tuple(f"case{i}" for i in range(1, 7))  # the paper's; located in the family if they belong
 DEFAULT_GRID_N = 101  # a study is many sweeps: a coarse grid by default
+DEFAULT_GRID_N_3D = 21  # a spatial family: 21^3 = 9261 points a design
 DEFAULT_MAX_DESIGNS = 100_000
 MATCH_RTOL = 1e-9  # relative to the size: points and lengths closer than this are the same
 _P = -1  # the end-effector in a route of anchor indices
@@ -126,17 +127,20 @@ CableKey = tuple[tuple[int, ...], int]  # (sorted active anchors with multiplici
 class Study:
     """A validated study file: the family of designs and the data they share.
 
-    anchors : tuple of (x, y) [m], named ``anchor_names``
+    anchors : tuple of (x, y) or (x, y, z) [m], named ``anchor_names``: a planar family, or a
+        spatial one (spatial point masses)
     rotation, reflection : tuple of int
-        Anchor k goes to anchor ``rotation[k]`` under the symmetry rotation (empty without
-        symmetry) and to ``reflection[k]`` under y -> -y (empty unless ``mirror``).
+        Anchor k goes to anchor ``rotation[k]`` under the symmetry rotation about the origin
+        (the z axis in space; empty without symmetry) and to ``reflection[k]`` under y -> -y
+        (empty unless ``mirror``).
     cases : tuple of Robot
-        Reference robots (default: the paper's six) to locate in the family.
+        Reference robots (default: the paper's six for a planar family, none for a spatial
+        one) to locate in the family.
     """
 
     name: str
     anchor_names: tuple[str, ...]
-    anchors: tuple[tuple[float, float], ...]
+    anchors: tuple[tuple[float, ...], ...]
     n_cables: int
     shapes: tuple[str, ...]
     symmetry: int
@@ -145,7 +149,7 @@ class Study:
     A: float
     tmin: float
     tmax: float
-    force_center: tuple[float, float]
+    force_center: tuple[float, ...]
     force_radius: float
     grid: Grid
     rotation: tuple[int, ...] = ()
@@ -156,11 +160,16 @@ class Study:
     source: str = field(default="", repr=False)
     path: str = ""
 
+    @property
+    def dim(self) -> int:
+        """2 for a planar family, 3 for a spatial one."""
+        return len(self.anchors[0])
+
     def with_grid(self, n: int) -> Study:
-        """The same study on an n x n grid of the same extent."""
+        """The same study on a grid of n points per axis, of the same extent."""
         if n < 2:
             raise RobotFileError(self.path, "--n", f"a grid needs at least 2 points, got {n}")
-        return replace(self, grid=replace(self.grid, nx=n, ny=n))
+        return replace(self, grid=self.grid.with_counts(n))
 
 
 @dataclass(frozen=True)
@@ -254,7 +263,8 @@ def parse_study(text: str, path: str = "<study>") -> Study:
     if symmetry > 1:
         angle = 2 * math.pi / symmetry
         cs, sn = math.cos(angle), math.sin(angle)
-        rotation, lost = _permutation(points, [(cs * x - sn * y, sn * x + cs * y) for x, y in points], tol)
+        turned = [(cs * p[0] - sn * p[1], sn * p[0] + cs * p[1], *p[2:]) for p in points]  # about z
+        rotation, lost = _permutation(points, turned, tol)
         if lost is not None:
             c.fail(
                 "symmetry",
@@ -264,7 +274,7 @@ def parse_study(text: str, path: str = "<study>") -> Study:
             )
     reflection: tuple[int, ...] = ()
     if mirror:
-        reflection, lost = _permutation(points, [(x, -y) for x, y in points], tol)
+        reflection, lost = _permutation(points, [(p[0], -p[1], *p[2:]) for p in points], tol)
         if lost is not None:
             c.fail(
                 "mirror",
@@ -275,16 +285,19 @@ def parse_study(text: str, path: str = "<study>") -> Study:
 
     material = _cable_defaults(c, data)
     tension = _tension(c, data.get("tension"), "tension", line(data, "tension"), dict(DEFAULT_TENSION))
-    center, radius = _force(c, data)
-    grid = _grid(c, data)
+    dim = len(points[0])
+    center, radius = _force(c, data, dim)
+    grid = _grid(c, data, dim)
     raw_grid = data.get("grid") or {}
-    if "n" not in raw_grid:
+    if "n" not in raw_grid:  # a study is many sweeps: coarser defaults than a sweep's
+        default = DEFAULT_GRID_N if dim == 2 else DEFAULT_GRID_N_3D
         grid = replace(
             grid,
-            nx=grid.nx if "nx" in raw_grid else DEFAULT_GRID_N,
-            ny=grid.ny if "ny" in raw_grid else DEFAULT_GRID_N,
+            nx=grid.nx if "nx" in raw_grid else default,
+            ny=grid.ny if "ny" in raw_grid else default,
+            nz=(grid.nz if "nz" in raw_grid else default) if dim == 3 else 1,
         )
-    cases = _cases(c, data, path)
+    cases = _cases(c, data, path, dim)
 
     study = Study(
         name=name,
@@ -322,28 +335,52 @@ def parse_study(text: str, path: str = "<study>") -> Study:
     return study
 
 
-_ANCHORS_WHAT = "{circle: {count: K, radius: r, phase: rad}}, a list of [x, y] or a mapping of names to [x, y]"
+_ANCHORS_WHAT = (
+    "{circle: {count: K, radius: r, phase: rad, height: z}} (or circles: a list of them), a list of [x, y] "
+    "or [x, y, z], or a mapping of names to them"
+)
 CHEAP_ROUTES = 20_000  # routes listed in well under a second: below, the exact count is made
 _BIG = 10**30
 
 
-def _circle(c: _Checker, data: _Map) -> tuple[_Map, int]:
+def _circles(c: _Checker, data: _Map) -> list[tuple[_Map, int, str]]:
+    """The circles of ``anchors: {circle: ...}`` or ``anchors: {circles: [...]}``: (mapping,
+    count, key) each."""
     raw, line = data["anchors"], c.line_of(data, "anchors")
-    c.mapping(raw, "anchors", ("circle",), line)
-    circle = c.mapping(raw["circle"], "anchors.circle", ("count", "radius", "phase"), c.line_of(raw, "circle"))
-    if "count" not in circle:
-        c.fail("anchors.circle.count", "required key is missing", c.line_of(raw, "circle"))
-    count = c.integer(circle["count"], "anchors.circle.count", c.line_of(circle, "count"))
-    if count < 2:
-        c.fail("anchors.circle.count", f"at least 2 anchors are needed, got {count}", c.line_of(circle, "count"))
-    return circle, count
+    c.mapping(raw, "anchors", ("circle", "circles"), line)
+    if ("circle" in raw) == ("circles" in raw):
+        c.fail("anchors", "give circle: (one circle) or circles: (a list), not both", line)
+    if "circle" in raw:
+        items, keys = [raw["circle"]], ["anchors.circle"]
+    else:
+        if not isinstance(raw["circles"], list) or not raw["circles"]:
+            c.fail("anchors.circles", "must be a list of {count, radius, phase, height}", c.line_of(raw, "circles"))
+        items = raw["circles"]
+        keys = [f"anchors.circles[{i}]" for i in range(len(items))]
+    out = []
+    for item, key in zip(items, keys, strict=True):
+        circle = c.mapping(item, key, ("count", "radius", "phase", "height"), line)
+        if "count" not in circle:
+            c.fail(f"{key}.count", "required key is missing", line)
+        count = c.integer(circle["count"], f"{key}.count", c.line_of(circle, "count"))
+        if count < 1 or (count < 2 and len(items) == 1):
+            c.fail(f"{key}.count", f"at least 2 anchors are needed, got {count}", c.line_of(circle, "count"))
+        out.append((circle, count, key))
+    heights = {"height" in circle for circle, _, _ in out}
+    if len(heights) > 1:
+        c.fail("anchors", "give every circle a height (a spatial family) or none (a planar one)", line)
+    return out
+
+
+def _circular(raw: Any) -> bool:
+    return isinstance(raw, dict) and (isinstance(raw.get("circle"), dict) or "circles" in raw)
 
 
 def _anchor_count(c: _Checker, data: _Map) -> int:
     """How many anchors the study file names, without making them."""
     raw = data["anchors"]
-    if isinstance(raw, dict) and isinstance(raw.get("circle"), dict):
-        return _circle(c, data)[1]
+    if _circular(raw):
+        return sum(count for _, count, _ in _circles(c, data))
     if isinstance(raw, dict | list):
         return len(raw)
     c.fail("anchors", f"must be {_ANCHORS_WHAT}", c.line_of(data, "anchors"))
@@ -387,27 +424,36 @@ def design_lower_bound(k: int, shapes: tuple[str, ...], n_cables: int, symmetry:
     return designs, sum(routes[s] for s in shapes)
 
 
-def _anchors(c: _Checker, data: _Map) -> tuple[list[str], list[tuple[float, float]]]:
+def _anchors(c: _Checker, data: _Map) -> tuple[list[str], list[tuple[float, ...]]]:
     raw, line = data["anchors"], c.line_of(data, "anchors")
     what = _ANCHORS_WHAT
-    if isinstance(raw, dict) and isinstance(raw.get("circle"), dict):
-        circle, count = _circle(c, data)
-        radius = _positive(c, circle.get("radius", 1.0), "anchors.circle.radius", c.line_of(circle, "radius"))
-        phase = c.number(circle.get("phase", 0.0), "anchors.circle.phase", c.line_of(circle, "phase"))
-        names = [f"A{k}" for k in range(count)]
-        angles = [phase + 2 * math.pi * k / count for k in range(count)]
-        points = [(radius * math.cos(a), radius * math.sin(a)) for a in angles]
-    elif isinstance(raw, dict):
+    limit = LIMITS["coordinate"]
+    if _circular(raw):
         names, points = [], []
-        for pname, value in raw.items():
-            key = f"anchors.{pname}"
-            if pname == END_EFFECTOR or not _NAME.match(pname):
-                c.fail(key, "anchor names are letters, digits, _ and - only, and not P", c.line_of(raw, pname))
+        for circle, count, key in _circles(c, data):
+            radius = _positive(c, circle.get("radius", 1.0), f"{key}.radius", c.line_of(circle, "radius"))
+            phase = c.number(circle.get("phase", 0.0), f"{key}.phase", c.line_of(circle, "phase"), LIMITS["angle"])
+            if radius > limit:
+                c.fail(f"{key}.radius", f"{radius:g} is out of range: at most {limit:g} m", c.line_of(circle, "radius"))
+            height = () if "height" not in circle else (c.number(circle["height"], f"{key}.height", None, limit),)
+            for k in range(count):
+                a = phase + 2 * math.pi * k / count
+                names.append(f"A{len(names)}")
+                points.append((radius * math.cos(a), radius * math.sin(a), *height))
+    elif isinstance(raw, dict | list):
+        items = list(raw.items()) if isinstance(raw, dict) else [(f"A{k}", v) for k, v in enumerate(raw)]
+        names, points = [], []
+        sizes = [len(v) for _, v in items if isinstance(v, list) and len(v) in (2, 3)]
+        dim = max((2, 3), key=lambda d: (sizes.count(d), sizes[:1] == [d])) if sizes else 2
+        for k, (pname, value) in enumerate(items):
+            key = f"anchors.{pname}" if isinstance(raw, dict) else f"anchors[{k}]"
+            where = c.line_of(raw, pname if isinstance(raw, dict) else k)
+            if isinstance(raw, dict) and (pname == END_EFFECTOR or not _NAME.match(pname)):
+                c.fail(key, "anchor names are letters, digits, _ and - only, and not P", where)
+            if isinstance(value, list) and len(value) in (2, 3) and len(value) != dim:
+                c.fail(key, f"has {len(value)} coordinates where the other anchors have {dim}", where)
             names.append(pname)
-            points.append(c.pair(value, key, c.line_of(raw, pname), limit=LIMITS["coordinate"]))
-    elif isinstance(raw, list):
-        names = [f"A{k}" for k in range(len(raw))]
-        points = [c.pair(v, f"anchors[{k}]", c.line_of(raw, k), limit=LIMITS["coordinate"]) for k, v in enumerate(raw)]
+            points.append(c.vector(value, key, where, (dim,), "[x, y]" if dim == 2 else "[x, y, z]", limit, " m"))
     else:
         c.fail("anchors", f"must be {what}", line)
     if len(points) < 2:
@@ -443,10 +489,10 @@ def _shapes(c: _Checker, data: _Map) -> tuple[str, ...]:
     return tuple(out)
 
 
-def _cases(c: _Checker, data: _Map, path: str) -> tuple[Robot, ...]:
+def _cases(c: _Checker, data: _Map, path: str, dim: int = 2) -> tuple[Robot, ...]:
     from ..robot.bundled import resolve
 
-    raw = data.get("cases", list(DEFAULT_CASES))
+    raw = data.get("cases", list(DEFAULT_CASES) if dim == 2 else [])  # the paper's cases are planar
     line = c.line_of(data, "cases")
     if not isinstance(raw, list) or not all(isinstance(s, str) for s in raw):
         c.fail("cases", "must be a list of robot files or bundled robot names (e.g. [case1, case3])", line)
@@ -460,7 +506,11 @@ def _cases(c: _Checker, data: _Map, path: str) -> tuple[Robot, ...]:
             c.fail(f"cases[{j}]", f"no robot file or bundled robot {item!r}", c.line_of(raw, j))
         if not where.is_file():
             c.fail(f"cases[{j}]", f"no robot file or bundled robot {item!r}", c.line_of(raw, j))
-        robots.append(load_robot(where))
+        robot = load_robot(where)
+        if robot.robot_class != ("planar_point" if dim == 2 else "spatial_point"):
+            kind = "planar" if dim == 2 else "spatial"
+            c.fail(f"cases[{j}]", f"{item} is a {robot.robot_class.replace('_', ' ')}; the family is {kind}", line)
+        robots.append(robot)
     return tuple(robots)
 
 
@@ -592,7 +642,10 @@ class _Family:
 
 def _isometries(points: np.ndarray, tol: float) -> list[tuple[int, ...]]:
     """Every rotation and reflection that maps the anchor set onto itself, as permutations
-    (they fix the centroid, as any isometry of a finite set does)."""
+    (they fix the centroid, as any isometry of a finite set does). In space: those that keep
+    the z axis (rotations about the vertical through the centroid, reflections in vertical
+    planes), the ones a grid box with a vertical axis may share."""
+    height = points[:, 2] if points.shape[1] == 3 else np.zeros(len(points))
     z = (points[:, 0] - points[:, 0].mean()) + 1j * (points[:, 1] - points[:, 1].mean())
     r = int(np.argmax(np.abs(z)))
     found = set()
@@ -601,7 +654,7 @@ def _isometries(points: np.ndarray, tol: float) -> list[tuple[int, ...]]:
             mapped = w * (z[j] / w[r])  # the rotation that takes anchor r (or its mirror image) to j
             dist = np.abs(mapped[:, None] - z[None, :])
             perm = dist.argmin(axis=1)
-            if (dist[np.arange(len(z)), perm] <= tol).all():
+            if (dist[np.arange(len(z)), perm] <= tol).all() and (np.abs(height[perm] - height) <= tol).all():
                 found.add(tuple(int(k) for k in perm))
     return sorted(found)
 
@@ -680,13 +733,14 @@ def design_yaml(study: Study, design: Design, name: str | None = None) -> str:
         f"name: {robot.name}",
         f"description: '{design.shape}: {robot.description}'",
         "points:",
-        *(f"  {p}: [{x!r}, {y!r}]" for p, (x, y) in robot.points.items()),
+        *(f"  {p}: [{', '.join(repr(v) for v in xy)}]" for p, xy in robot.points.items()),
         "cables:",
         *(f"  - [{', '.join(c.route)}]" for c in robot.cables),
         f"cable: {{E: {study.E!r}, A: {study.A!r}}}",
         f"tension: {{min: {study.tmin!r}, max: {study.tmax!r}}}",
-        f"force: {{radius: {study.force_radius!r}, center: [{study.force_center[0]!r}, {study.force_center[1]!r}]}}",
-        f"grid: {{x: [{g.x[0]!r}, {g.x[1]!r}], y: [{g.y[0]!r}, {g.y[1]!r}], nx: {g.nx}, ny: {g.ny}}}",
+        f"force: {{radius: {study.force_radius!r}, center: [{', '.join(repr(v) for v in study.force_center)}]}}",
+        f"grid: {{x: [{g.x[0]!r}, {g.x[1]!r}], y: [{g.y[0]!r}, {g.y[1]!r}], nx: {g.nx}, ny: {g.ny}"
+        + (f", z: [{g.z[0]!r}, {g.z[1]!r}], nz: {g.nz}}}" if g.z is not None else "}"),
     ]
     return "\n".join(lines) + "\n"
 
@@ -708,7 +762,7 @@ def locate(study: Study, robot: Robot, index: dict[tuple, int]) -> tuple[int | N
         return None, "another force disk"
     anchor_of = {}
     for pname, xy in robot.points.items():
-        near = np.flatnonzero(np.hypot(*(fam.points - np.array(xy)).T) <= fam.tol)
+        near = np.flatnonzero(np.linalg.norm(fam.points - np.array(xy), axis=1) <= fam.tol)
         if near.size:
             anchor_of[pname] = int(near[0])
     keys = []
@@ -737,19 +791,19 @@ def locate(study: Study, robot: Robot, index: dict[tuple, int]) -> tuple[int | N
 # ---------------------------------------------------------------- sweeping the designs
 
 
-def design_summary(
-    geom: Geometry, xs: np.ndarray, ys: np.ndarray, out: dict | None = None, chunk_size: int = DEFAULT_CHUNK
-) -> dict[str, float | int]:
-    """The sweep summary of one design's grid (``sweep.Statistics``; memory bounded by the chunk)."""
-    stats = Statistics(ys.size, xs.size)
-    for r0, r1 in plan_chunks(ys.size, xs.size, chunk_size):
-        stats.add(evaluate_rows(geom, xs, ys, r0, r1, out))
+def design_summary(geom: Geometry, grid: Grid, out: dict | None = None, chunk_size: int = DEFAULT_CHUNK):
+    """The sweep summary of one design's grid (``sweep.Statistics``; memory bounded by the
+    chunk), bitwise what ``sweep.run_sweep`` writes for the same robot."""
+    stats = Statistics(grid.n_rows, grid.nx, stats=stat_fields(geom.robot_class))
+    task = RowTask(geom, grid)
+    for r0, r1 in plan_chunks(grid.n_rows, grid.nx, chunk_size):
+        stats.add(task(r0, r1, out))
     return stats.summary()
 
 
-def _design_range(geoms: tuple[Geometry, ...], xs, ys, i0: int, i1: int, out=None) -> list[tuple[int, dict]]:
+def _design_range(geoms: tuple[Geometry, ...], grid: Grid, i0: int, i1: int, out=None) -> list[tuple[int, dict]]:
     # the task of the executors: (i0, i1) is a range of designs, not of grid rows
-    return [(i, design_summary(geoms[i], xs, ys)) for i in range(i0, i1)]
+    return [(i, design_summary(geoms[i], grid)) for i in range(i0, i1)]
 
 
 def _batches(n: int, workers: int) -> list[tuple[int, int]]:
@@ -773,16 +827,16 @@ def evaluate_designs(
     Geometry goes out and the summary comes back. The summaries are those
     ``sweep.run_sweep`` writes for the same robot, bitwise.
     """
-    xs, ys = study.grid.xs, study.grid.ys
+    grid = study.grid
     geoms = [geometry_from_robot(design_robot(study, d)) for d in designs]
     out: list[dict | None] = [None] * len(designs)
-    total = len(designs) * xs.size * ys.size
+    total = len(designs) * grid.n_points
     done = 0
     if progress:
         progress(0, total)
     from .executors import run_dask, run_local
 
-    task = partial(_design_range, tuple(geoms), xs, ys)
+    task = partial(_design_range, tuple(geoms), grid)
     if geoms:
         from ..kernels.compiled import warm_up
 
@@ -796,7 +850,7 @@ def evaluate_designs(
         for results in batches:
             for i, summary in results:
                 out[i] = summary
-            done += len(results) * xs.size * ys.size
+            done += len(results) * grid.n_points
             if progress:
                 progress(done, total)
     return out  # type: ignore[return-value]
@@ -914,6 +968,7 @@ def run_study(
         "ny": study.grid.ny,
         "grid_x": list(study.grid.x),
         "grid_y": list(study.grid.y),
+        **({"nz": study.grid.nz, "grid_z": list(study.grid.z)} if study.grid.z is not None else {}),
         "n_points": study.grid.n_points,
         "n_front": int(front.sum()),
     }

@@ -287,7 +287,9 @@ def _study_title(attrs: dict[str, Any]) -> str:
     mirror = ", mirror images identified" if attrs.get("mirror") else ""
     return (
         f"Study {attrs['name']}: {attrs['n_designs']} designs of {attrs['n_cables']} cables "
-        f"({', '.join(attrs['shapes'])}; {tied}{mirror}), grid {attrs['nx']} x {attrs['ny']}.\n"
+        f"({', '.join(attrs['shapes'])}; {tied}{mirror}), grid {attrs['nx']} x {attrs['ny']}"
+        + (f" x {attrs['nz']}" if "nz" in attrs else "")
+        + ".\n"
         f"Pareto front: {attrs['n_front']} designs that no other design beats on mean lambda_min, mean ratio, "
         "WCW and WFW coverage (all maximised), stiffest first; means over the WCW, coverage of all grid points.\n"
         "Designs congruent to a row's (the same cables after a rotation or reflection of the anchors: another "
