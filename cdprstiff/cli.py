@@ -485,3 +485,28 @@ def run() -> None:
     signal.signal(signal.SIGINT, _on_sigint)
     sys.unraisablehook = _unraisable
     app()
+
+
+@app.command()
+def integrate(
+    robot: Annotated[str, typer.Argument(help="Robot file (YAML), or the name of a bundled robot such as case3.")],
+    rtol: Annotated[
+        float, typer.Option("--rtol", help="Relative tolerance of every statistic (error bar below rtol x value).")
+    ] = 1e-3,
+    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object (fractions, nan as null).")] = False,
+    workers: Annotated[
+        int, typer.Option("--workers", "-w", help="Processes sharing the evaluations (1: in-process).", min=1)
+    ] = 1,
+) -> None:
+    """Converged statistics of Tables 3 and 4 over the grid's box, each as value +- error."""
+    from .analysis.report import format_integration, integration_json
+    from .analysis.robots import integrate_robot
+    from .robot.bundled import resolve
+    from .robot.schema import load_robot
+
+    try:
+        model = load_robot(resolve(robot))
+        result = integrate_robot(model, rtol, workers=workers)
+    except CdprError as exc:
+        raise _fail(exc) from None
+    typer.echo(integration_json(model.name, result) if as_json else format_integration(model.name, result))

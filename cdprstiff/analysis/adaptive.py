@@ -121,13 +121,12 @@ def _tables(d: int):
     known5 = np.array([flat([2 * x for x in j], 5) for j in product(range(3), repeat=d)])
     new5 = np.array([flat(j, 5) for j in lat5 if any(x % 2 for x in j)])
     new5_offsets = np.array([j for j in lat5 if any(x % 2 for x in j)], dtype=np.int64)
-    child5 = np.array([[flat([2 * oc[a] + k[a] for a in range(d)], 5) for k in product(range(3), repeat=d)] for oc in bits])
+    lat3 = list(product(range(3), repeat=d))
+    child5 = np.array([[flat([2 * oc[a] + k[a] for a in range(d)], 5) for k in lat3] for oc in bits])
     lat3_offsets = np.array(list(product(range(3), repeat=d)), dtype=np.int64)
     # multilinear interpolation of the parent's corners at its 3^d half-lattice points
     weights = {0: (1.0, 0.0), 1: (0.5, 0.5), 2: (0.0, 1.0)}
-    interp = np.array(
-        [[math.prod(weights[int(j[a])][o[a]] for a in range(d)) for o in bits] for j in lat3_offsets]
-    )
+    interp = np.array([[math.prod(weights[int(j[a])][o[a]] for a in range(d)) for o in bits] for j in lat3_offsets])
     return {
         "interp": interp,
         "bits": np.array(bits, dtype=np.int64),
@@ -162,11 +161,11 @@ class _Adaptive:
         self.poles_all = np.array([s.position for s in singular], dtype=float).reshape(-1, d)
         self.strength = np.array(
             [[s.strengths.get(k, 0.0) for k in self.means] for s in singular if s.strengths], dtype=float
-        ).reshape(-1, len(self.means))
+        ).reshape(len(self.poles), len(self.means))
         ext = self.hi - self.lo
         self.base = np.maximum(1, np.round(base * ext / ext.max())).astype(np.int64)
         limit = {2: 30, 3: 20}[d]  # lattice coordinates of every axis within 2^limit: keys fit int64
-        top = int(math.floor(math.log2((1 << limit) / int(self.base.max()))))
+        top = math.floor(math.log2((1 << limit) / int(self.base.max())))
         self.L = min(max_level + 2, top) if max_level is not None else top
         self.max_level = self.L - 2  # a family's parent level: its grandchildren sit on the lattice
         self.scale = self.base * (1 << self.L)  # lattice units per box
@@ -218,9 +217,9 @@ class _Adaptive:
 
     # ------------------------------------------------------------------ cell estimates
 
-    def cells_q(self, corners: np.ndarray, lo: np.ndarray, size: np.ndarray) -> np.ndarray:
+    def cells_q(self, corners: np.ndarray, lo: np.ndarray, size: np.ndarray, mirror: int = 0) -> np.ndarray:
         """Estimates Q (M, nq) of cells from their corner values (M, 2^d, nf), lattice lower
-        corners (M, d) and sizes (M,) in lattice units.
+        corners (M, d) and sizes (M,) in lattice units; ``mirror``: with a mirrored split.
 
         A cell is cut into its Kuhn simplices, or, where it holds a singular point other
         than at a corner, into a fan of simplices from that point to the Kuhn triangles of
@@ -242,7 +241,7 @@ class _Adaptive:
         cell_vol = np.prod(size[:, None] * self.unit[None, :], axis=1)
         parts = []
         regular = np.flatnonzero(~fan)
-        for s in kuhn_simplices(d):
+        for s in kuhn_simplices(d, mirror):
             sl = list(s)
             parts.append(
                 (
@@ -256,7 +255,7 @@ class _Adaptive:
         cells = np.flatnonzero(fan)
         if cells.size:
             q_pos = self.poles_all[pole[cells]]  # (K, d)
-            for face in _face_simplices(d):
+            for face in _face_simplices(d, mirror):
                 fl = list(face)
                 Xs = np.concatenate([q_pos[:, None, :], X[cells][:, fl, :]], axis=1)
                 vol = np.abs(_det_rows(Xs[:, 1:, :] - Xs[:, :1, :])) / math.factorial(d)
@@ -455,17 +454,22 @@ class _Adaptive:
 
     # ------------------------------------------------------------------ families
 
-    def children_q(self, lat: np.ndarray, lo: np.ndarray, level: np.ndarray) -> np.ndarray:
-        """Q of the 2^d children of families (F, 2^d, nq) from their 3^d lattices."""
+    def children_q(self, lat: np.ndarray, lo: np.ndarray, level: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Q of the 2^d children of families (F, 2^d, nq) from their 3^d lattices, and, per
+        component, the largest change of the children's sum under a mirrored split (F, nq)."""
         F = lat.shape[0]
         nc = 1 << self.d
         child_size = (np.int64(1) << (self.L - level - 1)).astype(np.int64)
-        corners = lat[:, self.T["children"], :]  # (F, 2^d children, 2^d corners, nf)
-        clo = lo[:, None, :] + child_size[:, None, None] * self.T["bits"][None, :, :]
-        q = self.cells_q(
-            corners.reshape(F * nc, nc, -1), clo.reshape(F * nc, self.d), np.repeat(child_size, nc)
-        )
-        return q.reshape(F, nc, self.nq)
+        corners = lat[:, self.T["children"], :].reshape(F * nc, nc, -1)  # (F 2^d children, 2^d corners, nf)
+        clo = (lo[:, None, :] + child_size[:, None, None] * self.T["bits"][None, :, :]).reshape(F * nc, self.d)
+        sizes = np.repeat(child_size, nc)
+        q = self.cells_q(corners, clo, sizes).reshape(F, nc, self.nq)
+        fine = q.sum(axis=1)
+        split = np.zeros_like(fine)
+        for mirror in _MIRRORS[self.d]:
+            alt = self.cells_q(corners, clo, sizes, mirror=mirror).reshape(F, nc, self.nq).sum(axis=1) - fine
+            split = np.where(np.abs(alt) > np.abs(split), alt, split)
+        return q, split
 
     def start(self):
         """The base grid's families: every base cell with its children evaluated."""
@@ -480,8 +484,8 @@ class _Adaptive:
         level = np.zeros(cells.shape[0], dtype=np.int64)
         parent_corners = lat[:, self.T["parent"], :]
         qc = self.cells_q(parent_corners, lo, np.full(cells.shape[0], np.int64(1) << self.L))
-        qch = self.children_q(lat, lo, level)
-        self.lo_f, self.level_f, self.lat_f, self.qc_f, self.qch_f = lo, level, lat, qc, qch
+        qch, split = self.children_q(lat, lo, level)
+        self.lo_f, self.level_f, self.lat_f, self.qc_f, self.qch_f, self.split_f = lo, level, lat, qc, qch, split
 
     def refine(self, sel: np.ndarray) -> None:
         """Replace the families ``sel`` by their children's families."""
@@ -499,7 +503,7 @@ class _Adaptive:
         new_level = np.repeat(level + 1, nc)
         new_lo = new_lo.reshape(F * nc, d)
         new_lat = new_lat.reshape(F * nc, 3**d, -1)
-        new_qch = self.children_q(new_lat, new_lo, new_level)
+        new_qch, new_split = self.children_q(new_lat, new_lo, new_level)
         keep = np.ones(self.lo_f.shape[0], dtype=bool)
         keep[sel] = False
         self.lo_f = np.concatenate([self.lo_f[keep], new_lo])
@@ -507,6 +511,7 @@ class _Adaptive:
         self.lat_f = np.concatenate([self.lat_f[keep], new_lat])
         self.qc_f = np.concatenate([self.qc_f[keep], qch.reshape(F * nc, self.nq)])
         self.qch_f = np.concatenate([self.qch_f[keep], new_qch])
+        self.split_f = np.concatenate([self.split_f[keep], new_split])
 
     # ------------------------------------------------------------------ statistics
 
@@ -541,12 +546,18 @@ class _Adaptive:
     def statistics(self):
         """Values, per-family error contributions (F, n_stats) and names of the statistics.
 
-        A family contributes |coarse - fine| of its estimates, or, where a region's margin
+        A family contributes the larger of |coarse - fine| and |fine - fine with the mirrored
+        split| of its estimates (for a mean, of the mean's numerator), or, where a region's margin
         is ``suspicious``, the whole volume of its cell to that region (the unseen part can
         be anywhere in it) until refinement resolves it.
         """
         fine = self.qch_f.sum(axis=1)  # (F, nq)
-        delta = self.qc_f - fine
+        # the larger of coarse - fine and fine with other diagonals - fine: the second
+        # sees a boundary detail that sits at the same place relative to a lattice point at
+        # both levels (a corner of the region near a sample), where coarse and fine agree
+        delta_c = self.qc_f - fine
+        delta_s = self.split_f
+        delta = np.where(np.abs(delta_s) > np.abs(delta_c), delta_s, delta_c)
         total = fine.sum(axis=0)
         undefined = fine[:, self.nr]
         cell = np.prod(self.unit) * (2.0 ** (self.L - self.level_f)) ** self.d
@@ -577,13 +588,19 @@ class _Adaptive:
         return names, np.array(values), np.stack(contrib, axis=1)
 
 
+# mirrors of the Kuhn split (corner-index bit masks): with the split itself they hold every main
+# diagonal of the cell (so a corner of the region on the diagonal from a sample is cut exactly
+# by one of them) and flip every face orientation's diagonal at least once
+_MIRRORS = {2: (1,), 3: (4, 2, 1)}
+
+
 @cache
-def _face_simplices(d: int) -> tuple[tuple[int, ...], ...]:
+def _face_simplices(d: int, mirror: int = 0) -> tuple[tuple[int, ...], ...]:
     """The (d-1)-simplices of a cell's boundary, as corner indices: its faces cut as the Kuhn
     simplices of the neighbouring cells cut them (4 edges of a square; 12 triangles of a
     cube), so a fan of simplices from an inner point to them conforms to the neighbours."""
     out = set()
-    for s in kuhn_simplices(d):
+    for s in kuhn_simplices(d, mirror):
         for drop in range(d + 1):
             face = tuple(v for k, v in enumerate(s) if k != drop)
             # on the boundary: every corner of the face shares a coordinate bit

@@ -25,6 +25,7 @@ import numpy as np
 ZERO_RTOL = 1e-12  # a column this short, relative to the longest, is zero
 PARALLEL_RTOL = 1e-12  # a facet normal this short, relative to the product of its columns, is zero
 DECISION_RTOL = 1e-12  # margins within this, relative to the problem's scale, are boundary points
+SAME_DIRECTION = 1e-12  # unit columns this close are one direction
 
 INSIDE, BOUNDARY, OUTSIDE = 1, 0, -1
 
@@ -92,42 +93,62 @@ def facets(W: np.ndarray) -> Iterator[tuple[tuple[int, ...], np.ndarray, np.ndar
 def wcw_margin(W: np.ndarray) -> np.ndarray:
     """Signed, continuous wrench-closure margin of the columns of W.
 
-    The rule. For every facet normal c = c_S (see the module docstring) and each of its two
-    signs, over the non-zero columns i not in S::
+    The rule. Take the columns as unit vectors w_i (the WCW depends on their directions
+    only; zero columns are left out, see below). For every facet normal c = c_S of d - 1
+    of them (the cofactor vector: perp in the plane, the cross product in space; not
+    normalised) and each of its two signs, over the columns i not in S::
 
         g(c) = sum_i max(0, c.w_i)   if max_i c.w_i > 0
              = max_i c.w_i  (<= 0)   otherwise
 
-    and ``wcw_margin = min over facets of g(c) / |c|``. g / |c| > 0 for every facet exactly
-    when every facet hyperplane has columns strictly on both sides, i.e. the columns
-    positively span R^d (Gouttefarde & Gosselin 2006); then g(c)/|c| is the support of the
-    zonotope {W t : 0 <= t <= 1} in direction c, and the margin is the distance from the
-    origin to its nearest facet (> 0). Outside, the worst facet has every column on one
-    side and the margin is minus the distance of the column nearest to crossing its plane
-    (< 0). Both branches vanish together, so the margin is continuous where the facet set
-    is stable (no column passing through zero, no subset becoming dependent).
+    and ``wcw_margin = min over facets of g(c)``. g > 0 for every facet exactly when every
+    facet hyperplane has columns strictly on both sides, i.e. the columns positively span
+    R^d (Gouttefarde & Gosselin 2006): the margin is > 0 exactly inside the WCW, 0 on its
+    boundary and < 0 outside. In the plane |c| = 1, so g = g / |c|: the distance from the
+    origin to the nearest facet of the zonotope {sum_i t_i w_i : 0 <= t_i <= 1} inside, and
+    minus the sine of the smallest angle a column must turn to cross its facet line outside.
+    Both branches vanish together, so the margin is continuous where the facet set is
+    stable (no column passing through zero, no subset becoming dependent).
+
+    Why unit columns and no division by |c|: on a boundary several facets vanish at once
+    (in the plane the two lines of a pair of antiparallel columns; in space the three
+    planes of three coplanar columns) and the min takes one of them inside and another
+    outside. Their values must have equal slopes there, or the margin has a kink on the
+    boundary and linear interpolation between grid points places the boundary O(h) off
+    (measured: first-order convergence of the Case 1 area with W's own columns, whose
+    lengths differ). With unit columns and the undivided cofactor, those facets all equal
+    the same determinant. In space the price is that g of a facet whose two columns are
+    nearly parallel is small: the margin dips towards 0 (never below) where two columns
+    are parallel inside the WCW.
 
     Conventions:
 
-    - Ties are exact zeros: a point with two antiparallel columns on a facet plane and all
+    - Ties are exact zeros: a point with two antiparallel columns on a facet line and all
       others on one side (P on the segment between two anchors) has margin 0, a boundary
       point. Decide with ``classify`` and ``wcw_tolerance``, never by the sign of rounding.
     - Rank loss: where the columns span less than R^d, a facet normal orthogonal to all of
-      them (or none at all: every normal zero) leaves margin 0: boundary, never inside. If
-      no facet has a non-zero normal (e.g. every column zero) the margin is 0.
+      them leaves margin 0: boundary, never inside; if no facet has a non-zero normal (e.g.
+      every column zero) the margin is 0 too.
+    - A direction counts once: unit columns within SAME_DIRECTION of each other (two cables
+      from one anchor, or P on the line through two anchors beyond both) are one column.
+      Otherwise the copy lies on its twin's facet with c.w = 0 and the max in g cannot go
+      below 0: columns spanning only a quadrant would read as a boundary point. Near such
+      a line (columns nearly parallel) the margin still dips towards 0 from below.
     - Zero columns (shorter than ZERO_RTOL x the longest) are left out entirely: they span
-      no facet and count on no side (a cable with no direction cannot pull).
+      no facet and count on no side (a cable with no direction cannot pull). Where a column
+      passes through zero the margin may jump: along the segment BE of a [B, P, E] cable, or
+      at an isolated point (the weighted geometric median of a cable's anchors).
     - NaN anywhere in a point's W (a singular pose, P on an anchor) gives NaN.
 
     Parameters
     ----------
     W : ndarray, shape (..., d, n)
-        Wrench matrix, columns w_i [N per N of tension; N m per N for moment rows].
+        Wrench matrix; only the directions of its columns matter.
 
     Returns
     -------
     ndarray, shape (...)
-        The margin, in the units of the columns; > 0 exactly inside the WCW.
+        The margin [-]; > 0 exactly inside the WCW, in [-1, n - 1] in the plane.
     """
     W = np.asarray(W, dtype=float)
     if W.ndim < 2:
@@ -157,6 +178,15 @@ def _wcw_block(Wt: np.ndarray) -> np.ndarray:
     # that vanish together on the boundary equal slopes there (no kink, see the docstring)
     with np.errstate(invalid="ignore", divide="ignore"):
         Wt = np.where(nonzero[None], Wt / np.where(nonzero, norms, 1.0)[None], 0.0)
+    # a direction counts once: a copy would sit on its twin's facet and hold g at 0 outside
+    for i in range(1, n):
+        for j in range(i):
+            diff = Wt[:, i, :] - Wt[:, j, :]
+            same = nonzero[i] & nonzero[j] & (np.einsum("am,am->m", diff, diff) <= SAME_DIRECTION**2)
+            if same.any():
+                nonzero[i] &= ~same
+                Wt[:, i, :] = np.where(same[None], 0.0, Wt[:, i, :])
+                any_zero = True
     norms = nonzero.astype(float)
     margin = np.full(m, np.inf)
     for S in combinations(range(n), d - 1):
@@ -269,14 +299,17 @@ def wfw_margin(
 
 
 def wcw_tolerance(W: np.ndarray) -> np.ndarray:
-    """Decision tolerance of ``wcw_margin``: DECISION_RTOL x max_i |w_i|, shape (...).
+    """Decision tolerance of ``wcw_margin``: DECISION_RTOL x the margin's scale, shape (...).
 
-    The margin is a sum of products c.w_i / |c|, of the size of the columns; rounding in
-    it (and in the unit vectors that make the columns) is a few ulps of that size, far
-    below 1e-12 of it, while a point 1e-12 x (robot size) inside a real boundary is
-    beyond any grid's resolution."""
+    The margin is made of unit columns, so its scale is 1 (= max_i |w_i| of the unit
+    columns; 0 where every column is zero): rounding in it, and in the unit vectors that
+    make the columns, is a few ulps, far below 1e-12, while a point 1e-12 x (robot size)
+    inside a real boundary is beyond any grid's resolution."""
     W = np.asarray(W, dtype=float)
-    return DECISION_RTOL * np.sqrt(np.einsum("...dn,...dn->...n", W, W)).max(axis=-1)
+    norms = np.sqrt(np.einsum("...dn,...dn->...n", W, W))
+    with np.errstate(invalid="ignore"):
+        any_column = (norms > 0).any(axis=-1)
+    return np.where(any_column, DECISION_RTOL, 0.0)
 
 
 def wfw_tolerance(

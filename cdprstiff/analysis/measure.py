@@ -129,8 +129,8 @@ def grid_measure(
         vol = _cell_volumes(widths, r0, r1)
         nan_cell = np.isnan(F).any(axis=1)
         with np.errstate(invalid="ignore"):
-            total["inner"] += float(vol[(F > tol).all(axis=1) & ~nan_cell].sum())
-            total["outer"] += float(vol[(F >= -tol).any(axis=1) | nan_cell].sum())
+            total["inner"] += float(vol[(tol < F).all(axis=1) & ~nan_cell].sum())
+            total["outer"] += float(vol[(-tol <= F).any(axis=1) | nan_cell].sum())
         for s in simplices:
             fs = F[:, s]
             bad = np.isnan(fs).any(axis=1)

@@ -34,14 +34,16 @@ _PIECES = {
 
 
 @cache
-def kuhn_simplices(d: int) -> tuple[tuple[int, ...], ...]:
+def kuhn_simplices(d: int, mirror: int = 0) -> tuple[tuple[int, ...], ...]:
     """The d! simplices of the Kuhn (Freudenthal) split of a cell, as corner indices.
 
     Corner index sum_a o_a 2^(d-1-a) for the offset o in {0, 1}^d, axis a slowest first (so
     for a 2-D cell of a (ny, nx) field: 0 = (y0, x0), 1 = (y0, x1), 2 = (y1, x0), 3 = (y1, x1)).
     Every simplex runs from corner 0 to corner 2^d - 1 along the edges of one permutation of
     the axes; the same split in every cell is conforming (neighbouring cells share faces),
-    so the piecewise linear interpolant is continuous over the grid.
+    so the piecewise linear interpolant is continuous over the grid. ``mirror`` (a bit mask
+    of corner-index bits) mirrors the split along those axes: other diagonals, another rule
+    for the same cell.
     """
     out = []
     for perm in permutations(range(d)):
@@ -50,7 +52,7 @@ def kuhn_simplices(d: int) -> tuple[tuple[int, ...], ...]:
         for a in perm:
             o[a] = 1
             verts.append(sum(bit << (d - 1 - i) for i, bit in enumerate(o)))
-        out.append(tuple(verts))
+        out.append(tuple(v ^ mirror for v in verts))
     return tuple(out)
 
 
@@ -72,12 +74,12 @@ def inv_r_simplices(X: np.ndarray, q: np.ndarray) -> np.ndarray:
     ----------
     X : ndarray, shape (m, d + 1, d) [m]
         Vertices of m triangles (d = 2) or tetrahedra (d = 3).
-    q : ndarray, shape (d,) [m]
-        The pole, anywhere (inside, outside, on a vertex or a face).
+    q : ndarray, shape (d,) or (p, d) [m]
+        The pole (or p poles), anywhere: inside, outside, on a vertex or a face.
 
     Returns
     -------
-    ndarray, shape (m,) [m^(d-1)]
+    ndarray, shape (m,) or (m, p) [m^(d-1)]
 
     Notes
     -----
@@ -91,37 +93,42 @@ def inv_r_simplices(X: np.ndarray, q: np.ndarray) -> np.ndarray:
     of a uniform triangle; Wilton et al., IEEE T-AP 32(3), 1984).
     """
     X = np.asarray(X, dtype=float)
-    d = X.shape[-1]
-    Y = X - np.asarray(q, dtype=float)
+    q = np.asarray(q, dtype=float)
+    single = q.ndim == 1
+    Q = q.reshape(-1, X.shape[-1])
+    m, nv, d = X.shape
+    # every simplex against every pole, as rows (pole-major), coordinates relative to the pole
+    Y = (X[None, :, :, :] - Q[:, None, None, :]).reshape(-1, nv, d)
     if d == 2:
-        a, b, c = Y[:, 0], Y[:, 1], Y[:, 2]
-        orient = np.sign((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))
-        total = np.zeros(Y.shape[0])
-        for p0, p1 in ((a, b), (b, c), (c, a)):
-            total += _edge_2d(p0, p1)
-        return orient * total
-    if d == 3:
-        orient = np.sign(_det(np.stack([Y[:, 1] - Y[:, 0], Y[:, 2] - Y[:, 0], Y[:, 3] - Y[:, 0]], axis=1)))
-        total = np.zeros(Y.shape[0])
-        for opp in range(4):
-            face = [i for i in range(4) if i != opp]
-            total += _face_3d(Y[:, face[0]], Y[:, face[1]], Y[:, face[2]], Y[:, opp])
-        return 0.5 * np.abs(orient) * total  # the faces' normals point outward already; 0 if flat
-    raise ValueError(f"simplices of dimension {d}: only 2 and 3")
+        out = _inv_r_triangles(Y)
+    elif d == 3:
+        out = _inv_r_tetrahedra(Y)
+    else:
+        raise ValueError(f"simplices of dimension {d}: only 2 and 3")
+    out = out.reshape(Q.shape[0], m).T
+    return out[:, 0] if single else out
 
 
-def _edge_2d(p0: np.ndarray, p1: np.ndarray) -> np.ndarray:
+def _inv_r_triangles(Y: np.ndarray) -> np.ndarray:
+    """The 2-D case, pole at the origin: Y (m, 3, 2)."""
+    ax, ay, bx, by, cx, cy = Y[:, 0, 0], Y[:, 0, 1], Y[:, 1, 0], Y[:, 1, 1], Y[:, 2, 0], Y[:, 2, 1]
+    orient = np.sign((bx - ax) * (cy - ay) - (by - ay) * (cx - ax))
+    total = _edge_2d(ax, ay, bx, by) + _edge_2d(bx, by, cx, cy) + _edge_2d(cx, cy, ax, ay)
+    return orient * total
+
+
+def _edge_2d(x0, y0, x1, y1) -> np.ndarray:
     """h (asinh(t2/|h|) - asinh(t1/|h|)) for the edge p0 -> p1 (pole at the origin), with h
     the distance along the edge's right-hand normal (outward for a counter-clockwise
     triangle)."""
-    e = p1 - p0
-    length = np.hypot(e[:, 0], e[:, 1])
+    ex, ey = x1 - x0, y1 - y0
+    length = np.hypot(ex, ey)
     ok = length > 0
     safe = np.where(ok, length, 1.0)
-    ex, ey = e[:, 0] / safe, e[:, 1] / safe
-    h = p0[:, 0] * ey - p0[:, 1] * ex  # p0 . (ey, -ex)
-    t1 = p0[:, 0] * ex + p0[:, 1] * ey
-    t2 = p1[:, 0] * ex + p1[:, 1] * ey
+    ex, ey = ex / safe, ey / safe
+    h = x0 * ey - y0 * ex  # p0 . (ey, -ex)
+    t1 = x0 * ex + y0 * ey
+    t2 = x1 * ex + y1 * ey
     ah = np.abs(h)
     # h asinh(t/|h|) -> 0 as h -> 0: a pole on the edge's line adds nothing
     use = ok & (ah > 1e-300)
@@ -129,41 +136,65 @@ def _edge_2d(p0: np.ndarray, p1: np.ndarray) -> np.ndarray:
     return np.where(use, h * (np.arcsinh(t2 / ah) - np.arcsinh(t1 / ah)), 0.0)
 
 
-def _face_3d(a: np.ndarray, b: np.ndarray, c: np.ndarray, opposite: np.ndarray) -> np.ndarray:
+def _cross(a: tuple, b: tuple) -> tuple:
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+def _dot(a: tuple, b: tuple) -> np.ndarray:
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def _sub(a: tuple, b: tuple) -> tuple:
+    return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
+
+
+def _inv_r_tetrahedra(Y: np.ndarray) -> np.ndarray:
+    """The 3-D case, pole at the origin: Y (m, 4, 3); structure of arrays inside."""
+    P = [tuple(Y[:, i, k] for k in range(3)) for i in range(4)]
+    vol = _dot(_sub(P[1], P[0]), _cross(_sub(P[2], P[0]), _sub(P[3], P[0])))
+    total = np.zeros(Y.shape[0])
+    for opp in range(4):
+        a, b, c = (P[i] for i in range(4) if i != opp)
+        total += _face_3d(a, b, c, P[opp])
+    return 0.5 * np.where(vol != 0, total, 0.0)  # the faces' normals point outward already
+
+
+def _face_3d(a: tuple, b: tuple, c: tuple, opposite: tuple) -> np.ndarray:
     """h_f times the integral of 1/r over the triangle (a, b, c), pole at the origin; h_f the
     signed distance from the pole to the face along the normal pointing away from the
     simplex's ``opposite`` vertex (positive when the pole is on the simplex's side)."""
-    n = np.cross(b - a, c - a)
-    nn = np.linalg.norm(n, axis=1)
+    n = _cross(_sub(b, a), _sub(c, a))
+    nn = np.sqrt(_dot(n, n))
     ok = nn > 0
-    n = n / np.where(ok, nn, 1.0)[:, None]
-    flip = np.einsum("md,md->m", n, opposite - a) > 0
-    n = np.where(flip[:, None], -n, n)
-    hf = np.einsum("md,md->m", a, n)  # (x_f - q) . n with q at the origin
+    inv = 1.0 / np.where(ok, nn, 1.0)
+    n = (n[0] * inv, n[1] * inv, n[2] * inv)
+    # (a, b, c) is counter-clockwise about n by construction; make n point away from opposite
+    sign = np.where(_dot(n, _sub(opposite, a)) > 0, -1.0, 1.0)
+    n = (n[0] * sign, n[1] * sign, n[2] * sign)
+    hf = _dot(a, n)  # (x_f - q) . n with q at the origin
     ah = np.abs(hf)
-    qp = hf[:, None] * n  # the pole's foot in the face plane, relative to the pole
-    # in-plane outward edge normals: e x n for a face counter-clockwise about n
-    ccw = np.sign(np.einsum("md,md->m", np.cross(b - a, c - a), n))
-    total = np.zeros(a.shape[0])
+    foot = (hf * n[0], hf * n[1], hf * n[2])  # the pole's foot in the face plane
+    total = np.zeros(hf.shape)
     for p0, p1 in ((a, b), (b, c), (c, a)):
-        e = p1 - p0
-        length = np.linalg.norm(e, axis=1)
+        e = _sub(p1, p0)
+        length = np.sqrt(_dot(e, e))
         eok = length > 0
-        e = e / np.where(eok, length, 1.0)[:, None]
-        m = ccw[:, None] * np.cross(e, n)
-        r0v = p0 - qp
-        de = np.einsum("md,md->m", r0v, m)
-        t1 = np.einsum("md,md->m", r0v, e)
-        t2 = np.einsum("md,md->m", p1 - qp, e)
+        il = 1.0 / np.where(eok, length, 1.0)
+        e = (e[0] * il, e[1] * il, e[2] * il)
+        mvec = _cross(e, n)  # outward in-plane normal, scaled by the orientation below
+        mvec = (mvec[0] * sign, mvec[1] * sign, mvec[2] * sign)
+        r0v = _sub(p0, foot)
+        de = _dot(r0v, mvec)
+        t1 = _dot(r0v, e)
+        t2 = _dot(_sub(p1, foot), e)
         r02 = de * de + ah * ah
         use = eok & (r02 > 1e-300)
-        r0 = np.sqrt(np.where(use, r02, 1.0))
-        r1 = np.sqrt(t1 * t1 + r02)
-        r2 = np.sqrt(t2 * t2 + r02)
-        den1 = np.where(use, r02 + ah * r1, 1.0)
-        den2 = np.where(use, r02 + ah * r2, 1.0)
+        r02s = np.where(use, r02, 1.0)
+        r0 = np.sqrt(r02s)
+        r1 = np.sqrt(t1 * t1 + r02s)
+        r2 = np.sqrt(t2 * t2 + r02s)
         term = de * (np.arcsinh(t2 / r0) - np.arcsinh(t1 / r0)) - ah * (
-            np.arctan(de * t2 / den2) - np.arctan(de * t1 / den1)
+            np.arctan(de * t2 / (r02s + ah * r2)) - np.arctan(de * t1 / (r02s + ah * r1))
         )
         total += np.where(use, term, 0.0)
     return np.where(ok, hf * total, 0.0)
@@ -218,8 +249,7 @@ def clip_simplices(
         if v is not None:
             vint[full] = v[full].mean(axis=1)
         if poles is not None:
-            for j, q in enumerate(poles):
-                pint[full, j] = inv_r_simplices(X[full], q)
+            pint[full] = inv_r_simplices(X[full], poles)
     order = np.argsort(~pos, axis=1, kind="stable")  # positive vertices first
     for k in range(1, nv):
         rows = np.flatnonzero(npos == k)
@@ -242,9 +272,7 @@ def clip_simplices(
             if v is not None:
                 vi += sign * vol[:, None] * np.einsum("mij,mjk->mk", B, vs) / nv
             if poles is not None:
-                Xp = np.einsum("mij,mjk->mik", B, xs)
-                for j, q in enumerate(poles):
-                    pi[:, j] += sign * inv_r_simplices(Xp, q)
+                pi += sign * inv_r_simplices(np.einsum("mij,mjk->mik", B, xs), poles)
         frac[rows] = np.clip(fr, 0.0, 1.0)
         if v is not None:
             vint[rows] = vi

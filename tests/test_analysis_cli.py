@@ -1,0 +1,37 @@
+"""`cdprstiff integrate`: value +- error for every statistic, JSON, one error line for bad input."""
+
+from __future__ import annotations
+
+import re
+
+from helpers import assert_one_error_line, invoke, ok, strict_json
+
+from cdprstiff.analysis import STATS
+
+
+def test_text():
+    out = ok("integrate", "case3", "--rtol", "1e-2").output
+    assert "rtol 0.01" in out
+    for label in ("WCW coverage", "WFW coverage", "mean lambda_min", "mean lambda_max", "mean ratio"):
+        line = next(line for line in out.splitlines() if label in line)
+        assert re.search(r"\d \+- \d", line), line
+    assert re.search(r"work: \d+ points evaluated, \d+ levels below a 64 x 64 base grid", out)
+
+
+def test_json():
+    data = strict_json(ok("integrate", "case3", "--rtol", "1e-2", "--json").output)
+    assert data["name"] == "case3"
+    assert data["converged"] is True
+    assert set(data["stats"]) == set(STATS)
+    wcw = data["stats"]["wcw_coverage"]
+    assert abs(wcw["value"] - 0.3247595) < wcw["error"] + 1e-12  # a fraction of the box
+    assert data["work"]["points"] > 0
+    assert data["work"]["seconds"] > 0
+
+
+def test_bad_input(write_yaml):
+    assert_one_error_line(invoke("integrate", "case3", "--rtol", "2"))
+    assert_one_error_line(invoke("integrate", "no_such_robot"))
+    result = invoke("integrate", "spatial_point8")
+    assert_one_error_line(result)
+    assert "planar point masses" in result.output

@@ -1,0 +1,165 @@
+"""analysis.simplices and analysis.measure: exact clipped measures, 1/r integrals, grid areas.
+
+References: closed forms (the square's and the cube's 1/r integral about their centre, the
+classic triangle's area 3 sqrt(3)/4, a tetrahedron's volume), complementarity and additivity,
+a brute-force midpoint rule, and the observed order of convergence.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from helpers import case
+from spatial import TETRAHEDRON, Spatial, tetrahedron_volume
+
+from cdprstiff.analysis import grid_measure
+from cdprstiff.analysis.planar import planar_margins
+from cdprstiff.analysis.simplices import clip_simplices, inv_r_simplices, kuhn_simplices
+from cdprstiff.kernels.fields import evaluate
+from cdprstiff.kernels.kinematics import geometry_from_robot
+
+TRIANGLE = 3 * math.sqrt(3) / 4  # Case 3's WCW, m^2
+
+
+def cube_corners(d):
+    return np.array([[(c >> (d - 1 - a)) & 1 for a in range(d)] for c in range(1 << d)], dtype=float)
+
+
+def test_kuhn_split_tiles_the_cell():
+    for d in (2, 3):
+        corners = cube_corners(d)
+        X = np.array([[corners[v] for v in s] for s in kuhn_simplices(d)])
+        vols = np.abs(np.linalg.det(X[:, 1:] - X[:, :1])) / math.factorial(d)
+        assert len(X) == math.factorial(d)
+        assert vols.sum() == pytest.approx(1.0, abs=1e-15)
+
+
+@pytest.mark.parametrize("d", [2, 3])
+def test_clip_complement_and_linear_integrals(d):
+    rng = np.random.default_rng(7 + d)
+    f = rng.normal(size=(500, d + 1))
+    v = rng.normal(size=(500, d + 1, 2))
+    frac, vint, _ = clip_simplices(f, v)
+    frac_neg, vint_neg, _ = clip_simplices(-f, v)
+    np.testing.assert_allclose(frac + frac_neg, 1.0, atol=1e-14)  # {f > 0} and {-f > 0} tile it
+    np.testing.assert_allclose(vint + vint_neg, v.mean(axis=1), atol=1e-14)
+    # against the divided difference of x_+^d (exact in exact arithmetic, unstable near ties)
+    dd = np.zeros(500)
+    for i in range(d + 1):
+        others = np.prod([f[:, i] - f[:, j] for j in range(d + 1) if j != i], axis=0)
+        dd += np.where(f[:, i] > 0, f[:, i] ** d / others, 0.0)
+    np.testing.assert_allclose(frac, dd, atol=1e-9)
+
+
+def test_clip_against_a_midpoint_rule():
+    rng = np.random.default_rng(3)
+    bary = rng.dirichlet(np.ones(3), size=200_000)
+    f = rng.normal(size=(4, 3))
+    v = rng.normal(size=(4, 3, 1))
+    frac, vint, _ = clip_simplices(f, v)
+    for k in range(4):
+        inside = bary @ f[k] > 0
+        assert frac[k] == pytest.approx(inside.mean(), abs=5e-3)  # sampling error ~1e-3
+        assert vint[k, 0] == pytest.approx((inside * (bary @ v[k, :, 0])).mean(), abs=1e-2)
+
+
+def test_inverse_r_closed_forms():
+    sq = np.array([[-1.0, -1.0], [-1.0, 1.0], [1.0, -1.0], [1.0, 1.0]])
+    tris = np.array([[sq[v] for v in s] for s in kuhn_simplices(2)])
+    assert inv_r_simplices(tris, np.zeros(2)).sum() == pytest.approx(8 * math.log(1 + math.sqrt(2)), rel=1e-14)
+    cube = 2 * cube_corners(3) - 1
+    tets = np.array([[cube[v] for v in s] for s in kuhn_simplices(3)])
+    unit_cube = 1.5 * math.log(2 + math.sqrt(3)) - math.pi / 4  # the unit cube about a corner
+    assert inv_r_simplices(tets, np.zeros(3)).sum() == pytest.approx(8 * unit_cube, rel=1e-13)
+    assert inv_r_simplices(tets, np.ones(3)).sum() == pytest.approx(4 * unit_cube, rel=1e-13)  # a corner
+    # far away: volume / distance
+    far = np.array([300.0, -400.0, 0.0])
+    assert inv_r_simplices(tets, far).sum() == pytest.approx(8 / 500, rel=1e-4)
+
+
+def test_inverse_r_against_a_midpoint_rule_and_clipping():
+    n = 160
+    u = (np.arange(n) + 0.5) / n * 2 - 1
+    X, Y, Z = np.meshgrid(u, u, u, indexing="ij")
+    cube = 2 * cube_corners(3) - 1
+    tets = np.array([[cube[v] for v in s] for s in kuhn_simplices(3)])
+    q = np.array([0.3, -0.2, 1.4])  # outside: the midpoint rule converges fast
+    brute = (1 / np.sqrt((X - q[0]) ** 2 + (Y - q[1]) ** 2 + (Z - q[2]) ** 2)).sum() * (2 / n) ** 3
+    assert inv_r_simplices(tets, q).sum() == pytest.approx(brute, rel=1e-4)
+    # the clipped parts of {f > 0} and {f <= 0} add up to the whole, pole inside
+    rng = np.random.default_rng(5)
+    f = rng.normal(size=(6, 4))
+    q = np.array([0.1, 0.05, -0.2])
+    _, _, pos = clip_simplices(f, X=tets, poles=q[None])
+    _, _, neg = clip_simplices(-f, X=tets, poles=q[None])
+    np.testing.assert_allclose(pos[:, 0] + neg[:, 0], inv_r_simplices(tets, q), rtol=1e-12)
+
+
+def case3_field(n):
+    r = case("case3")
+    g = geometry_from_robot(r)
+    xs = np.linspace(-1, 1, n)
+    m = planar_margins(g, xs[None, :], xs[:, None])["wcw_margin"]
+    return xs, m, evaluate(g, xs[None, :], xs[:, None])
+
+
+def test_case3_area_converges_like_h_squared():
+    errors = []
+    for n in (101, 201, 401):
+        xs, m, _ = case3_field(n)
+        gm = grid_measure(m, [xs, xs], tol=1e-12)
+        assert gm.inner <= gm.measure <= gm.outer
+        assert gm.inner <= TRIANGLE <= gm.outer  # the bracket holds the exact area
+        errors.append(gm.measure - TRIANGLE)
+    s1, s2, s3 = errors
+    order = math.log2((s2 - s1) / (s3 - s2))
+    assert 1.7 < order < 2.9  # measured 2.6; the count of grid points converges like h
+    assert abs(s3) < 4e-5  # m^2, at n = 401 (the point count is off by 9e-3 there)
+
+
+def test_grid_means_and_nan_corners():
+    xs, m, f = case3_field(201)
+    gm = grid_measure(m, [xs, xs], {"one": np.ones_like(m), "lambda_min": f["lambda_min"]})
+    assert gm.undefined > 0  # B2 = (-1, 0) is a grid point: its cells are left out
+    assert gm.mean("one") == pytest.approx(1.0, rel=1e-14)
+    assert gm.supports["one"] == pytest.approx(gm.measure, rel=1e-14)
+    assert gm.mean("lambda_min") == pytest.approx(7.41e-4, rel=1e-3)  # about the converged 7.4108e-4
+
+
+def test_linear_margin_on_a_nonuniform_grid_is_exact():
+    # a half-plane whose margin is linear: the interpolant is exact on any grid
+    rng = np.random.default_rng(11)
+    xs = np.sort(np.concatenate([[-1, 1], rng.uniform(-1, 1, 37)]))
+    ys = np.sort(np.concatenate([[-1, 1], rng.uniform(-1, 1, 23)]))
+    X, Y = np.meshgrid(xs, ys)
+    m = 0.3 - 0.6 * X - 0.2 * Y  # 0.6 x + 0.2 y < 0.3
+    gm = grid_measure(m, [ys, xs], {"x": X})
+    # the part of the square left of y = 1.5 - 3 x: a trapezoid of widths 11/6 and 7/6
+    assert gm.measure == pytest.approx(3.0, rel=1e-14)
+    # its first moment: int_{-1}^{1} ((0.5 - y/3)^2 - 1) / 2 dy
+    assert gm.integrals["x"] == pytest.approx(-0.75 + 1 / 27, rel=1e-13)
+
+
+def test_tetrahedron_volume_converges_like_h_squared():
+    # a spatial point mass with four classic cables: its WCW is the tetrahedron of its anchors
+    ev = Spatial(TETRAHEDRON)
+    exact = tetrahedron_volume(TETRAHEDRON)
+    errors = []
+    for n in (17, 33, 65):
+        xs = np.linspace(-1, 1, n)
+        Z, Y, X = np.meshgrid(xs, xs, xs, indexing="ij")
+        m = ev.wcw(np.stack([X.ravel(), Y.ravel(), Z.ravel()], axis=1)).reshape(n, n, n)
+        gm = grid_measure(m, [xs, xs, xs])
+        assert gm.inner <= exact <= gm.outer
+        errors.append(gm.measure - exact)
+    ratios = [errors[0] / errors[1], errors[1] / errors[2]]
+    assert all(3.0 < r < 5.5 for r in ratios), ratios  # h^2: 4
+
+
+def test_bad_input():
+    with pytest.raises(ValueError, match="does not match"):
+        grid_measure(np.zeros((3, 4)), [np.arange(3.0), np.arange(3.0)])
+    with pytest.raises(ValueError, match="increasing"):
+        grid_measure(np.zeros((3, 3)), [np.arange(3.0), np.array([0.0, 2.0, 1.0])])
