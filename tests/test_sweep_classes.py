@@ -88,7 +88,7 @@ def test_summary_means_are_over_the_wcw(swept):
 
 
 def test_stiffness_values_are_ordered(swept):
-    robot, out, _ = swept
+    _, out, _ = swept
     data, _, _ = read_file(out)
     wcw = data["wcw"].astype(bool)
     lo, hi = data["lambda_min"][wcw], data["lambda_max"][wcw]
@@ -170,7 +170,8 @@ def test_an_orientation_sweep_gives_the_total_orientation_workspaces(tmp_path):
         assert summary[f"{name}_total_coverage"] == n / (11 * 15)
     # each phi slice is the fixed-orientation sweep at that phi
     for k, phi in enumerate(data["phi"]):
-        fixed = parse_robot(PHI_SWEEP.replace(", phi: [-deg(20), deg(20)], nphi: 5}", "}") + f"orientation: {float(phi)!r}\n")
+        text = PHI_SWEEP.replace(", phi: [-deg(20), deg(20)], nphi: 5}", "}")
+        fixed = parse_robot(text + f"orientation: {float(phi)!r}\n")
         one = run_sweep(fixed, tmp_path / f"fixed{k}.h5", workers=1)
         got, _, _ = read_file(tmp_path / f"fixed{k}.h5")
         assert np.array_equal(got["wcw"], data["wcw"][k])
