@@ -9,19 +9,31 @@ The method (d = 2 or 3, any evaluator given as a callback):
   points per family (16 in the plane).
 - **Estimates per cell** are exact for the piecewise linear interpolant on the cell's Kuhn
   simplices (``clip_simplices``): the volume of {margin > 0} for each workspace, and the
-  integrals of the fields over the region of the ``over`` margin (the WCW).
+  integrals of the fields over the region of the ``over`` margin (the WCW). Where an edge's
+  ends differ in sign, the zero crossing is found by root-finding of the margin along the
+  edge (``roots``), so a kink or a jump of the margin at a boundary costs nothing.
 - **Singular points.** Fields that grow like c / |x - q| near known points q (lambda_max of
   k = EA/l at the anchor of a cable with no passive length) are split: the evaluator's value
   minus sum_j c_j / |x - q_j| is bounded and is interpolated; the singular part is integrated
-  exactly over the same clipped simplices (``inv_r_simplices``). Where a corner falls on a
-  singular point (NaN), the cell takes the value at a point 1e-6 of its diagonal inside,
-  the limit of the fields along that direction.
-- **Error estimate.** A family's error is |coarse - fine|: its parent's estimate against the
-  sum of its children's. The result is the sum of the children's estimates, so for a method
-  of order 2 its error is about |coarse - fine| / 3; adding absolute values over families
-  (which ignores cancellation between them) makes the bar conservative once more. A mean
-  I / A changes with a family by (dI - mean dA) / A. Families are refined, largest
-  contributions first, until every statistic's error is below rtol x |value|.
+  exactly over the same clipped simplices (``inv_r_simplices``). A cell that holds a singular
+  point (with or without strengths: anchors, points where a column vanishes) other than at a
+  corner is fanned into simplices from it, so that a workspace's apex there is not cut off
+  by chords. Where a sample falls on a singular point (NaN), each cell or simplex takes the
+  value at a point 1e-6 of its size inside, the limit of the fields from its side.
+- **Error estimate.** A family's error is the larger of |coarse - fine| (its parent's
+  estimate against the sum of its children's) and |fine - fine cut along other diagonals|
+  (mirrored Kuhn splits: a boundary detail that sits at the same place relative to a
+  sample at both levels, such as a corner of a region, makes coarse and fine agree). The
+  result is the sum of the children's estimates, so for a method of order 2 its error is
+  about |coarse - fine| / 3; adding absolute values over families (which ignores
+  cancellation between them) makes the bar conservative once more. A mean I / A changes
+  with a family by (dI - mean dA) / A. A family whose samples of a margin show no sign change
+  but come near zero compared with their deviation from linear (``suspicious``) counts its
+  whole volume as unknown, down to SEARCH_LEVELS below the base. Families are refined,
+  largest contributions first, until every statistic's error is below rtol x |value|.
+- **Limits.** A feature of a region thinner than the lattice (a sliver, neck or cusp narrower
+  than the base cell / 2^SEARCH_LEVELS) can be missed entirely: the error bars are honest
+  for what the lattice resolves; raise ``base`` for such robots.
 """
 
 from __future__ import annotations
@@ -89,9 +101,19 @@ class Integration:
     converged : bool
         Every error within its tolerance (False: the point budget or the finest level ran out).
     points : int
-        Evaluator calls, counted in points.
+        Evaluator calls, counted in points (lattice points, root-finding, singular limits).
     levels : int
         Deepest refinement below the base grid.
+    iterations : int
+        Refinement passes.
+    families : int
+        Cells whose children are the final estimate.
+    seconds : float
+        Wall time.
+    base : tuple of d int
+        Base cells along each axis.
+    box : tuple of d (lo, hi)
+        The box [m], in the order of the point coordinates.
     """
 
     stats: dict[str, Estimate]
@@ -675,7 +697,8 @@ def integrate(
         ``wcw_margin``, the capacity margin) and the fields in ``means``; NaN at singular
         poses. It must be picklable when ``workers`` > 1.
     box : sequence of d (lo, hi) pairs [m]
-        The box of positions (d = 2 or 3), e.g. a robot's grid extent.
+        The box of positions (d = 2 or 3) in the order of the point coordinates (x, y[, z]),
+        e.g. a robot's grid extent.
     regions : dict of region name -> margin name
         Default ``{"wcw": "wcw_margin", "wfw": "wfw_margin"}``.
     means : sequence of field names
