@@ -15,7 +15,16 @@ import numpy as np
 import pytest
 from helpers import CASES, case, robot_from
 
-from cdprstiff.analysis import BOUNDARY, INSIDE, OUTSIDE, classify, wcw_margin, wcw_tolerance, wfw_margin
+from cdprstiff.analysis import (
+    BOUNDARY,
+    INSIDE,
+    OUTSIDE,
+    classify,
+    wcw_margin,
+    wcw_tolerance,
+    wfw_margin,
+    wfw_tolerance,
+)
 from cdprstiff.analysis.planar import planar_margins, wrench_matrices
 from cdprstiff.kernels.fields import evaluate
 from cdprstiff.kernels.kinematics import geometry_from_robot
@@ -126,6 +135,10 @@ def test_classify():
     assert classify(m, 1e-12).tolist() == [INSIDE, BOUNDARY, BOUNDARY, OUTSIDE, OUTSIDE]
     assert wcw_tolerance(np.ones((4, 2, 3))).tolist() == [1e-12] * 4
     assert wcw_tolerance(np.zeros((2, 3))) == 0.0
+    # the WFW margin's scale: sum_i tmax_i |w_i| + |force centre| + radius [N]
+    W = np.array([[3.0, 0.0, -1.0], [4.0, 2.0, 0.0]])
+    tol = wfw_tolerance(W, np.array([1.0, 0.5, 2.0]), np.array([0.3, 0.4]), 0.1)
+    assert tol == pytest.approx(1e-12 * (5.0 + 1.0 + 2.0 + 0.5 + 0.1))
 
 
 def test_wfw_margin_equals_the_planar_capacity_margin():
