@@ -366,7 +366,10 @@ def plot(
     field: Annotated[
         str,
         typer.Option(
-            "--field", "-f", help="lambda_min, lambda_max, ratio, wcw, wfw, wfw_margin or another field of the file."
+            "--field",
+            "-f",
+            help="A field of the file: lambda_min, lambda_max, ratio, wcw, wfw, wfw_margin; lambda_mid, rot, "
+            "rot_min, rot_max, wcw_total, wfw_total, tension, wfw_alpha, ... where the file has them.",
         ),
     ] = "lambda_min",
     output: Annotated[
@@ -374,12 +377,50 @@ def plot(
         typer.Option("--output", "-o", help="Image file, .png, .pdf or .svg. Default: RESULT_FIELD.png beside it."),
     ] = None,
     robot: Annotated[bool, typer.Option("--robot/--no-robot", help="Draw the robot on top.")] = True,
+    where: Annotated[
+        str | None,
+        typer.Option(
+            "--slice",
+            help="One slice, AXIS=VALUE: z=0.8 of a spatial grid, phi=deg(10) of an orientation sweep (the nearest "
+            "grid value). Default: up to 6 slices side by side.",
+        ),
+    ] = None,
+    cable: Annotated[
+        int | None, typer.Option("--cable", help="Cable I (1 ... n) of a per-cable field (tension).")
+    ] = None,
+    vmin: Annotated[float | None, typer.Option("--vmin", help="Lower end of the colour scale.")] = None,
+    vmax: Annotated[float | None, typer.Option("--vmax", help="Upper end of the colour scale.")] = None,
+    log: Annotated[bool, typer.Option("--log", help="A logarithmic colour scale (positive values only).")] = False,
+    dpi: Annotated[
+        int, typer.Option("--dpi", help="PNG pixels per inch (PDF and SVG are vector).", min=20, max=1200)
+    ] = 150,
+    pose: Annotated[
+        str | None,
+        typer.Option(
+            "--pose",
+            help="Draw the robot at X,Y (a spatial robot at each slice's z) or X,Y,Z [m]. Default: the WCW grid "
+            "point nearest each view's centre.",
+        ),
+    ] = None,
 ) -> None:
-    """Draw a field of a result: stiffness over the WCW, or the workspaces, with the robot."""
+    """Draw a field of a result: stiffness over the WCW, or the workspaces, with the robot (z-slices of a 3-D grid)."""
     from .views import plot as figures
 
     try:
-        out = figures.plot_result(result, field, output, robot=robot)
+        at = figures.parse_pose(pose) if pose is not None else None
+        out = figures.plot_result(
+            result,
+            field,
+            output,
+            robot=robot,
+            where=where,
+            cable=cable,
+            vmin=vmin,
+            vmax=vmax,
+            log=log,
+            dpi=dpi,
+            pose=at,
+        )
     except CdprError as exc:
         raise _fail(exc) from None
     typer.echo(str(out))
@@ -389,20 +430,52 @@ def plot(
 def show(
     robot: Annotated[str, typer.Argument(help="Robot file (YAML), or the name of a bundled robot such as case1.")],
     plot_file: Annotated[
-        Path | None, typer.Option("--plot", help="Also draw the robot into this image file (.png, .pdf, .svg).")
+        Path | None,
+        typer.Option(
+            "--plot", help="Also draw the robot into this image file (.png, .pdf, .svg); spatial robots in 3-D."
+        ),
     ] = None,
+    pose: Annotated[
+        str | None,
+        typer.Option(
+            "--pose", help="Draw P (the platform origin) at X,Y or X,Y,Z [m]. Default: a WCW pose near the grid centre."
+        ),
+    ] = None,
+    phi: Annotated[
+        str | None,
+        typer.Option("--phi", help="Orientation of a planar rigid body [rad]; expressions such as deg(10) work."),
+    ] = None,
+    orientation: Annotated[
+        tuple[str, str, str] | None,
+        typer.Option(
+            "--orientation", help="Roll, pitch and yaw of a spatial rigid body [rad], R = Rz(yaw) Ry(pitch) Rx(roll)."
+        ),
+    ] = None,
+    dpi: Annotated[int, typer.Option("--dpi", help="PNG pixels per inch.", min=20, max=1200)] = 150,
 ) -> None:
     """Validate a robot file and print it: points, cable routes, material and tension data, grid."""
     from .robot.bundled import resolve
+    from .robot.expr import ExpressionError, evaluate
     from .robot.schema import load_robot
     from .views.probe import describe_robot, format_robot
 
     try:
         model = load_robot(resolve(robot))
+        if plot_file is None and (pose, phi, orientation) != (None, None, None):
+            raise CdprError("--pose, --phi and --orientation place the robot in its drawing: give --plot FILE too")
         if plot_file is not None:
-            from .views.plot import plot_robot
+            from .views import plot as figures
 
-            plot_robot(model, plot_file)
+            try:
+                angles = None if phi is None else (evaluate(phi),)
+                if orientation is not None:
+                    angles = tuple(evaluate(v) for v in orientation)
+            except ExpressionError as exc:
+                raise CdprError(f"{'--phi' if phi is not None else '--orientation'}: {exc}") from None
+            if phi is not None and orientation is not None:
+                raise CdprError("give --phi (planar rigid body) or --orientation (spatial), not both")
+            at = figures.parse_pose(pose) if pose is not None else None
+            figures.plot_robot(model, plot_file, figures.robot_pose_at(model, at, angles), dpi=dpi)
     except CdprError as exc:
         raise _fail(exc) from None
     typer.echo(format_robot(describe_robot(model)))
