@@ -6,7 +6,7 @@ STAMP  := $(VENV)/.installed-stamp
 N      ?=
 SHELL  := /bin/bash
 
-.PHONY: help install paper paper-check test lint bench clean
+.PHONY: help install paper paper-check figures test lint bench clean
 
 help:  ## list the targets
 	@grep -E '^[a-z-]+:.*##' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  %-12s %s\n", $$1, $$2}'
@@ -25,6 +25,9 @@ paper: $(STAMP)  ## sweep the paper's six cases into results/ and print Tables 3
 paper-check: $(STAMP)  ## as paper, and fail if any value leaves its tolerance (the CI job)
 	mkdir -p results
 	set -o pipefail; $(BIN)/cdprstiff paper --check --converge $(if $(N),--n $(N)) | tee results/paper-tables.txt
+
+figures: $(STAMP)  ## redraw the README's figures in docs/figures/ (the paper's at n = 801, and the new classes)
+	$(BIN)/python scripts/figures.py --out docs/figures
 
 test: $(STAMP)  ## run the test suite
 	$(BIN)/python -m pytest

@@ -466,16 +466,17 @@ def show(
         if plot_file is not None:
             from .views import plot as figures
 
-            try:
-                angles = None if phi is None else (evaluate(phi),)
-                if orientation is not None:
-                    angles = tuple(evaluate(v) for v in orientation)
-            except ExpressionError as exc:
-                raise CdprError(f"{'--phi' if phi is not None else '--orientation'}: {exc}") from None
             if phi is not None and orientation is not None:
                 raise CdprError("give --phi (planar rigid body) or --orientation (spatial), not both")
+            try:
+                angle = None if phi is None else evaluate(phi)
+                angles = None if orientation is None else tuple(evaluate(v) for v in orientation)
+            except ExpressionError as exc:
+                raise CdprError(f"{'--phi' if phi is not None else '--orientation'}: {exc}") from None
             at = figures.parse_pose(pose) if pose is not None else None
-            figures.plot_robot(model, plot_file, figures.robot_pose_at(model, at, angles), dpi=dpi)
+            figures.plot_robot(
+                model, plot_file, figures.robot_pose_at(model, at, phi=angle, orientation=angles), dpi=dpi
+            )
     except CdprError as exc:
         raise _fail(exc) from None
     typer.echo(format_robot(describe_robot(model)))

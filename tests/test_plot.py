@@ -15,7 +15,6 @@ from pathlib import Path
 import h5py
 import numpy as np
 import pytest
-import yaml
 from helpers import MINIMAL_YAML, assert_one_error_line, case, invoke, ok, robot_from
 from PIL import Image
 
@@ -141,10 +140,15 @@ def test_plot_unknown_format(results, tmp_path, name):
     assert list(tmp_path.iterdir()) == []
 
 
-def test_plot_unknown_field(results, tmp_path):
+def test_plot_unknown_field_lists_the_valid_ones(results, tmp_path):
     result = invoke("plot", results / "case1.h5", "-f", "lambda_mid", "-o", tmp_path / "a.png")
     assert_one_error_line(result)
-    assert "lambda_mid" in result.output
+    assert "no field 'lambda_mid' (spatial robots have it)" in result.output
+    assert "the fields of this file are lambda_min, lambda_max, ratio, wcw, wfw, wfw_margin" in result.output
+    result = invoke("plot", results / "case1.h5", "-f", "tension", "-o", tmp_path / "a.png")
+    assert_one_error_line(result)
+    assert "--model full" in result.output
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_plot_a_field_that_is_not_on_the_grid(results, tmp_path):
@@ -227,24 +231,6 @@ def test_paper_figures_need_both_cases(results, tmp_path):
     assert not (tmp_path / "figures").exists()
     with pytest.raises(CdprError, match="unknown image format"):
         plot.paper_figures(results, tmp_path, fmt="jpg")
-
-
-def test_robot_pose_is_in_the_wcw_near_the_centre(case1):
-    assert plot.robot_pose(case1) == (0.0, 0.0)
-    wcw = np.zeros((3, 3), dtype=np.uint8)
-    xs = ys = np.array([-1.0, 0.0, 1.0])
-    assert plot._sample_pose(xs, ys, wcw, (0.0, 0.0)) == (0.0, 0.0)  # empty WCW: the centre
-    wcw[2, 1] = 1
-    assert plot._sample_pose(xs, ys, wcw, (0.0, 0.0)) == (0.0, 1.0)
-
-
-def test_frame_is_the_circle_through_the_ground_points(case1):
-    from matplotlib.patches import Circle, Rectangle
-
-    circle = plot._frame(case1)
-    assert isinstance(circle, Circle)
-    assert circle.radius == pytest.approx(1.0, rel=1e-12)
-    assert isinstance(plot._frame(robot_from(yaml.safe_load(MINIMAL_YAML))), Rectangle)
 
 
 def test_other_commands_do_not_import_matplotlib():

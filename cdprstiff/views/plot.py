@@ -47,7 +47,10 @@ __all__ = [
     "parse_slice",
     "plot_result",
     "plot_robot",
+    "result_figure",
+    "robot_figure",
     "robot_pose",
+    "robot_pose_at",
     "save_figure",
 ]
 
@@ -189,7 +192,30 @@ def plot_result(
     dpi: float = DPI,
     pose: tuple[float, ...] | None = None,
 ) -> Path:
-    """Draw one field of a result file of any class, with the robot on top; returns the file written.
+    """Draw one field of a result file of any class into ``out`` (default: ``default_output``)
+    and return the file written; the figure is ``result_figure``'s."""
+    fmt = output_format(Path(out)) if out is not None else "png"
+    fig = result_figure(
+        result, field, robot=robot, where=where, cable=cable, vmin=vmin, vmax=vmax, log=log, dpi=dpi, pose=pose
+    )
+    out = Path(out) if out is not None else default_output(result, field, cable, where)
+    return save_figure(fig, out, fmt, dpi=dpi)
+
+
+def result_figure(
+    result: Path,
+    field: str = "lambda_min",
+    *,
+    robot: bool = True,
+    where: str | None = None,
+    cable: int | None = None,
+    vmin: float | None = None,
+    vmax: float | None = None,
+    log: bool = False,
+    dpi: float = DPI,
+    pose: tuple[float, ...] | None = None,
+) -> Figure:
+    """One field of a result file of any class, with the robot on top, as a Figure.
 
     A stiffness field is drawn over its WCW only, with a colour bar in its units; 0/1 fields
     (``wcw``, ``wfw``, ``wcw_total``, ...) as filled regions; ``wfw_margin`` (and an LP's
@@ -210,7 +236,6 @@ def plot_result(
         Where the robot is drawn (a spatial robot at the slice's z when only x, y are given);
         default: the WCW grid point nearest the centre of each view.
     """
-    fmt = output_format(Path(out)) if out is not None else "png"
     res = _load(result, field)
     if pose is not None:
         check_pose(res.robot, pose)
@@ -221,7 +246,6 @@ def plot_result(
     if vmin is not None and vmax is not None and not vmin < vmax:
         raise CdprError(f"--vmin {vmin:g} must be below --vmax {vmax:g}")
     views = _views(res, field, where, cable, pose)
-    out = Path(out) if out is not None else default_output(result, field, cable, where)
     n = len(views)
     ncols = min(n, COLUMNS)
     nrows = -(-n // ncols)
@@ -236,24 +260,30 @@ def plot_result(
     description = _wrap(spec.long_name if spec else "", 80 if n > 1 else 64)
     if n == 1:
         head = f"{res.robot.name}: {what}" + (f" at {views[0].title}" if views[0].title else "")
-        axes[0].set_title(head + (f"\n{description}" if description else ""), fontsize=9.5)
+        # a figure title: constrained layout keeps room for it above an equal-aspect axes
+        fig.suptitle(head + (f"\n{description}" if description else ""), fontsize=9.5)
     else:
         fig.suptitle(f"{res.robot.name}: {what}" + (f"\n{description}" if description else ""), fontsize=10.5)
         for ax, view in zip(axes, views, strict=False):
             sub = view.pose.text() if robot else ""
             ax.set_title(view.title + (f"\n{sub}" if sub else ""), fontsize=8.5)
     _legend(fig, handles)
-    return save_figure(fig, out, fmt, dpi=dpi)
+    return fig
 
 
 def plot_robot(robot: Robot, out: Path, pose: Pose | None = None, *, dpi: float = DPI) -> Path:
-    """Draw a robot of any class: its frame, labelled ground points, the platform at ``pose``
-    and every cable's route; a spatial robot in 3-D.
+    """Draw a robot of any class into ``out`` (``robot_figure``); returns the file written."""
+    out = Path(out)
+    fmt = output_format(out)
+    return save_figure(robot_figure(robot, pose, dpi=dpi), out, fmt, dpi=dpi)
+
+
+def robot_figure(robot: Robot, pose: Pose | None = None, *, dpi: float = DPI) -> Figure:
+    """A robot of any class: its frame, labelled ground points, the grid, the platform at
+    ``pose`` and every cable's route; a spatial robot in 3-D.
 
     ``pose`` default: the WCW point nearest the grid centre (``robot_pose``), said in the figure.
     """
-    out = Path(out)
-    fmt = output_format(out)
     if pose is None:
         pose = robot_pose(robot)
     fig = Figure(figsize=SIZE, dpi=dpi, layout="constrained")
@@ -266,24 +296,36 @@ def plot_robot(robot: Robot, out: Path, pose: Pose | None = None, *, dpi: float 
         draw_robot_2d(ax, robot, pose, handles, grid_box=True)
         set_limits(ax, robot)
     title = robot.name + (f": {robot.description}" if robot.description else "")
-    ax.set_title(_wrap(title, 70), fontsize=10)
+    fig.suptitle(_wrap(title, 70), fontsize=10)
     _legend(fig, handles)
-    return save_figure(fig, out, fmt, dpi=dpi)
+    return fig
 
 
 def robot_pose_at(
-    robot: Robot, position: tuple[float, ...] | None = None, orientation: tuple[float, ...] | None = None
+    robot: Robot,
+    position: tuple[float, ...] | None = None,
+    *,
+    phi: float | None = None,
+    orientation: tuple[float, float, float] | None = None,
 ) -> Pose:
-    """The pose ``show --plot`` draws: as given, the missing part from ``robot_pose``."""
-    check_pose(robot, position, orientation)
+    """The pose ``show --plot`` draws: ``position`` (x, y) or (x, y, z) [m], ``phi`` [rad] of a
+    planar rigid body or ``orientation`` (roll, pitch, yaw) [rad] of a spatial one, as given;
+    what is not given from ``robot_pose`` (the position) or the sweep (the orientation)."""
+    cls = robot.robot_class.replace("_", " ")
+    if phi is not None and robot.robot_class != "planar_rigid":
+        raise CdprError(f"--phi is for planar rigid bodies; {robot.name} is a {cls}")
+    if orientation is not None and robot.robot_class != "spatial_rigid":
+        raise CdprError(f"--orientation is for spatial rigid bodies; {robot.name} is a {cls}")
+    angles = (phi,) if phi is not None else tuple(orientation) if orientation is not None else None
+    check_pose(robot, position, angles)
     if position is not None and robot.dim == 3 and len(position) != 3:
         raise CdprError(f"--pose: {robot.name} is spatial: give X,Y,Z")
     if position is None:
-        found = robot_pose(robot, orientation)
-        if orientation is None:
+        found = robot_pose(robot, angles)
+        if angles is None:
             return found
         return Pose(found.position, found.orientation, found.how + " at this orientation")
-    return Pose(tuple(position), tuple(orientation) if orientation is not None else default_orientation(robot))
+    return Pose(tuple(position), angles if angles is not None else default_orientation(robot))
 
 
 def paper_figures(results_dir: Path, out_dir: Path, fmt: str = "png", *, dpi: float = DPI) -> list[Path]:
@@ -316,10 +358,7 @@ def paper_figures(results_dir: Path, out_dir: Path, fmt: str = "png", *, dpi: fl
             "lambda_min": f"minimum and maximum stiffness over the WCW of {case}",
             "ratio": f"ratio of minimum to maximum stiffness over the WCW of {case}",
         }[fields[0]]
-        if len(fields) > 1:
-            fig.suptitle(f"Figure {number}: {title}")
-        else:
-            axes[0].set_title(f"Figure {number}: {title}", fontsize=10)
+        fig.suptitle(f"Figure {number}: {title}", fontsize=11 if len(fields) > 1 else 10)
         _legend(fig, handles)
         out_dir.mkdir(parents=True, exist_ok=True)
         written.append(save_figure(fig, out_dir / f"{stem}.{fmt}", fmt, dpi=dpi))
@@ -382,7 +421,8 @@ def _load(path: Path, field: str) -> _Result:
     if field in axes or field == "cable":
         raise ResultFileError(f"{path}: {field!r} is not a field on the grid (it is an axis)")
     if field not in names:
-        raise ResultFileError(f"{path}: no field {field!r}; the fields of this file are {', '.join(names)}")
+        hint = f" ({_WHO_HAS[field]})" if field in _WHO_HAS else ""
+        raise ResultFileError(f"{path}: no field {field!r}{hint}; the fields of this file are {', '.join(names)}")
     if field in TOTALS:
         need = TOTALS
     else:
@@ -394,6 +434,21 @@ def _load(path: Path, field: str) -> _Result:
     if got != grid and not (field == "tension" and got[:-1] == grid):
         raise ResultFileError(f"{path}: {field!r} is not a field on the grid (shape {got}, the grid's {grid})")
     return res
+
+
+# Which results have a field, for the message when a file has not
+_WHO_HAS = {
+    "lambda_mid": "spatial robots have it",
+    "rot": "planar rigid bodies have it",
+    "rot_min": "spatial rigid bodies have it",
+    "rot_max": "spatial rigid bodies have it",
+    "wcw_total": "orientation sweeps (grid.phi) have it",
+    "wfw_total": "orientation sweeps (grid.phi) have it",
+    "tension": "sweeps with --model full have it",
+    "tension_feasible": "sweeps with --model full have it",
+    "wfw_alpha": "sweeps with --wfw-method lp have it",
+    "unsolved": "sweeps with --model full or --wfw-method lp have it",
+}
 
 
 def _spec(res: _Result, name: str) -> FieldSpec | None:
@@ -522,12 +577,11 @@ def _view_pose(robot: Robot, x, y, inside, given, z, orientation, what: str) -> 
     centre = ((x[0] + x[-1]) / 2, (y[0] + y[-1]) / 2)
     found = sample_position(x, y, inside, centre)
     tail = (z,) if robot.dim == 3 else ()
+    where = "slice" if what == "slice" else "grid"
     if found is None:
-        return Pose((*centre, *tail), orientation, f"the centre of the {_WHERE[what]} (no grid point is in the WCW)")
-    return Pose((*found, *tail), orientation, f"the WCW grid point nearest the centre of the {_WHERE[what]}")
-
-
-_WHERE = {"grid": "grid", "slice": "slice", "every phi": "grid, in the WCW for every phi"}
+        return Pose((*centre, *tail), orientation, f"the {where} centre (no grid point is in the WCW)")
+    inside = "in the WCW for every phi" if what == "every phi" else "in the WCW"
+    return Pose((*found, *tail), orientation, f"the grid point {inside} nearest the {where} centre")
 
 
 # ---------------------------------------------------------------- drawing a field
@@ -588,7 +642,9 @@ def _draw_field(
         if robot:
             draw_robot_2d(ax, res.robot, view.pose, mine, light=kind not in ("regions", "bits"))
             if len(views) > 1:  # each panel's own pose is in its title
-                how = "the given pose" if view.pose.how == "given" else view.pose.how.replace("the slice", "each slice")
+                how = (
+                    "the given pose" if view.pose.how == "given" else view.pose.how.replace("the slice", "each slice's")
+                )
                 mine[-1] = Line2D(
                     [],
                     [],
@@ -822,7 +878,7 @@ def _panels_size(robot: Robot, ncols: int, nrows: int) -> tuple[float, float]:
 
 
 def _wrap(text: str, width: int) -> str:
-    return "\n".join(textwrap.wrap(text, width)) if text else ""
+    return "\n".join(textwrap.wrap(text, width, break_on_hyphens=False)) if text else ""
 
 
 LEGEND_WIDTH = 52  # characters a legend label is wrapped at (two columns fit a single panel)
@@ -830,6 +886,8 @@ LEGEND_WIDTH = 52  # characters a legend label is wrapped at (two columns fit a 
 
 def _legend(fig: Figure, handles: list) -> None:
     for h in handles:
-        h.set_label("\n".join(textwrap.wrap(h.get_label(), LEGEND_WIDTH, subsequent_indent="  ")))
+        h.set_label(
+            "\n".join(textwrap.wrap(h.get_label(), LEGEND_WIDTH, subsequent_indent="  ", break_on_hyphens=False))
+        )
     if handles:
         fig.legend(handles=handles, loc="outside lower center", ncols=2, fontsize=7, frameon=False)
