@@ -18,7 +18,7 @@ from matplotlib.ticker import MaxNLocator
 
 from ..errors import CdprError
 from ..kernels.geometry import rotation_matrix
-from ..robot.schema import END_EFFECTOR, Robot
+from ..robot.schema import END_EFFECTOR, LIMITS, Robot
 from .probe import coincident_points
 
 # one colour per cable; blue is left to the workspace regions
@@ -78,8 +78,9 @@ def check_pose(robot: Robot, position=None, orientation=None) -> None:
         if len(position) != robot.dim and not (robot.dim == 3 and len(position) == 2):
             want = "X,Y" if robot.dim == 2 else "X,Y,Z (or X,Y)"
             raise CdprError(f"--pose: {robot.name} is {_dims(robot)}: give {want}, got {len(position)} values")
-        if not all(math.isfinite(v) and abs(v) <= 1e6 for v in position):
-            raise CdprError(f"--pose: coordinates must be finite numbers within 1e6 m, got {tuple(position)}")
+        limit = LIMITS["coordinate"]
+        if not all(math.isfinite(v) and abs(v) <= limit for v in position):
+            raise CdprError(f"--pose: coordinates must be finite numbers within {limit:g} m, got {tuple(position)}")
     if orientation is not None:
         want = {"planar_rigid": 1, "spatial_rigid": 3}.get(robot.robot_class)
         if want is None:
@@ -87,8 +88,9 @@ def check_pose(robot: Robot, position=None, orientation=None) -> None:
         option = "--phi" if want == 1 else "--orientation"
         if len(orientation) != want:
             raise CdprError(f"{option}: {robot.name} is a {_class(robot)}: give {want} angle(s)")
-        if not all(math.isfinite(v) and abs(v) <= 1e3 for v in orientation):
-            raise CdprError(f"{option}: angles must be finite numbers within 1e3 rad, got {tuple(orientation)}")
+        limit = LIMITS["angle"]
+        if not all(math.isfinite(v) and abs(v) <= limit for v in orientation):
+            raise CdprError(f"{option}: angles must be finite numbers within {limit:g} rad, got {tuple(orientation)}")
 
 
 def _dims(robot: Robot) -> str:
