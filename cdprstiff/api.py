@@ -919,7 +919,8 @@ def study_file(
 ) -> dict[str, Any]:
     """Run a design study into the study file ``output``, as ``cdprstiff study`` does.
 
-    Returns ``name``, ``file``, ``nx``, ``ny``, ``n_designs``, ``n_front`` and ``cases``
+    Returns ``name``, ``file``, ``nx``, ``ny``, ``shape`` (the grid's points per axis, slowest
+    first), ``n_designs``, ``n_front`` and ``cases``
     [(name, design number or None, on the front, dominating design or None, why not)].
     """
     from .run.study import run_study
@@ -937,7 +938,8 @@ def study_file(
     finally:
         if show is not progress:
             _close(show)
-    return {"name": spec.name, "file": str(out), "nx": spec.grid.nx, "ny": spec.grid.ny, **result}
+    shape = tuple(int(v) for v in spec.grid.shape)
+    return {"name": spec.name, "file": str(out), "nx": spec.grid.nx, "ny": spec.grid.ny, "shape": shape, **result}
 
 
 def study(
@@ -976,7 +978,8 @@ def open_study(path: str | os.PathLike) -> xr.Dataset:
     ``wcw_coverage``, ``wfw_coverage`` (fractions), ``n_wcw``, ``n_wfw``, ``pareto`` (1 on
     the front), ``dominated_by`` (-1 on the front), ``case`` (the reference cases it is),
     ``congruent``; ``front`` (rank): design numbers; ``reference_design`` (-1: not in the
-    family), ``reference_path``, ``reference_note``; ``anchors`` (anchor, xy) [m]. The
+    family), ``reference_path``, ``reference_note``; ``anchors`` (anchor, axis) [m], axis
+    ``x``, ``y`` (and ``z`` for a spatial family). The
     attributes are the file's (``n_designs``, ``n_front``, the grid, ``study_yaml``, ...).
     The front, stiffest first, as a pandas DataFrame: ``ds.sel(design=ds.front)[["shape",
     "mean_lambda_min", "mean_ratio", "wcw_coverage", "wfw_coverage"]].to_dataframe()``.
@@ -1000,13 +1003,14 @@ def open_study(path: str | os.PathLike) -> xr.Dataset:
     for name in ("design", "path", "note"):
         if name in cases:
             variables[f"reference_{name}"] = xr.Variable(("reference",), np.asarray(cases[name]))
-    variables["anchors"] = xr.Variable(("anchor", "xy"), np.asarray(data["anchors"], dtype=float), {"units": "m"})
+    anchors = np.asarray(data["anchors"], dtype=float).reshape(len(data["anchor_names"]), -1)
+    variables["anchors"] = xr.Variable(("anchor", "axis"), anchors, {"units": "m"})
     coords = {
         "design": np.arange(n_designs),
         "cable": np.arange(1, int(data["attrs"].get("n_cables", d["routes"].shape[-1])) + 1),
         "reference": [str(v) for v in cases.get("name", [])],
         "anchor": [str(v) for v in data["anchor_names"]],
-        "xy": ["x", "y"],
+        "axis": ["x", "y", "z"][: anchors.shape[1]],
     }
     attrs = dict(data["attrs"])
     attrs["file"] = str(path)
