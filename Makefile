@@ -19,7 +19,7 @@ $(STAMP): pyproject.toml
 
 install: $(STAMP)  ## create .venv and install cdprstiff with the test tools and dask
 
-paper: $(STAMP)  ## sweep the paper's six cases into results/ and print Tables 3 and 4 beside the published ones
+paper: $(STAMP)  ## sweep the paper's six cases into results/paper/ and print Tables 3 and 4 beside the published ones
 	$(BIN)/cdprstiff paper $(if $(N),--n $(N))
 
 paper-check: $(STAMP)  ## as paper, and fail if any value leaves its tolerance (the CI job)

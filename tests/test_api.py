@@ -414,3 +414,11 @@ def test_an_unknown_or_misplaced_solver_is_one_line(tmp_path):
         assert_one_error_line(result)
         assert message in result.output
         assert not list(tmp_path.iterdir())
+
+
+def test_a_spatial_study_has_its_anchors_in_3d():
+    ds = cdprstiff.study("study_spatial_family", n=4, workers=1)
+    assert ds.anchors.dims == ("anchor", "axis")
+    assert list(ds.axis.values) == ["x", "y", "z"]
+    assert ds.sizes["cable"] == 8
+    assert ds.sizes["rank"] == ds.attrs["n_front"] >= 1
