@@ -1,18 +1,30 @@
 """Compiled helpers shared by the spatial point, planar rigid and spatial rigid kernels.
 
 Tiles (see ``_common``): J is held as rows ``bj[i * d + c]`` (cable i, pose coordinate c) of
-length T. The workspace part works in d = 3 (facets: pairs of columns, normals their cross
-products) or d = 6 (facets: 5-subsets, normals the cofactor vectors of their 6 x 5 matrices,
-built branch-free as incremental wedge products over the subsets' common prefixes).
+length T, every loop over the T points of a tile simple enough for LLVM to vectorise (few
+arrays written, branches as selects). The workspace part works in d = 3 (facets: pairs of
+columns, normals their cross products) or d = 6 (facets: 5-subsets, normals the cofactor
+vectors of their 6 x 5 matrices, built as incremental wedge products over the subsets'
+common prefixes).
 
 Facet normals are computed from the columns of J (J_i = -w_i): with n a facet normal and
 s_i = n.J_i = -(n.w_i), the margin of the facet, both signs together, is
 
-    (sum_i half_i |s_i| - |sum_i tmid_i s_i + n.c| - r_f |n_f| - r_m |n_m|) / |n|
+    X / |n|,  X = sum_i half_i |s_i| - |sum_i tmid_i s_i + n.c| - r_f |n_f| - r_m |n_m|
 
-over the columns i not in the facet's subset (their own products are rounding noise), with
-tmid, half the middle and half-range of the tension interval and c the required wrench's
-centre (force, moment). For point masses |n_f| = |n| and r_f is subtracted once at the end.
+over the columns i not in the facet's subset, with tmid, half the middle and half-range of
+the tension interval and c the required wrench's centre (force, moment). For point masses
+|n_f| = |n| and r_f is subtracted once at the end. s_i is a d x d determinant of d columns
+(the facet's and i), the same number for each of the d facets inside those d columns up to
+its sign: it is computed once per d-subset (``dd``) and shared, a third (3-D) or a sixth
+(6-D) of the products of a facet-by-facet evaluation. The smallest X / |n| is found without
+a square root or a division per facet: X / |n| < X' / |n'| iff X |X| |n'|^2 < X' |X'| |n|^2.
+
+Zero columns (|J_i|^2 <= ZERO_COLUMN^2) are set to exactly zero before the facets: they
+span no facet (their facets' normals are zero) and lie on no side of any. W has lost rank
+("flat") where no facet has a non-zero normal or where the sum over d-subsets of |det| is
+at most PARALLEL_RTOL times the sum of the products of their column lengths (Hadamard's
+bound; the planar point mass's rule, in d dimensions).
 """
 
 from __future__ import annotations
@@ -29,25 +41,66 @@ jit = njit(cache=True, error_model="numpy")
 jit_inline = njit(cache=True, error_model="numpy", inline="always")
 
 # Rows of prm, the float parameters of every general kernel.
-P_RF, P_RM, P_ZERO_MARGIN, P_TOL2, P_POINT = 0, 1, 2, 3, 4
+P_RF, P_RM, P_ZERO_MARGIN, P_TOL, P_POINT = 0, 1, 2, 3, 4
 N_PRM = 5
 
+# Members of ws, the workspace accumulators of a tile (a tuple of separate (T,) arrays: LLVM
+# vectorises a loop that writes several of them only when they are distinct allocations,
+# not rows of one 2-D array): the best facet so far (X, |n|^2), the wrench-closure flag, the
+# sum of |det| over the d-subsets and the elementary symmetric sums e_1 .. e_d of the
+# column lengths (e_d: the sum of the d-subsets' Hadamard bounds).
+W_XB, W_NB, W_OK, W_SDET, W_E = 0, 1, 2, 3, 4
+N_WS = W_E + 6
+CHUNK = 3  # columns folded into a facet's accumulators per pass
 
-# ---------------------------------------------------------------- wedge tables (6-D)
+
+# ---------------------------------------------------------------- index tables
+
+
+def _chunked(rows: list, width: int) -> np.ndarray:
+    """Rows of one facet's incidences, padded with zero-sign entries to whole chunks of CHUNK."""
+    nch = max(1, -(-len(rows) // CHUNK))
+    out = np.zeros((nch, CHUNK, width), dtype=np.int64)
+    for r, row in enumerate(rows):
+        out[r // CHUNK, r % CHUNK] = row
+    return out
+
+
+def tables3(n: int):
+    """Index tables of the 3-D facets of n columns.
+
+    pairs (npairs, 2): the facets (a < b), lexicographic; trips (ntrips, 2): per 3-subset
+    a < b < c, (index of the pair (a, b), c); inc (npairs, nchunks, CHUNK, 3): per facet and
+    column i not in it, (3-subset of {a, b, i}, sign of s_i relative to its determinant, i),
+    padded with sign 0.
+    """
+    pairs = list(itertools.combinations(range(n), 2))
+    pidx = {p: k for k, p in enumerate(pairs)}
+    trips = list(itertools.combinations(range(n), 3))
+    tidx = {t: k for k, t in enumerate(trips)}
+    inc = []
+    for a, b in pairs:
+        # det(J_a, J_b, J_i) against det of the sorted triple: one transposition when a < i < b
+        rows = [(tidx[tuple(sorted((a, b, i)))], -1 if a < i < b else 1, i) for i in range(n) if i not in (a, b)]
+        inc.append(_chunked(rows, 3))
+    return (
+        np.array(pairs, dtype=np.int64).reshape(-1, 2),
+        np.array([(pidx[(a, b)], c) for a, b, c in trips], dtype=np.int64).reshape(-1, 2),
+        np.array(inc, dtype=np.int64).reshape(len(pairs), -1, CHUNK, 3),
+    )
 
 
 def _wedge_tables(d: int = 6):
     """Extension tables of wedge products in R^d: level k -> k + 1 (k = 1 .. d - 2), each
-    (n_target, k + 1, 3) int64 rows (source component, coordinate, sign); and the
-    normal's table (d, 2): (component of the (d-1)-wedge, sign)."""
+    (n_target, k + 1, 2) int64 rows (source component, coordinate), the term p of a target
+    having the sign (-1)^(p + k); and the normal's table (d, 2): (component of the
+    (d-1)-wedge, sign), so that n.x = det(columns, x)."""
     tables = []
     for k in range(1, d - 1):
         src = {s: i for i, s in enumerate(itertools.combinations(range(d), k))}
         rows = []
         for target in itertools.combinations(range(d), k + 1):
-            rows.append(
-                [(src[tuple(x for x in target if x != e)], e, (-1) ** (p + k + 2)) for p, e in enumerate(target)]
-            )
+            rows.append([(src[tuple(x for x in target if x != e)], e) for e in target])
         tables.append(np.array(rows, dtype=np.int64))
     last = {s: i for i, s in enumerate(itertools.combinations(range(d), d - 1))}
     normal = np.array(
@@ -59,171 +112,347 @@ def _wedge_tables(d: int = 6):
 WEDGE6 = _wedge_tables(6)
 
 
+def tables6(n: int):
+    """Per 5-subset S (lexicographic), in chunks of CHUNK, per column i not in S: (6-subset
+    S + i, sign of s_i relative to its determinant, i, 1 if i is the largest of S + i (the
+    determinant is computed at this facet, n_S . J_i), else 0 (at an earlier facet)),
+    padded with sign 0. Shape (C(n, 5), nchunks, CHUNK, 4)."""
+    subs = list(itertools.combinations(range(n), 5))
+    six = {u: k for k, u in enumerate(itertools.combinations(range(n), 6))}
+    inc = []
+    for s in subs:
+        rows = []
+        for i in (i for i in range(n) if i not in s):
+            # det(J_S, J_i) = (-1)^(number of members above i) det(J_(S + i), sorted)
+            above = sum(1 for x in s if x > i)
+            rows.append((six[tuple(sorted((*s, i)))], -1 if above % 2 else 1, i, 1 if i > s[-1] else 0))
+        inc.append(_chunked(rows, 4))
+    return np.array(inc, dtype=np.int64).reshape(len(subs), -1, CHUNK, 4)
+
+
+# ---------------------------------------------------------------- facets, both dimensions
+
+
 @jit_inline
-def _extend(src, tab, bj, col, dof, dst, T):
-    """dst[c] = sum over tab[c] of sign * src[component] * J[col, coordinate] (one wedge step)."""
-    for c in range(tab.shape[0]):
-        out = dst[c]
+def _max(a, b):
+    return a if a > b else b
+
+
+@jit_inline
+def _min(a, b):
+    return a if a < b else b
+
+
+@jit_inline
+def _chunk(dd, rows, half, acc, T, first):
+    """Fold CHUNK columns' s_i = sign * dd[q] into a facet's accumulators acc = (sum half |s|,
+    max(s, 0), min(s, 0), ...) (separate arrays), assigning when ``first``. rows (CHUNK, >= 3): (q, sign, i); a
+    sign of 0 pads."""
+    x0 = dd[rows[0, 0]]
+    x1 = dd[rows[1, 0]]
+    x2 = dd[rows[2, 0]]
+    s0 = float(rows[0, 1])
+    s1 = float(rows[1, 1])
+    s2 = float(rows[2, 1])
+    h0 = half[rows[0, 2]]
+    h1 = half[rows[1, 2]]
+    h2 = half[rows[2, 2]]
+    uu = acc[0]
+    smax = acc[1]
+    smin = acc[2]
+    if first:
         for t in range(T):
-            out[t] = 0.0
-        for q in range(tab.shape[1]):
-            s = src[tab[c, q, 0]]
-            v = bj[col * dof + tab[c, q, 1]]
-            sg = float(tab[c, q, 2])
-            for t in range(T):
-                out[t] += sg * s[t] * v[t]
-
-
-# ---------------------------------------------------------------- one facet
+            v0 = s0 * x0[t]
+            v1 = s1 * x1[t]
+            v2 = s2 * x2[t]
+            uu[t] = (h0 * abs(v0) + h1 * abs(v1)) + h2 * abs(v2)
+            smax[t] = _max(_max(v0, v1), _max(v2, 0.0))
+            smin[t] = _min(_min(v0, v1), _min(v2, 0.0))
+    else:
+        for t in range(T):
+            v0 = s0 * x0[t]
+            v1 = s1 * x1[t]
+            v2 = s2 * x2[t]
+            uu[t] += (h0 * abs(v0) + h1 * abs(v1)) + h2 * abs(v2)
+            smax[t] = _max(_max(v0, v1), _max(v2, smax[t]))
+            smin[t] = _min(_min(v0, v1), _min(v2, smin[t]))
 
 
 @jit_inline
-def _facet(nrm, members, nsub, bj, bnorm, bnz, dof, ndf, n, T, tmid, half, c, prm, ws):
-    """Fold the facet with normal rows nrm (dof, T) of the subset ``members[:nsub]`` into the
-    workspace accumulators ws = (margin, ok, anyind, sdet, sbound, scratch...)."""
-    margin = ws[0]
-    ok = ws[1]
-    anyind = ws[2]
-    sdet = ws[3]
-    sbound = ws[4]
-    n2 = ws[5]
-    pos = ws[6]
-    neg = ws[7]
-    uu = ws[8]
-    vv = ws[9]
-    nf2 = ws[10]
-    rf = prm[P_RF]
-    rm = prm[P_RM]
-    point = prm[P_POINT] != 0.0
-    for t in range(T):
-        n2[t] = 0.0
-        nf2[t] = 0.0
-        pos[t] = 0.0
-        neg[t] = 0.0
-        uu[t] = 0.0
-        vv[t] = 0.0
+def centre_rows(bj, n, dof, T, tmid, c, g):
+    """g = c + sum_i tmid_i J_i (dof rows): n.g is a facet's sum_i tmid_i s_i + n.c, its own
+    columns adding only rounding (n.J_a = 0 for a member a)."""
     for q in range(dof):
-        r = nrm[q]
+        r = g[q]
         cq = c[q]
         for t in range(T):
-            x = r[t]
-            n2[t] += x * x
-            vv[t] += x * cq
-        if q == ndf - 1:
+            r[t] = cq
+        for i in range(n):
+            m = tmid[i]
+            j = bj[i * dof + q]
             for t in range(T):
-                nf2[t] = n2[t]
-    for i in range(n):
-        inside = False
-        for q in range(nsub):
-            if members[q] == i:
-                inside = True
-        if inside:
-            continue
-        hi = half[i]
-        mi = tmid[i]
-        nz = bnz[i]
-        ni = bnorm[i]
-        r0 = nrm[0]
-        r1 = nrm[1]
-        r2 = nrm[2]
-        j0 = bj[i * dof]
-        j1 = bj[i * dof + 1]
-        j2 = bj[i * dof + 2]
-        for t in range(T):
-            if dof == 3:
-                s = r0[t] * j0[t] + r1[t] * j1[t] + r2[t] * j2[t]
-            else:
-                s = 0.0
-                for q in range(dof):
-                    s += nrm[q, t] * bj[i * dof + q, t]
-            a = abs(s)
-            uu[t] += hi * a
-            vv[t] += mi * s
-            if nz[t] != 0.0 and s > 0.0:
-                pos[t] = 1.0
-            if nz[t] != 0.0 and s < 0.0:
-                neg[t] = 1.0
-            sdet[t] += a
-            sbound[t] += ni[t]
-    for t in range(T):
-        ln = math.sqrt(n2[t])
-        indep = n2[t] > ZERO_COLUMN2
-        if point:
-            val = (uu[t] - abs(vv[t])) / ln
-        else:
-            lf = math.sqrt(nf2[t])
-            lm = math.sqrt(max(n2[t] - nf2[t], 0.0))
-            val = (uu[t] - abs(vv[t]) - rf * lf - rm * lm) / ln
-        if indep:
-            margin[t] = fmin(margin[t], val)
-            anyind[t] = 1.0
-            if pos[t] == 0.0 or neg[t] == 0.0:
-                ok[t] = 0.0
+                r[t] += m * j[t]
 
 
 @jit_inline
-def _facet_scaled(nrm, members, nsub, bj, bnorm, bnz, dof, ndf, n, T, tmid, half, c, prm, ws, tmp):
-    """``_facet``, with the rank-loss bound: sbound += |n| sum_(i not in S) |J_i| (``_facet`` sums the |J_i|)."""
-    sbound = ws[4]
-    for t in range(T):
-        tmp[t] = sbound[t]
-        sbound[t] = 0.0
-    _facet(nrm, members, nsub, bj, bnorm, bnz, dof, ndf, n, T, tmid, half, c, prm, ws)
-    n2 = ws[5]
-    for t in range(T):
-        sbound[t] = tmp[t] + math.sqrt(n2[t]) * sbound[t]
+def _keep_best(x, nn, xb, nb, t):
+    """Whether the facet (x, nn = |n|^2) beats the best so far (xb, nb): x / |n| < xb / |nb|,
+    compared as x |x| nb < xb |xb| nn (no root, no division); any non-zero normal beats none."""
+    return (nn > ZERO_COLUMN2) & (((x * abs(x)) * nb < (xb * abs(xb)) * nn) | (nb != nb))
+
+
+@jit_inline
+def _close3(n0, n1, n2, g, rf, rm, point, acc, ws, T):
+    """The facet's X, folded into the best facet and the wrench-closure flag."""
+    uu = acc[0]
+    smax = acc[1]
+    smin = acc[2]
+    g0 = g[0]
+    g1 = g[1]
+    g2 = g[2]
+    xb = ws[W_XB]
+    nb = ws[W_NB]
+    ok = ws[W_OK]
+    if point:
+        for t in range(T):
+            w0 = n0[t]
+            w1 = n1[t]
+            w2 = n2[t]
+            nn = w0 * w0 + w1 * w1 + w2 * w2
+            x = uu[t] - abs(w0 * g0[t] + w1 * g1[t] + w2 * g2[t])
+            b0 = xb[t]
+            b1 = nb[t]
+            take = _keep_best(x, nn, b0, b1, t)
+            xb[t] = x if take else b0
+            nb[t] = nn if take else b1
+            good = (smax[t] > 0.0) & (smin[t] < 0.0)
+            ok[t] = ok[t] if (good | (nn <= ZERO_COLUMN2)) else 0.0
+    else:
+        for t in range(T):
+            w0 = n0[t]
+            w1 = n1[t]
+            w2 = n2[t]
+            nf = w0 * w0 + w1 * w1
+            nn = nf + w2 * w2
+            x = uu[t] - abs(w0 * g0[t] + w1 * g1[t] + w2 * g2[t]) - rf * math.sqrt(nf) - rm * abs(w2)
+            b0 = xb[t]
+            b1 = nb[t]
+            take = _keep_best(x, nn, b0, b1, t)
+            xb[t] = x if take else b0
+            nb[t] = nn if take else b1
+            good = (smax[t] > 0.0) & (smin[t] < 0.0)
+            ok[t] = ok[t] if (good | (nn <= ZERO_COLUMN2)) else 0.0
 
 
 @jit
-def facets3(bj, bnorm, bnz, n, T, tmid, half, c, ndf, prm, ws, nrm, members, tmp):
-    """Every facet of a 3-D wrench space (pairs of columns, normals J_a x J_b)."""
-    for a in range(n):
-        for b in range(a + 1, n):
-            ax = bj[3 * a]
-            ay = bj[3 * a + 1]
-            az = bj[3 * a + 2]
-            bx = bj[3 * b]
-            by = bj[3 * b + 1]
-            bz = bj[3 * b + 2]
-            n0 = nrm[0]
-            n1 = nrm[1]
-            n2 = nrm[2]
+def facets3(bj, n, T, tmid, half, c, prm, ws, cr, dd, acc, pairs, trips, inc):
+    """Every facet of a 3-D wrench space (pairs of columns, normals J_a x J_b) folded into ws.
+
+    cr = 3 arrays (npairs, T): the normals' components; dd (ntrips, T): det(J_a, J_b, J_c)
+    of each 3-subset; acc 6 arrays (T,) scratch. Point masses: |n_f| = |n|; planar rigid:
+    n = (n_f (2), n_m (1)).
+    """
+    g = acc[3:6]
+    centre_rows(bj, n, 3, T, tmid, c, g)
+    point = prm[P_POINT] != 0.0
+    rf = prm[P_RF]
+    rm = prm[P_RM]
+    npairs = pairs.shape[0]
+    for p in range(npairs):
+        a = pairs[p, 0]
+        b = pairs[p, 1]
+        ax = bj[3 * a]
+        ay = bj[3 * a + 1]
+        az = bj[3 * a + 2]
+        bx = bj[3 * b]
+        by = bj[3 * b + 1]
+        bz = bj[3 * b + 2]
+        n0 = cr[0][p]
+        n1 = cr[1][p]
+        n2 = cr[2][p]
+        for t in range(T):
+            n0[t] = ay[t] * bz[t] - az[t] * by[t]
+            n1[t] = az[t] * bx[t] - ax[t] * bz[t]
+            n2[t] = ax[t] * by[t] - ay[t] * bx[t]
+    sdet = ws[W_SDET]
+    for q in range(trips.shape[0]):
+        p = trips[q, 0]
+        k = trips[q, 1]
+        n0 = cr[0][p]
+        n1 = cr[1][p]
+        n2 = cr[2][p]
+        j0 = bj[3 * k]
+        j1 = bj[3 * k + 1]
+        j2 = bj[3 * k + 2]
+        dq = dd[q]
+        for t in range(T):
+            v = n0[t] * j0[t] + n1[t] * j1[t] + n2[t] * j2[t]
+            dq[t] = v
+            sdet[t] += abs(v)
+    for p in range(npairs):
+        for h in range(inc.shape[1]):
+            _chunk(dd, inc[p, h], half, acc, T, h == 0)
+        _close3(cr[0][p], cr[1][p], cr[2][p], g, rf, rm, point, acc, ws, T)
+
+
+@jit_inline
+def _wedge2(ja, jb, tab, dst, T):
+    """dst[c] = det of rows (r0, r1) of (J_a, J_b), c over the 15 pairs of coordinates."""
+    for c in range(tab.shape[0]):
+        r0 = tab[c, 0, 1]
+        r1 = tab[c, 1, 1]
+        a0 = ja[r0]
+        a1 = ja[r1]
+        b0 = jb[r0]
+        b1 = jb[r1]
+        out = dst[c]
+        for t in range(T):
+            out[t] = a0[t] * b1[t] - a1[t] * b0[t]
+
+
+@jit_inline
+def _extend3(src, tab, x, dst, T):
+    """3-wedges from 2-wedges and a column x: sum_p (-1)^(p + 2) src[R - r_p] x[r_p]."""
+    for c in range(tab.shape[0]):
+        s0 = src[tab[c, 0, 0]]
+        s1 = src[tab[c, 1, 0]]
+        s2 = src[tab[c, 2, 0]]
+        x0 = x[tab[c, 0, 1]]
+        x1 = x[tab[c, 1, 1]]
+        x2 = x[tab[c, 2, 1]]
+        out = dst[c]
+        for t in range(T):
+            out[t] = s0[t] * x0[t] - s1[t] * x1[t] + s2[t] * x2[t]
+
+
+@jit_inline
+def _extend4(src, tab, x, dst, T):
+    """4-wedges: sum_p (-1)^(p + 3) src[R - r_p] x[r_p]."""
+    for c in range(tab.shape[0]):
+        s0 = src[tab[c, 0, 0]]
+        s1 = src[tab[c, 1, 0]]
+        s2 = src[tab[c, 2, 0]]
+        s3 = src[tab[c, 3, 0]]
+        x0 = x[tab[c, 0, 1]]
+        x1 = x[tab[c, 1, 1]]
+        x2 = x[tab[c, 2, 1]]
+        x3 = x[tab[c, 3, 1]]
+        out = dst[c]
+        for t in range(T):
+            out[t] = (s1[t] * x1[t] - s0[t] * x0[t]) + (s3[t] * x3[t] - s2[t] * x2[t])
+
+
+@jit_inline
+def _normal6(src, tab, tn, x, dst, T):
+    """The facet normal n (6 rows) from 4-wedges and the fifth column x: n_m = sign_m w5[not m],
+    w5[R] = sum_p (-1)^p src[R - r_p] x[r_p]."""
+    for m in range(6):
+        c = tn[m, 0]
+        s0 = src[tab[c, 0, 0]]
+        s1 = src[tab[c, 1, 0]]
+        s2 = src[tab[c, 2, 0]]
+        s3 = src[tab[c, 3, 0]]
+        s4 = src[tab[c, 4, 0]]
+        x0 = x[tab[c, 0, 1]]
+        x1 = x[tab[c, 1, 1]]
+        x2 = x[tab[c, 2, 1]]
+        x3 = x[tab[c, 3, 1]]
+        x4 = x[tab[c, 4, 1]]
+        out = dst[m]
+        if tn[m, 1] > 0:
             for t in range(T):
-                n0[t] = ay[t] * bz[t] - az[t] * by[t]
-                n1[t] = az[t] * bx[t] - ax[t] * bz[t]
-                n2[t] = ax[t] * by[t] - ay[t] * bx[t]
-            members[0] = a
-            members[1] = b
-            _facet_scaled(nrm, members, 2, bj, bnorm, bnz, 3, ndf, n, T, tmid, half, c, prm, ws, tmp)
+                out[t] = (s0[t] * x0[t] - s1[t] * x1[t]) + (s2[t] * x2[t] - s3[t] * x3[t]) + s4[t] * x4[t]
+        else:
+            for t in range(T):
+                out[t] = (s1[t] * x1[t] - s0[t] * x0[t]) + (s3[t] * x3[t] - s2[t] * x2[t]) - s4[t] * x4[t]
+
+
+@jit_inline
+def _facet6(nrm, f, bj, T, tmid, half, c, prm, ws, dd, acc, inc):
+    """Fold the facet f (normal nrm (6, T)) into ws."""
+    n0 = nrm[0]
+    n1 = nrm[1]
+    n2 = nrm[2]
+    n3 = nrm[3]
+    n4 = nrm[4]
+    n5 = nrm[5]
+    sdet = ws[W_SDET]
+    for h in range(inc.shape[1]):
+        for r in range(CHUNK):
+            if inc[f, h, r, 1] != 0 and inc[f, h, r, 3] != 0:  # det(S + i) computed here: n . J_i
+                i = inc[f, h, r, 2]
+                dq = dd[inc[f, h, r, 0]]
+                j = bj[6 * i : 6 * i + 6]
+                j0 = j[0]
+                j1 = j[1]
+                j2 = j[2]
+                j3 = j[3]
+                j4 = j[4]
+                j5 = j[5]
+                for t in range(T):
+                    v = (n0[t] * j0[t] + n1[t] * j1[t] + n2[t] * j2[t]) + (
+                        n3[t] * j3[t] + n4[t] * j4[t] + n5[t] * j5[t]
+                    )
+                    dq[t] = v
+                    sdet[t] += abs(v)
+        _chunk(dd, inc[f, h], half, acc, T, h == 0)
+    rf = prm[P_RF]
+    rm = prm[P_RM]
+    g = acc[3:9]
+    g0 = g[0]
+    g1 = g[1]
+    g2 = g[2]
+    g3 = g[3]
+    g4 = g[4]
+    g5 = g[5]
+    uu = acc[0]
+    smax = acc[1]
+    smin = acc[2]
+    xb = ws[W_XB]
+    nb = ws[W_NB]
+    ok = ws[W_OK]
+    for t in range(T):
+        w0 = n0[t]
+        w1 = n1[t]
+        w2 = n2[t]
+        w3 = n3[t]
+        w4 = n4[t]
+        w5 = n5[t]
+        nf = w0 * w0 + w1 * w1 + w2 * w2
+        nm = w3 * w3 + w4 * w4 + w5 * w5
+        nn = nf + nm
+        vt = (w0 * g0[t] + w1 * g1[t] + w2 * g2[t]) + (w3 * g3[t] + w4 * g4[t] + w5 * g5[t])
+        x = uu[t] - abs(vt) - rf * math.sqrt(nf) - rm * math.sqrt(nm)
+        b0 = xb[t]
+        b1 = nb[t]
+        take = _keep_best(x, nn, b0, b1, t)
+        xb[t] = x if take else b0
+        nb[t] = nn if take else b1
+        good = (smax[t] > 0.0) & (smin[t] < 0.0)
+        ok[t] = ok[t] if (good | (nn <= ZERO_COLUMN2)) else 0.0
 
 
 @jit
-def facets6(
-    bj, bnorm, bnz, n, T, tmid, half, c, ndf, prm, ws, nrm, members, tmp, t12, t23, t34, t45, tn, w2, w3, w4, w5
-):
-    """Every facet of the 6-D wrench space (5-subsets; normals from incremental wedges)."""
+def facets6(bj, n, T, tmid, half, c, prm, ws, dd, acc, inc, tabs, wb):
+    """Every facet of the 6-D wrench space (5-subsets, lexicographic; normals from the
+    incremental wedges of their prefixes) folded into ws. wb = (w2 (15, T), w3 (20, T),
+    w4 (15, T), nrm (6, T)); dd (C(n, 6), T) the 6 x 6 determinants; acc (9, T) scratch."""
+    t12, t23, t34, t45, tn = tabs
+    w2, w3, w4, nrm = wb
+    centre_rows(bj, n, 6, T, tmid, c, acc[3:9])
+    f = 0
     for a in range(n - 4):
-        w1 = bj[6 * a : 6 * a + 6]
+        ja = bj[6 * a : 6 * a + 6]
         for b in range(a + 1, n - 3):
-            _extend(w1, t12, bj, b, 6, w2, T)
+            _wedge2(ja, bj[6 * b : 6 * b + 6], t12, w2, T)
             for cc in range(b + 1, n - 2):
-                _extend(w2, t23, bj, cc, 6, w3, T)
+                _extend3(w2, t23, bj[6 * cc : 6 * cc + 6], w3, T)
                 for d in range(cc + 1, n - 1):
-                    _extend(w3, t34, bj, d, 6, w4, T)
+                    _extend4(w3, t34, bj[6 * d : 6 * d + 6], w4, T)
                     for e in range(d + 1, n):
-                        _extend(w4, t45, bj, e, 6, w5, T)
-                        for m in range(6):
-                            src = w5[tn[m, 0]]
-                            sg = float(tn[m, 1])
-                            dst = nrm[m]
-                            for t in range(T):
-                                dst[t] = sg * src[t]
-                        members[0] = a
-                        members[1] = b
-                        members[2] = cc
-                        members[3] = d
-                        members[4] = e
-                        _facet_scaled(nrm, members, 5, bj, bnorm, bnz, 6, ndf, n, T, tmid, half, c, prm, ws, tmp)
+                        _normal6(w4, t45, tn, bj[6 * e : 6 * e + 6], nrm, T)
+                        _facet6(nrm, f, bj, T, tmid, half, c, prm, ws, dd, acc, inc)
+                        f += 1
 
 
 # ---------------------------------------------------------------- rank loss: virtual columns
@@ -387,28 +616,68 @@ def flat_margin(jpt, nz, tmid, half, c, ndf, prm):
     return best
 
 
-# ---------------------------------------------------------------- stiffness
+# ---------------------------------------------------------------- J and K
 
 
 @jit_inline
-def elastic_k(bj, bla, ea, passive, n, dof, T, bk):
-    """Upper triangle of K = J^T D J (row-major pairs c1 <= c2) into bk, D = EA / whole length."""
-    for p in range(bk.shape[0]):
-        r = bk[p]
-        for t in range(T):
-            r[t] = 0.0
+def mark_singular(ln, tol, sing, T):
+    """sing = 1 where a segment's length ln is under the singular tolerance."""
+    for t in range(T):
+        sing[t] = 1 if ln[t] < tol else sing[t]
+
+
+@jit_inline
+def rows_of_j(bu, mult, n, dof, T, bj, bla):
+    """J rows and active lengths: per cable, the sums over its active segments of their rows
+    bu[q][k] (bu: dof + 1 arrays (s, T); q < dof: the segment's row of J, q = dof: its length)."""
+    s = mult.shape[1]
+    for i in range(n):
+        first = True
+        for k in range(s):
+            m = mult[i, k]
+            if m == 0.0:
+                continue
+            for q in range(dof + 1):
+                src = bu[q][k]
+                dst = bj[dof * i + q] if q < dof else bla[i]
+                if first:
+                    for t in range(T):
+                        dst[t] = m * src[t]
+                else:
+                    for t in range(T):
+                        dst[t] += m * src[t]
+            first = False
+        if first:  # a cable without active segments
+            for q in range(dof):
+                bj[dof * i + q, :T] = 0.0
+            bla[i, :T] = 0.0
+
+
+@jit_inline
+def elastic_k(bj, bla, ea, passive, n, dof, T, bk, kj):
+    """Upper triangle of K = J^T D J (row-major pairs c1 <= c2) into bk, D = EA / whole length;
+    kj (dof, T) scratch (k_i J_i)."""
     for i in range(n):
         la = bla[i]
         e = ea[i]
         lp = passive[i]
-        p = 0
         for c1 in range(dof):
             a = bj[i * dof + c1]
+            r = kj[c1]
+            for t in range(T):
+                r[t] = (e / (la[t] + lp)) * a[t]
+        p = 0
+        for c1 in range(dof):
+            a = kj[c1]
             for c2 in range(c1, dof):
                 b = bj[i * dof + c2]
                 r = bk[p]
-                for t in range(T):
-                    r[t] += (e / (la[t] + lp)) * a[t] * b[t]
+                if i == 0:
+                    for t in range(T):
+                        r[t] = a[t] * b[t]
+                else:
+                    for t in range(T):
+                        r[t] += a[t] * b[t]
                 p += 1
 
 
@@ -420,70 +689,103 @@ def sym_index(c1, c2, dof):
     return c1 * dof - (c1 * (c1 - 1)) // 2 + (c2 - c1)
 
 
-@jit
-def schur_fields(kk, dof, ndf):
-    """Translational and rotational stiffness of a rigid body from K (dof x dof, in kk).
+@jit_inline
+def _eliminate(a, k, rest, nrest, dof, T, inv):
+    """One step of symmetric Gaussian elimination on the packed rows a: pivot k, updating
+    a[i, j] -= a[i, k] a[k, j] / a[k, k] for i <= j in ``rest[:nrest]``."""
+    pk = a[sym_index(k, k, dof)]
+    for t in range(T):
+        inv[t] = 1.0 / pk[t]
+    for x in range(nrest):
+        i = rest[x]
+        aik = a[sym_index(i, k, dof)]
+        for y in range(x, nrest):
+            j = rest[y]
+            akj = a[sym_index(k, j, dof)]
+            aij = a[sym_index(i, j, dof)]
+            for t in range(T):
+                aij[t] -= aik[t] * inv[t] * akj[t]
 
-    Eliminates the rotational block (pivots in order) to get the translational Schur
-    complement S_t = K_tt - K_tr K_rr^-1 K_rt, then S_t's own pivots; the pose is singular
-    (NaN) where a pivot is at most SINGULAR_K_RTOL times its diagonal entry of K. The
-    rotational complement S_r = K_rr - K_rt K_tt^-1 K_tr likewise. Writes lambda_min,
-    (lambda_mid), lambda_max, ratio, rot (planar) or rot_min, rot_max into out[...][o0 + t].
+
+@jit_inline
+def _pivot_ok(a, k, bk, dof, T, bad):
+    """bad = 1 where the pivot a[k, k] is at most SINGULAR_K_RTOL times K's diagonal entry."""
+    p = a[sym_index(k, k, dof)]
+    d = bk[sym_index(k, k, dof)]
+    for t in range(T):
+        good = p[t] > SINGULAR_K_RTOL * d[t] and d[t] > 0.0
+        bad[t] = bad[t] if good else 1.0
+
+
+@jit
+def schur_soa(bk, dof, ndf, T, work, inv, bad):
+    """Translational and rotational Schur complements of K (packed rows bk (npack, T)).
+
+    work (2 npack, T): the first npack rows end with S_t = K_tt - K_tr K_rr^-1 K_rt in their
+    translational entries (rotations eliminated in order, then S_t's own pivots checked on
+    a copy in the second half, which then holds S_r = K_rr - K_rt K_tt^-1 K_tr in its
+    rotational entries, translations eliminated in order). bad (T,) = 1 where any pivot of
+    either elimination (or of S_t) is at most SINGULAR_K_RTOL times its diagonal entry of K.
     """
+    npack = bk.shape[0]
     nr = dof - ndf
-    a = kk.copy()
-    kr = kk.copy()
-    singular = False
-    # eliminate rotations (indices ndf .. dof - 1), then translations
-    for order in range(2):
-        b = kk.copy()
-        first0 = ndf if order == 0 else 0
-        nfirst = nr if order == 0 else ndf
-        for k in range(first0, first0 + nfirst):
-            piv = b[k, k]
-            if not piv > SINGULAR_K_RTOL * kk[k, k] or not kk[k, k] > 0.0:
-                singular = True
-                break
-            for r in range(dof):
-                if r == k:
-                    continue
-                f = b[r, k] / piv
-                for q in range(dof):
-                    b[r, q] -= f * b[k, q]
-            for q in range(dof):
-                b[k, q] = 0.0
-                b[q, k] = 0.0
-        if singular:
-            break
-        if order == 0:
-            a = b.copy()
-            # S_t's own pivots complete the test of K
-            c = b.copy()
-            for k in range(ndf):
-                piv = c[k, k]
-                if not piv > SINGULAR_K_RTOL * kk[k, k]:
-                    singular = True
-                    break
-                for r in range(k + 1, ndf):
-                    f = c[r, k] / piv
-                    for q in range(k, ndf):
-                        c[r, q] -= f * c[k, q]
-        else:
-            kr = b
-    nan = np.nan
-    if singular:
-        return nan, nan, nan, nan, nan, nan
-    st = a  # translational complement in [:ndf, :ndf]
-    if ndf == 2:
-        m = 0.5 * (st[0, 0] + st[1, 1])
-        h = 0.5 * (st[0, 0] - st[1, 1])
-        dd = math.sqrt(h * h + st[0, 1] * st[0, 1])
-        lmin = m - dd
-        lmax = m + dd
-        return lmin, lmax, lmin / lmax, kr[2, 2], nan, nan
-    lo, mid, hi = eig_sym3(st[0, 0], st[0, 1], st[0, 2], st[1, 1], st[1, 2], st[2, 2])
-    r0, _, r2 = eig_sym3(kr[3, 3], kr[3, 4], kr[3, 5], kr[4, 4], kr[4, 5], kr[5, 5])
-    return lo, mid, hi, lo / hi, r0, r2
+    rest = np.empty(dof, dtype=np.int64)
+    for t in range(T):
+        bad[t] = 0.0
+    for h in range(2):
+        for p in range(npack):
+            src = bk[p]
+            dst = work[h * npack + p]
+            for t in range(T):
+                dst[t] = src[t]
+    st = work[:npack]
+    sr = work[npack:]
+    # S_t: eliminate the rotations ndf .. dof - 1
+    for k in range(ndf, dof):
+        _pivot_ok(st, k, bk, dof, T, bad)
+        nrest = 0
+        for i in range(dof):
+            if i > k or i < ndf:
+                rest[nrest] = i
+                nrest += 1
+        _eliminate(st, k, rest, nrest, dof, T, inv)
+    # S_t's own pivots, on the copy (which becomes S_r below)
+    for p in range(npack):
+        src = st[p]
+        dst = sr[p]
+        for t in range(T):
+            dst[t] = src[t]
+    for k in range(ndf):
+        _pivot_ok(sr, k, bk, dof, T, bad)
+        nrest = 0
+        for i in range(k + 1, ndf):
+            rest[nrest] = i
+            nrest += 1
+        _eliminate(sr, k, rest, nrest, dof, T, inv)
+    # S_r: eliminate the translations 0 .. ndf - 1 of K
+    for p in range(npack):
+        src = bk[p]
+        dst = sr[p]
+        for t in range(T):
+            dst[t] = src[t]
+    for k in range(ndf):
+        _pivot_ok(sr, k, bk, dof, T, bad)
+        nrest = 0
+        for i in range(k + 1, dof):
+            rest[nrest] = i
+            nrest += 1
+        _eliminate(sr, k, rest, nrest, dof, T, inv)
+    return nr
+
+
+@jit
+def eig3_rows(a00, a01, a02, a11, a12, a22, lo, mid, hi, T):
+    """Ascending eigenvalues of symmetric 3 x 3 matrices given as rows (T,): ``eig_sym3``."""
+    for t in range(T):
+        e0, e1, e2 = eig_sym3(a00[t], a01[t], a02[t], a11[t], a12[t], a22[t])
+        lo[t] = e0
+        mid[t] = e1
+        hi[t] = e2
 
 
 # ---------------------------------------------------------------- buffers
@@ -504,7 +806,7 @@ def params(geom) -> np.ndarray:
     prm[P_RF] = geom.force_radius
     prm[P_RM] = geom.moment_radius
     prm[P_ZERO_MARGIN] = zero_margin(geom)
-    prm[P_TOL2] = float(geom.singular_tol) * float(geom.singular_tol)
+    prm[P_TOL] = float(geom.singular_tol)  # singular: a segment shorter than this
     prm[P_POINT] = 0.0 if geom.rigid else 1.0
     return prm
 
@@ -514,13 +816,48 @@ def n_facets(n: int, dof: int) -> int:
 
 
 @jit
-def finish(bj, bla, bnorm, bnz, sing, n, dof, ndf, T, ws, tmid, half, c, prm, o_margin, o_wcw, o_wfw, o0):
-    """Margin, WCW and WFW from the accumulated facets (ws), with the rank-loss fallback."""
-    margin = ws[0]
-    ok = ws[1]
-    anyind = ws[2]
-    sdet = ws[3]
-    sbound = ws[4]
+def ws_buffers(T):
+    """ws: N_WS separate (T,) arrays."""
+    return (
+        np.empty(T),
+        np.empty(T),
+        np.empty(T),
+        np.empty(T),
+        np.empty(T),
+        np.empty(T),
+        np.empty(T),
+        np.empty(T),
+        np.empty(T),
+        np.empty(T),
+    )
+
+
+@jit
+def acc6(T):
+    """acc of the 3-D facets: 6 separate (T,) arrays."""
+    return (np.empty(T), np.empty(T), np.empty(T), np.empty(T), np.empty(T), np.empty(T))
+
+
+@jit
+def acc9(T):
+    """acc of the 6-D facets: 9 separate (T,) arrays."""
+    e = np.empty
+    return (e(T), e(T), e(T), e(T), e(T), e(T), e(T), e(T), e(T))
+
+
+@jit
+def finish(bj, bnz, sing, n, dof, ndf, T, ws, tmid, half, c, prm, o_margin, o_wcw, o_wfw, o0):
+    """Margin, WCW and WFW from the accumulated facets (ws), with the rank-loss fallback.
+
+    margin = X / |n| of the best facet; a point whose best facet is still none (every
+    facet's normal zero) is flat, as is one whose sum of |det| over the d-subsets is at most
+    PARALLEL_RTOL times the sum of their Hadamard bounds (e_d of the column lengths).
+    """
+    xb = ws[W_XB]
+    nb = ws[W_NB]
+    ok = ws[W_OK]
+    sdet = ws[W_SDET]
+    bound = ws[W_E + dof - 1]
     point = prm[P_POINT] != 0.0
     jpt = np.empty((n, dof))
     nzp = np.empty(n, dtype=np.bool_)
@@ -529,8 +866,9 @@ def finish(bj, bla, bnorm, bnz, sing, n, dof, ndf, T, ws, tmid, half, c, prm, o_
         for i in range(n):
             if bnz[i, t] != 0.0:
                 anynz = True
-        flat = anyind[t] == 0.0 or sdet[t] <= PARALLEL_RTOL * sbound[t]
-        mg = margin[t]
+        mg = xb[t] / math.sqrt(nb[t])
+        anyind = nb[t] == nb[t]
+        flat = not anyind or sdet[t] <= PARALLEL_RTOL * bound[t]
         if not anynz:
             mg = prm[P_ZERO_MARGIN]
         else:
@@ -542,7 +880,7 @@ def finish(bj, bla, bnorm, bnz, sing, n, dof, ndf, T, ws, tmid, half, c, prm, o_
                 mg = fmin(mg, flat_margin(jpt, nzp, tmid, half, c, ndf, prm))
             if point:
                 mg = mg - prm[P_RF]
-        wcw = ok[t] != 0.0 and anyind[t] != 0.0 and not flat
+        wcw = ok[t] != 0.0 and anyind and not flat
         if sing[t] != 0:
             o_margin[o0 + t] = np.nan
             o_wcw[o0 + t] = 0
@@ -554,7 +892,19 @@ def finish(bj, bla, bnorm, bnz, sing, n, dof, ndf, T, ws, tmid, half, c, prm, o_
 
 
 @jit
-def column_norms(bj, n, dof, T, bnorm, bnz):
+def column_norms(bj, n, dof, T, bnorm, bnz, ws):
+    """|J_i| and the non-zero flags, zero columns set to exactly 0; ws (a tuple of N_WS
+    (T,) arrays) initialised, with e_1 .. e_dof the elementary symmetric sums of the column
+    lengths."""
+    for t in range(T):
+        ws[W_XB][t] = np.nan
+        ws[W_NB][t] = np.nan
+        ws[W_OK][t] = 1.0
+        ws[W_SDET][t] = 0.0
+    for k in range(dof):
+        e = ws[W_E + k]
+        for t in range(T):
+            e[t] = 0.0
     for i in range(n):
         nr = bnorm[i]
         nz = bnz[i]
@@ -563,15 +913,18 @@ def column_norms(bj, n, dof, T, bnorm, bnz):
             for q in range(dof):
                 x = bj[i * dof + q, t]
                 s += x * x
-            nr[t] = math.sqrt(s)
-            nz[t] = 1.0 if s > ZERO_COLUMN2 else 0.0
-
-
-@jit
-def init_ws(ws, T):
-    for t in range(T):
-        ws[0][t] = np.nan  # margin
-        ws[1][t] = 1.0  # ok
-        ws[2][t] = 0.0  # any independent facet
-        ws[3][t] = 0.0  # sum |det|
-        ws[4][t] = 0.0  # sum |n| |J_i|
+            keep = s > ZERO_COLUMN2
+            nz[t] = 1.0 if keep else 0.0
+            nr[t] = math.sqrt(s) if keep else 0.0
+        for q in range(dof):
+            r = bj[i * dof + q]
+            for t in range(T):
+                r[t] = r[t] if nz[t] != 0.0 else 0.0
+        for k in range(dof - 1, 0, -1):  # e_k += e_(k-1) x, highest first
+            e = ws[W_E + k]
+            lo = ws[W_E + k - 1]
+            for t in range(T):
+                e[t] += lo[t] * nr[t]
+        e = ws[W_E]
+        for t in range(T):
+            e[t] += nr[t]

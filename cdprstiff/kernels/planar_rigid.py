@@ -26,67 +26,10 @@ DOF, DIM = 3, 2
 
 
 @sh.jit
-def _tile(px, py, cphi, sphi, t0, t1, gx, gy, bx, by, mult, ea, passive, tmid, half, c, prm, bufs, o_f, o_b, o0):
-    bu, bj, bla, bnorm, bnz, sing, bk, ws, nrm, members, tmp, _kk = bufs
-    s = gx.size
-    n = ea.size
-    T = t1 - t0
-    tol2 = prm[sh.P_TOL2]
-    for t in range(T):
-        sing[t] = 0
-    for k in range(s):
-        ux = bu[4 * k]
-        uy = bu[4 * k + 1]
-        um = bu[4 * k + 2]
-        ln = bu[4 * k + 3]
-        g0 = gx[k]
-        g1 = gy[k]
-        b0 = bx[k]
-        b1 = by[k]
-        for t in range(T):
-            co = cphi[t0 + t]
-            si = sphi[t0 + t]
-            rx = co * b0 - si * b1
-            ry = si * b0 + co * b1
-            dx = px[t0 + t] + rx - g0
-            dy = py[t0 + t] + ry - g1
-            d2 = dx * dx + dy * dy
-            lng = math.sqrt(d2)
-            inv = 1.0 / lng
-            u0 = dx * inv
-            u1 = dy * inv
-            ux[t] = u0
-            uy[t] = u1
-            um[t] = rx * u1 - ry * u0
-            ln[t] = lng
-            if d2 < tol2:
-                sing[t] = 1
-    for i in range(n):
-        j0 = bj[3 * i]
-        j1 = bj[3 * i + 1]
-        j2 = bj[3 * i + 2]
-        la = bla[i]
-        for t in range(T):
-            j0[t] = 0.0
-            j1[t] = 0.0
-            j2[t] = 0.0
-            la[t] = 0.0
-        for k in range(s):
-            m = mult[i, k]
-            if m == 0.0:
-                continue
-            ux = bu[4 * k]
-            uy = bu[4 * k + 1]
-            um = bu[4 * k + 2]
-            ln = bu[4 * k + 3]
-            for t in range(T):
-                j0[t] += m * ux[t]
-                j1[t] += m * uy[t]
-                j2[t] += m * um[t]
-                la[t] += m * ln[t]
-    sh.elastic_k(bj, bla, ea, passive, n, DOF, T, bk)
+def stiffness_fields(bk, sing, T, l0, l1, l2, l3, o0):
+    """The stiffness fields from K (packed rows bk (6, T)) into the outputs at o0 + t, in
+    closed form; NaN where ``sing`` or K is singular. Shared by the tile and the full model."""
     rtol = SINGULAR_K_RTOL
-    l0, l1, l2, l3 = o_f[0], o_f[1], o_f[2], o_f[3]
     for t in range(T):
         # K = [[ka, kb, kc], [kb, kd, ke], [kc, ke, kf]] in (x, y, phi); eliminate phi, then x, y
         ka = bk[0, t]
@@ -111,56 +54,155 @@ def _tile(px, py, cphi, sphi, t0, t1, gx, gy, bx, by, mult, ea, passive, tmid, h
         l1[o0 + t] = lmax if ok else nan
         l2[o0 + t] = lmin / lmax if ok else nan
         l3[o0 + t] = rot if ok else nan
-    sh.column_norms(bj, n, DOF, T, bnorm, bnz)
-    sh.init_ws(ws, T)
-    sh.facets3(bj, bnorm, bnz, n, T, tmid, half, c, DIM, prm, ws, nrm, members, tmp)
-    sh.finish(bj, bla, bnorm, bnz, sing, n, DOF, DIM, T, ws, tmid, half, c, prm, o_f[4], o_b[0], o_b[1], o0)
+
+
+@sh.jit_inline
+def _units(px, py, cphi, sphi, t0, T, gx, gy, bx, by, tol, bu, sing):
+    """Per distinct segment: unit vector u, moment arm (R b) x u and length."""
+    for t in range(T):
+        sing[t] = 0
+    for k in range(gx.size):
+        ux = bu[0][k]
+        uy = bu[1][k]
+        um = bu[2][k]
+        ln = bu[3][k]
+        g0 = gx[k]
+        g1 = gy[k]
+        b0 = bx[k]
+        b1 = by[k]
+        for t in range(T):
+            co = cphi[t0 + t]
+            si = sphi[t0 + t]
+            rx = co * b0 - si * b1
+            ry = si * b0 + co * b1
+            dx = px[t0 + t] + rx - g0
+            dy = py[t0 + t] + ry - g1
+            d2 = dx * dx + dy * dy
+            lng = math.sqrt(d2)
+            inv = 1.0 / lng
+            u0 = dx * inv
+            u1 = dy * inv
+            ux[t] = u0
+            uy[t] = u1
+            um[t] = rx * u1 - ry * u0
+            ln[t] = lng
+        sh.mark_singular(ln, tol, sing, T)
 
 
 @sh.jit
-def _buffers(s, n, T):
+def _tile(px, py, cphi, sphi, t0, t1, gx, gy, bx, by, mult, ea, passive, tmid, half, c, prm, tabs, bufs, o_f, o_b, o0):
+    bu, bj, bla, bnorm, bnz, sing, bk, kj, ws, cr, dd, acc = bufs
+    pairs, trips, inc = tabs
+    n = ea.size
+    T = t1 - t0
+    _units(px, py, cphi, sphi, t0, T, gx, gy, bx, by, prm[sh.P_TOL], bu, sing)
+    sh.rows_of_j(bu, mult, n, DOF, T, bj, bla)
+    sh.elastic_k(bj, bla, ea, passive, n, DOF, T, bk, kj)
+    stiffness_fields(bk, sing, T, o_f[0], o_f[1], o_f[2], o_f[3], o0)
+    sh.column_norms(bj, n, DOF, T, bnorm, bnz, ws)
+    sh.facets3(bj, n, T, tmid, half, c, prm, ws, cr, dd, acc, pairs, trips, inc)
+    sh.finish(bj, bnz, sing, n, DOF, DIM, T, ws, tmid, half, c, prm, o_f[4], o_b[0], o_b[1], o0)
+
+
+@sh.jit
+def _buffers(s, n, npairs, ntrips, T):
+    # the arrays a loop writes together are separate allocations (see _shared.W_XB)
     return (
-        np.empty((4 * s, T)),
+        (np.empty((s, T)), np.empty((s, T)), np.empty((s, T)), np.empty((s, T))),
         np.empty((3 * n, T)),
         np.empty((n, T)),
         np.empty((n, T)),
         np.empty((n, T)),
         np.empty(T, dtype=np.uint8),
         np.empty((6, T)),
-        np.empty((11, T)),
         np.empty((3, T)),
-        np.empty(3, dtype=np.int64),
-        np.empty(T),
-        np.empty((3, 3)),
+        sh.ws_buffers(T),
+        (np.empty((npairs, T)), np.empty((npairs, T)), np.empty((npairs, T))),
+        np.zeros((max(ntrips, 1), T)),
+        sh.acc6(T),
     )
 
 
 @sh.jit
 def _rows(
-    xs, ys, phis, gx, gy, bx, by, mult, ea, passive, tmid, half, c, prm, T, lmin, lmax, ratio, rot, margin, wcw, wfw
+    xs,
+    ys,
+    phis,
+    gx,
+    gy,
+    bx,
+    by,
+    mult,
+    ea,
+    passive,
+    tmid,
+    half,
+    c,
+    prm,
+    tabs,
+    T,
+    lmin,
+    lmax,
+    ratio,
+    rot,
+    margin,
+    wcw,
+    wfw,
 ):
+    """Grid rows (y, phi) = (ys[r], phis[r]) across xs, tiled over the flattened grid."""
     nx = xs.size
-    bufs = _buffers(gx.size, ea.size, T)
-    py = np.empty(nx)
-    cphi = np.empty(nx)
-    sphi = np.empty(nx)
+    N = ys.size * nx
+    bufs = _buffers(gx.size, ea.size, tabs[0].shape[0], tabs[1].shape[0], T)
+    px = np.empty(T)
+    py = np.empty(T)
+    cphi = np.empty(T)
+    sphi = np.empty(T)
+    cr = np.empty(ys.size)
+    sr = np.empty(ys.size)
     for r in range(ys.size):
-        py[:] = ys[r]
-        cphi[:] = math.cos(phis[r])
-        sphi[:] = math.sin(phis[r])
-        o_f = (lmin[r], lmax[r], ratio[r], rot[r], margin[r])
-        o_b = (wcw[r], wfw[r])
-        for x0 in range(0, nx, T):
-            x1 = min(x0 + T, nx)
-            _tile(xs, py, cphi, sphi, x0, x1, gx, gy, bx, by, mult, ea, passive, tmid, half, c, prm, bufs, o_f, o_b, x0)
+        cr[r] = math.cos(phis[r])
+        sr[r] = math.sin(phis[r])
+    o_f = (lmin.reshape(N), lmax.reshape(N), ratio.reshape(N), rot.reshape(N), margin.reshape(N))
+    o_b = (wcw.reshape(N), wfw.reshape(N))
+    for f0 in range(0, N, T):
+        m = min(T, N - f0)
+        for t in range(m):
+            r = (f0 + t) // nx
+            px[t] = xs[f0 + t - r * nx]
+            py[t] = ys[r]
+            cphi[t] = cr[r]
+            sphi[t] = sr[r]
+        _tile(px, py, cphi, sphi, 0, m, gx, gy, bx, by, mult, ea, passive, tmid, half, c, prm, tabs, bufs, o_f, o_b, f0)
 
 
 @sh.jit
 def _points(
-    px, py, phi, gx, gy, bx, by, mult, ea, passive, tmid, half, c, prm, T, lmin, lmax, ratio, rot, margin, wcw, wfw
+    px,
+    py,
+    phi,
+    gx,
+    gy,
+    bx,
+    by,
+    mult,
+    ea,
+    passive,
+    tmid,
+    half,
+    c,
+    prm,
+    tabs,
+    T,
+    lmin,
+    lmax,
+    ratio,
+    rot,
+    margin,
+    wcw,
+    wfw,
 ):
     N = px.size
-    bufs = _buffers(gx.size, ea.size, T)
+    bufs = _buffers(gx.size, ea.size, tabs[0].shape[0], tabs[1].shape[0], T)
     cphi = np.empty(N)
     sphi = np.empty(N)
     for t in range(N):
@@ -170,7 +212,9 @@ def _points(
     o_b = (wcw, wfw)
     for x0 in range(0, N, T):
         x1 = min(x0 + T, N)
-        _tile(px, py, cphi, sphi, x0, x1, gx, gy, bx, by, mult, ea, passive, tmid, half, c, prm, bufs, o_f, o_b, x0)
+        _tile(
+            px, py, cphi, sphi, x0, x1, gx, gy, bx, by, mult, ea, passive, tmid, half, c, prm, tabs, bufs, o_f, o_b, x0
+        )
 
 
 ORDER = (*STIFF, "wfw_margin", "wcw", "wfw")
@@ -192,6 +236,7 @@ def kernel_args(geom) -> tuple:
         0.5 * (tmax - tmin),
         as_f8(geom.wrench_center()),
         sh.params(geom),
+        sh.tables3(n),
         tile_for(n, sh.n_facets(n, DOF)),
     )
 

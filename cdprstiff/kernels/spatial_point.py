@@ -23,19 +23,31 @@ DOF, DIM = 3, 3
 
 
 @sh.jit
-def _tile(px, py, pz, t0, t1, gx, gy, gz, mult, ea, passive, tmid, half, c, prm, bufs, o_f, o_b, o0):
-    bu, bj, bla, bnorm, bnz, sing, bk, ws, nrm, members, tmp = bufs
-    s = gx.size
-    n = ea.size
-    T = t1 - t0
-    tol2 = prm[sh.P_TOL2]
+def stiffness_fields(bk, sing, T, lmin, lmid, lmax, ratio, o0):
+    """The stiffness fields from K (packed rows bk (6, T)) into the outputs at o0 + t; NaN
+    where ``sing``. Shared by the tile and the full model (``options``)."""
+    sh.eig3_rows(bk[0], bk[1], bk[2], bk[3], bk[4], bk[5], lmin[o0:], lmid[o0:], lmax[o0:], T)
+    for t in range(T):
+        s = sing[t] != 0
+        lo = np.nan if s else lmin[o0 + t]
+        mi = np.nan if s else lmid[o0 + t]
+        hi = np.nan if s else lmax[o0 + t]
+        lmin[o0 + t] = lo
+        lmid[o0 + t] = mi
+        lmax[o0 + t] = hi
+        ratio[o0 + t] = lo / hi
+
+
+@sh.jit_inline
+def _units(px, py, pz, t0, T, gx, gy, gz, tol, bu, sing):
+    """Unit vectors (from the ground points to P) and lengths of the distinct segments."""
     for t in range(T):
         sing[t] = 0
-    for k in range(s):
-        ux = bu[4 * k]
-        uy = bu[4 * k + 1]
-        uz = bu[4 * k + 2]
-        ln = bu[4 * k + 3]
+    for k in range(gx.size):
+        ux = bu[0][k]
+        uy = bu[1][k]
+        uz = bu[2][k]
+        ln = bu[3][k]
         g0 = gx[k]
         g1 = gy[k]
         g2 = gz[k]
@@ -43,100 +55,84 @@ def _tile(px, py, pz, t0, t1, gx, gy, gz, mult, ea, passive, tmid, half, c, prm,
             dx = px[t0 + t] - g0
             dy = py[t0 + t] - g1
             dz = pz[t0 + t] - g2
-            d2 = dx * dx + dy * dy + dz * dz
-            lng = math.sqrt(d2)
+            lng = math.sqrt(dx * dx + dy * dy + dz * dz)
             inv = 1.0 / lng
             ux[t] = dx * inv
             uy[t] = dy * inv
             uz[t] = dz * inv
             ln[t] = lng
-            if d2 < tol2:
-                sing[t] = 1
-    for i in range(n):
-        jx = bj[3 * i]
-        jy = bj[3 * i + 1]
-        jz = bj[3 * i + 2]
-        la = bla[i]
-        for t in range(T):
-            jx[t] = 0.0
-            jy[t] = 0.0
-            jz[t] = 0.0
-            la[t] = 0.0
-        for k in range(s):
-            m = mult[i, k]
-            if m == 0.0:
-                continue
-            ux = bu[4 * k]
-            uy = bu[4 * k + 1]
-            uz = bu[4 * k + 2]
-            ln = bu[4 * k + 3]
-            for t in range(T):
-                jx[t] += m * ux[t]
-                jy[t] += m * uy[t]
-                jz[t] += m * uz[t]
-                la[t] += m * ln[t]
-    sh.elastic_k(bj, bla, ea, passive, n, DOF, T, bk)
-    lmin, lmid, lmax, ratio = o_f[0], o_f[1], o_f[2], o_f[3]
-    for t in range(T):
-        lo, mi, hi = sh.eig_sym3(bk[0, t], bk[1, t], bk[2, t], bk[3, t], bk[4, t], bk[5, t])
-        if sing[t] != 0:
-            lo = np.nan
-            mi = np.nan
-            hi = np.nan
-        lmin[o0 + t] = lo
-        lmid[o0 + t] = mi
-        lmax[o0 + t] = hi
-        ratio[o0 + t] = lo / hi
-    sh.column_norms(bj, n, DOF, T, bnorm, bnz)
-    sh.init_ws(ws, T)
-    sh.facets3(bj, bnorm, bnz, n, T, tmid, half, c, DIM, prm, ws, nrm, members, tmp)
-    sh.finish(bj, bla, bnorm, bnz, sing, n, DOF, DIM, T, ws, tmid, half, c, prm, o_f[4], o_b[0], o_b[1], o0)
+        sh.mark_singular(ln, tol, sing, T)
 
 
 @sh.jit
-def _buffers(s, n, T):
+def _tile(px, py, pz, t0, t1, gx, gy, gz, mult, ea, passive, tmid, half, c, prm, tabs, bufs, o_f, o_b, o0):
+    bu, bj, bla, bnorm, bnz, sing, bk, kj, ws, cr, dd, acc = bufs
+    pairs, trips, inc = tabs
+    n = ea.size
+    T = t1 - t0
+    _units(px, py, pz, t0, T, gx, gy, gz, prm[sh.P_TOL], bu, sing)
+    sh.rows_of_j(bu, mult, n, DOF, T, bj, bla)
+    sh.elastic_k(bj, bla, ea, passive, n, DOF, T, bk, kj)
+    stiffness_fields(bk, sing, T, o_f[0], o_f[1], o_f[2], o_f[3], o0)
+    sh.column_norms(bj, n, DOF, T, bnorm, bnz, ws)
+    sh.facets3(bj, n, T, tmid, half, c, prm, ws, cr, dd, acc, pairs, trips, inc)
+    sh.finish(bj, bnz, sing, n, DOF, DIM, T, ws, tmid, half, c, prm, o_f[4], o_b[0], o_b[1], o0)
+
+
+@sh.jit
+def _buffers(s, n, npairs, ntrips, T):
+    # the arrays a loop writes together are separate allocations (see _shared.W_XB)
     return (
-        np.empty((4 * s, T)),
+        (np.empty((s, T)), np.empty((s, T)), np.empty((s, T)), np.empty((s, T))),
         np.empty((3 * n, T)),
         np.empty((n, T)),
         np.empty((n, T)),
         np.empty((n, T)),
         np.empty(T, dtype=np.uint8),
         np.empty((6, T)),
-        np.empty((11, T)),
         np.empty((3, T)),
-        np.empty(3, dtype=np.int64),
-        np.empty(T),
+        sh.ws_buffers(T),
+        (np.empty((npairs, T)), np.empty((npairs, T)), np.empty((npairs, T))),
+        np.zeros((max(ntrips, 1), T)),
+        sh.acc6(T),
     )
 
 
 @sh.jit
-def _rows(xs, ys, zs, gx, gy, gz, mult, ea, passive, tmid, half, c, prm, T, lmin, lmid, lmax, ratio, margin, wcw, wfw):
+def _rows(
+    xs, ys, zs, gx, gy, gz, mult, ea, passive, tmid, half, c, prm, tabs, T, lmin, lmid, lmax, ratio, margin, wcw, wfw
+):
+    """Grid rows (y, z) = (ys[r], zs[r]) across xs, tiled over the flattened grid (a tile
+    may span rows), into the (rows, nx) outputs."""
     nx = xs.size
-    bufs = _buffers(gx.size, ea.size, T)
-    py = np.empty(nx)
-    pz = np.empty(nx)
-    for r in range(ys.size):
-        py[:] = ys[r]
-        pz[:] = zs[r]
-        o_f = (lmin[r], lmid[r], lmax[r], ratio[r], margin[r])
-        o_b = (wcw[r], wfw[r])
-        for x0 in range(0, nx, T):
-            x1 = min(x0 + T, nx)
-            _tile(xs, py, pz, x0, x1, gx, gy, gz, mult, ea, passive, tmid, half, c, prm, bufs, o_f, o_b, x0)
+    N = ys.size * nx
+    bufs = _buffers(gx.size, ea.size, tabs[0].shape[0], tabs[1].shape[0], T)
+    px = np.empty(T)
+    py = np.empty(T)
+    pz = np.empty(T)
+    o_f = (lmin.reshape(N), lmid.reshape(N), lmax.reshape(N), ratio.reshape(N), margin.reshape(N))
+    o_b = (wcw.reshape(N), wfw.reshape(N))
+    for f0 in range(0, N, T):
+        m = min(T, N - f0)
+        for t in range(m):
+            r = (f0 + t) // nx
+            px[t] = xs[f0 + t - r * nx]
+            py[t] = ys[r]
+            pz[t] = zs[r]
+        _tile(px, py, pz, 0, m, gx, gy, gz, mult, ea, passive, tmid, half, c, prm, tabs, bufs, o_f, o_b, f0)
 
 
 @sh.jit
 def _points(
-    px, py, pz, gx, gy, gz, mult, ea, passive, tmid, half, c, prm, T, lmin, lmid, lmax, ratio, margin, wcw, wfw
+    px, py, pz, gx, gy, gz, mult, ea, passive, tmid, half, c, prm, tabs, T, lmin, lmid, lmax, ratio, margin, wcw, wfw
 ):
     N = px.size
-    bufs = _buffers(gx.size, ea.size, T)
+    bufs = _buffers(gx.size, ea.size, tabs[0].shape[0], tabs[1].shape[0], T)
     o_f = (lmin, lmid, lmax, ratio, margin)
     o_b = (wcw, wfw)
     for x0 in range(0, N, T):
         x1 = min(x0 + T, N)
-        _tile(px, py, pz, x0, x1, gx, gy, gz, mult, ea, passive, tmid, half, c, prm, bufs, o_f, o_b, x0)
+        _tile(px, py, pz, x0, x1, gx, gy, gz, mult, ea, passive, tmid, half, c, prm, tabs, bufs, o_f, o_b, x0)
 
 
 ORDER = (*STIFF, "wfw_margin", "wcw", "wfw")
@@ -157,6 +153,7 @@ def kernel_args(geom) -> tuple:
         0.5 * (tmax - tmin),
         as_f8(geom.wrench_center()),
         sh.params(geom),
+        sh.tables3(n),
         tile_for(n, sh.n_facets(n, DOF)),
     )
 

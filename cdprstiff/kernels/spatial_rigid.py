@@ -48,23 +48,44 @@ def rotation(roll, pitch, yaw):
 
 
 @sh.jit
-def _tile(px, py, pz, rot, t0, t1, g, b, mult, ea, passive, tmid, half, c, prm, bufs, wt, o_f, o_b, o0):
-    bu, bj, bla, bnorm, bnz, sing, bk, ws, nrm, members, tmp, kk = bufs
-    t12, t23, t34, t45, tn, w2, w3, w4, w5 = wt
-    s = g.shape[0]
-    n = ea.size
-    T = t1 - t0
-    tol2 = prm[sh.P_TOL2]
+def stiffness_fields(bk, sing, T, scratch, o_f, o0):
+    """The stiffness fields from K (packed rows bk (21, T)) into o_f = (lambda_min,
+    lambda_mid, lambda_max, ratio, rot_min, rot_max) at o0 + t; NaN where ``sing`` or K is
+    singular. scratch (44, T). Shared by the tile and the full model (``options``)."""
+    work = scratch[:42]
+    inv = scratch[42]
+    bad = scratch[43]
+    sh.schur_soa(bk, DOF, DIM, T, work, inv, bad)
+    st = work[:21]
+    sr = work[21:]
+    lmin, lmid, lmax, ratio, rmin, rmax = o_f[0], o_f[1], o_f[2], o_f[3], o_f[4], o_f[5]
+    sh.eig3_rows(st[0], st[1], st[2], st[6], st[7], st[11], lmin[o0:], lmid[o0:], lmax[o0:], T)
+    sh.eig3_rows(sr[15], sr[16], sr[17], sr[18], sr[19], sr[20], rmin[o0:], inv, rmax[o0:], T)
+    for t in range(T):
+        no = sing[t] != 0 or bad[t] != 0.0
+        lo = np.nan if no else lmin[o0 + t]
+        hi = np.nan if no else lmax[o0 + t]
+        lmin[o0 + t] = lo
+        lmid[o0 + t] = np.nan if no else lmid[o0 + t]
+        lmax[o0 + t] = hi
+        ratio[o0 + t] = lo / hi
+        rmin[o0 + t] = np.nan if no else rmin[o0 + t]
+        rmax[o0 + t] = np.nan if no else rmax[o0 + t]
+
+
+@sh.jit_inline
+def _units(px, py, pz, rot, t0, T, g, b, tol, bu, sing):
+    """Per distinct segment: unit vector u, moment arm (R b) x u and length."""
     for t in range(T):
         sing[t] = 0
-    for k in range(s):
-        u0 = bu[7 * k]
-        u1 = bu[7 * k + 1]
-        u2 = bu[7 * k + 2]
-        m0 = bu[7 * k + 3]
-        m1 = bu[7 * k + 4]
-        m2 = bu[7 * k + 5]
-        ln = bu[7 * k + 6]
+    for k in range(g.shape[0]):
+        u0 = bu[0][k]
+        u1 = bu[1][k]
+        u2 = bu[2][k]
+        m0 = bu[3][k]
+        m1 = bu[4][k]
+        m2 = bu[5][k]
+        ln = bu[6][k]
         g0 = g[k, 0]
         g1 = g[k, 1]
         g2 = g[k, 2]
@@ -79,8 +100,7 @@ def _tile(px, py, pz, rot, t0, t1, g, b, mult, ea, passive, tmid, half, c, prm, 
             dx = px[q] + rx - g0
             dy = py[q] + ry - g1
             dz = pz[q] + rz - g2
-            d2 = dx * dx + dy * dy + dz * dz
-            lng = math.sqrt(d2)
+            lng = math.sqrt(dx * dx + dy * dy + dz * dz)
             inv = 1.0 / lng
             ux = dx * inv
             uy = dy * inv
@@ -92,76 +112,50 @@ def _tile(px, py, pz, rot, t0, t1, g, b, mult, ea, passive, tmid, half, c, prm, 
             m1[t] = rz * ux - rx * uz
             m2[t] = rx * uy - ry * ux
             ln[t] = lng
-            if d2 < tol2:
-                sing[t] = 1
-    for i in range(n):
-        la = bla[i]
-        for q in range(6):
-            jq = bj[6 * i + q]
-            for t in range(T):
-                jq[t] = 0.0
-        for t in range(T):
-            la[t] = 0.0
-        for k in range(s):
-            m = mult[i, k]
-            if m == 0.0:
-                continue
-            for q in range(6):
-                jq = bj[6 * i + q]
-                src = bu[7 * k + q]
-                for t in range(T):
-                    jq[t] += m * src[t]
-            ln = bu[7 * k + 6]
-            for t in range(T):
-                la[t] += m * ln[t]
-    sh.elastic_k(bj, bla, ea, passive, n, DOF, T, bk)
-    for t in range(T):
-        p = 0
-        for c1 in range(DOF):
-            for c2 in range(c1, DOF):
-                kk[c1, c2] = bk[p, t]
-                kk[c2, c1] = bk[p, t]
-                p += 1
-        v = sh.schur_fields(kk, DOF, DIM)
-        o_f[0][o0 + t] = v[0]
-        o_f[1][o0 + t] = v[1]
-        o_f[2][o0 + t] = v[2]
-        o_f[3][o0 + t] = v[3]
-        o_f[4][o0 + t] = v[4]
-        o_f[5][o0 + t] = v[5]
-        if sing[t] != 0:
-            for f in range(6):
-                o_f[f][o0 + t] = np.nan
-    sh.column_norms(bj, n, DOF, T, bnorm, bnz)
-    sh.init_ws(ws, T)
-    if n >= 5:
-        sh.facets6(
-            bj, bnorm, bnz, n, T, tmid, half, c, DIM, prm, ws, nrm, members, tmp, t12, t23, t34, t45, tn, w2, w3, w4, w5
-        )
-    sh.finish(bj, bla, bnorm, bnz, sing, n, DOF, DIM, T, ws, tmid, half, c, prm, o_f[6], o_b[0], o_b[1], o0)
+        sh.mark_singular(ln, tol, sing, T)
 
 
 @sh.jit
-def _buffers(s, n, T):
+def _tile(px, py, pz, rot, t0, t1, g, b, mult, ea, passive, tmid, half, c, prm, tabs, bufs, o_f, o_b, o0):
+    bu, bj, bla, bnorm, bnz, sing, bk, kj, ws, dd, acc, scratch, wb = bufs
+    inc, wtabs, _ = tabs
+    n = ea.size
+    T = t1 - t0
+    _units(px, py, pz, rot, t0, T, g, b, prm[sh.P_TOL], bu, sing)
+    sh.rows_of_j(bu, mult, n, DOF, T, bj, bla)
+    sh.elastic_k(bj, bla, ea, passive, n, DOF, T, bk, kj)
+    stiffness_fields(bk, sing, T, scratch, o_f, o0)
+    sh.column_norms(bj, n, DOF, T, bnorm, bnz, ws)
+    sh.facets6(bj, n, T, tmid, half, c, prm, ws, dd, acc, inc, wtabs, wb)
+    sh.finish(bj, bnz, sing, n, DOF, DIM, T, ws, tmid, half, c, prm, o_f[6], o_b[0], o_b[1], o0)
+
+
+@sh.jit
+def _buffers(s, n, nsix, T):
+    # the arrays a loop writes together are separate allocations (see _shared.W_XB)
     return (
-        np.empty((7 * s, T)),
+        (
+            np.empty((s, T)),
+            np.empty((s, T)),
+            np.empty((s, T)),
+            np.empty((s, T)),
+            np.empty((s, T)),
+            np.empty((s, T)),
+            np.empty((s, T)),
+        ),
         np.empty((6 * n, T)),
         np.empty((n, T)),
         np.empty((n, T)),
         np.empty((n, T)),
         np.empty(T, dtype=np.uint8),
         np.empty((21, T)),
-        np.empty((11, T)),
         np.empty((6, T)),
-        np.empty(6, dtype=np.int64),
-        np.empty(T),
-        np.empty((6, 6)),
+        sh.ws_buffers(T),
+        np.zeros((max(nsix, 1), T)),
+        sh.acc9(T),
+        np.empty((44, T)),
+        (np.empty((15, T)), np.empty((20, T)), np.empty((15, T)), np.empty((6, T))),
     )
-
-
-@sh.jit
-def _wedge_buffers(T):
-    return np.empty((15, T)), np.empty((20, T)), np.empty((15, T)), np.empty((6, T))
 
 
 @sh.jit
@@ -191,24 +185,36 @@ def _rows(
     wcw,
     wfw,
 ):
+    """Grid rows (y, z) = (ys[r], zs[r]) across xs at the orientation ``angles``, tiled over
+    the flattened grid."""
     nx = xs.size
-    bufs = _buffers(g.shape[0], ea.size, T)
-    w2, w3, w4, w5 = _wedge_buffers(T)
-    wt = (tabs[0], tabs[1], tabs[2], tabs[3], tabs[4], w2, w3, w4, w5)
-    py = np.empty(nx)
-    pz = np.empty(nx)
-    rot = np.empty((9, nx))
+    N = ys.size * nx
+    bufs = _buffers(g.shape[0], ea.size, tabs[2], T)
+    px = np.empty(T)
+    py = np.empty(T)
+    pz = np.empty(T)
+    rot = np.empty((9, T))
     r3 = rotation(angles[0], angles[1], angles[2])
     for q in range(9):
         rot[q, :] = r3[q // 3, q % 3]
-    for r in range(ys.size):
-        py[:] = ys[r]
-        pz[:] = zs[r]
-        o_f = (lmin[r], lmid[r], lmax[r], ratio[r], rmin[r], rmax[r], margin[r])
-        o_b = (wcw[r], wfw[r])
-        for x0 in range(0, nx, T):
-            x1 = min(x0 + T, nx)
-            _tile(xs, py, pz, rot, x0, x1, g, b, mult, ea, passive, tmid, half, c, prm, bufs, wt, o_f, o_b, x0)
+    o_f = (
+        lmin.reshape(N),
+        lmid.reshape(N),
+        lmax.reshape(N),
+        ratio.reshape(N),
+        rmin.reshape(N),
+        rmax.reshape(N),
+        margin.reshape(N),
+    )
+    o_b = (wcw.reshape(N), wfw.reshape(N))
+    for f0 in range(0, N, T):
+        m = min(T, N - f0)
+        for t in range(m):
+            r = (f0 + t) // nx
+            px[t] = xs[f0 + t - r * nx]
+            py[t] = ys[r]
+            pz[t] = zs[r]
+        _tile(px, py, pz, rot, 0, m, g, b, mult, ea, passive, tmid, half, c, prm, tabs, bufs, o_f, o_b, f0)
 
 
 @sh.jit
@@ -239,9 +245,7 @@ def _points(
     wfw,
 ):
     N = px.size
-    bufs = _buffers(g.shape[0], ea.size, T)
-    w2, w3, w4, w5 = _wedge_buffers(T)
-    wt = (tabs[0], tabs[1], tabs[2], tabs[3], tabs[4], w2, w3, w4, w5)
+    bufs = _buffers(g.shape[0], ea.size, tabs[2], T)
     rot = np.empty((9, N))
     for t in range(N):
         r3 = rotation(angles[t, 0], angles[t, 1], angles[t, 2])
@@ -251,11 +255,11 @@ def _points(
     o_b = (wcw, wfw)
     for x0 in range(0, N, T):
         x1 = min(x0 + T, N)
-        _tile(px, py, pz, rot, x0, x1, g, b, mult, ea, passive, tmid, half, c, prm, bufs, wt, o_f, o_b, x0)
+        _tile(px, py, pz, rot, x0, x1, g, b, mult, ea, passive, tmid, half, c, prm, tabs, bufs, o_f, o_b, x0)
 
 
 ORDER = (*STIFF, "wfw_margin", "wcw", "wfw")
-_TABS = (*sh.WEDGE6[0], sh.WEDGE6[1])
+_WTABS = (*sh.WEDGE6[0], sh.WEDGE6[1])
 
 
 def kernel_args(geom) -> tuple:
@@ -271,7 +275,7 @@ def kernel_args(geom) -> tuple:
         0.5 * (tmax - tmin),
         as_f8(geom.wrench_center()),
         sh.params(geom),
-        _TABS,
+        (sh.tables6(n), _WTABS, math.comb(n, 6)),
         tile_for(n, sh.n_facets(n, DOF) // 4),
     )
 
