@@ -50,3 +50,33 @@ def test_random_robots_equal_the_numpy_kernel_bitwise(seed):
     px = np.concatenate([rng.uniform(-1.5, 1.5, 500), [p[0] for p in points.values()]])
     py = np.concatenate([rng.uniform(-1.5, 1.5, 500), [p[1] for p in points.values()]])
     assert_bitwise(fields.evaluate(geom, px, py), reference_numpy.evaluate(geom, px, py))
+
+
+@pytest.mark.parametrize(("n", "seed"), [(5, 0), (12, 1), (24, 2)])
+def test_many_cables_with_their_own_limits_equal_the_numpy_kernel_bitwise(n, seed):
+    """Per-cable tension limits (no shared middle or half-range), a differential cable, an
+    offset force disk: every branch of the margin, for the cable counts of the benchmarks."""
+    from cdprstiff.kernels.geometry import make_geometry
+
+    rng = np.random.default_rng(seed)
+    ang = np.sort(rng.uniform(0, 2 * np.pi, n + 1))
+    ground = 1.6 * np.column_stack([np.cos(ang), np.sin(ang)])
+    mult = np.zeros((n, n + 1), dtype=np.int64)
+    mult[np.arange(n), np.arange(n)] = 1
+    mult[0, n] = 2  # a differential through a pulley at P, twice along one anchor
+    tmin = rng.uniform(0.0, 0.3, n)
+    geom = make_geometry(
+        ground,
+        mult,
+        passive=rng.uniform(0, 0.4, n),
+        ea=rng.uniform(0.5, 2, n),
+        tmin=tmin,
+        tmax=tmin + rng.uniform(0.5, 1.5, n),
+        force_center=rng.uniform(-0.2, 0.2, 2),
+        force_radius=0.1,
+    )
+    xs = np.linspace(-1.2, 1.2, 157)
+    ys = np.linspace(-1.2, 1.2, 61)
+    assert_bitwise(
+        fields.evaluate(geom, xs[None, :], ys[:, None]), reference_numpy.evaluate(geom, xs[None, :], ys[:, None])
+    )

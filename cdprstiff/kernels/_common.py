@@ -36,12 +36,8 @@ TILE = 128  # points per tile: the work buffers of 24 cables stay within L2
 
 @njit(cache=True, error_model="numpy", inline="always")
 def fmin(a, b):
-    """np.fmin: the smaller, ignoring a NaN (NaN only when both are)."""
-    if a != a:
-        return b
-    if b != b:
-        return a
-    return b if b <= a else a
+    """np.fmin: the smaller, ignoring a NaN (NaN only when both are); branch-free."""
+    return b if (b <= a) | (a != a) else a
 
 
 @njit(cache=True, error_model="numpy", inline="always")

@@ -202,8 +202,18 @@ def _keep_best(x, nn, xb, nb, t):
 
 
 @jit_inline
-def _close3(n0, n1, n2, g, rf, rm, point, acc, ws, T):
-    """The facet's X, folded into the best facet and the wrench-closure flag."""
+def _close3(dd, rows, half, n0, n1, n2, g, rf, rm, point, acc, ws, T, first):
+    """The facet's last CHUNK columns (as ``_chunk``) and its X, folded into the best facet
+    and the wrench-closure flag."""
+    x0 = dd[rows[0, 0]]
+    x1 = dd[rows[1, 0]]
+    x2 = dd[rows[2, 0]]
+    s0 = float(rows[0, 1])
+    s1 = float(rows[1, 1])
+    s2 = float(rows[2, 1])
+    h0 = half[rows[0, 2]]
+    h1 = half[rows[1, 2]]
+    h2 = half[rows[2, 2]]
     uu = acc[0]
     smax = acc[1]
     smin = acc[2]
@@ -213,35 +223,31 @@ def _close3(n0, n1, n2, g, rf, rm, point, acc, ws, T):
     xb = ws[W_XB]
     nb = ws[W_NB]
     ok = ws[W_OK]
-    if point:
-        for t in range(T):
-            w0 = n0[t]
-            w1 = n1[t]
-            w2 = n2[t]
-            nn = w0 * w0 + w1 * w1 + w2 * w2
-            x = uu[t] - abs(w0 * g0[t] + w1 * g1[t] + w2 * g2[t])
-            b0 = xb[t]
-            b1 = nb[t]
-            take = _keep_best(x, nn, b0, b1, t)
-            xb[t] = x if take else b0
-            nb[t] = nn if take else b1
-            good = (smax[t] > 0.0) & (smin[t] < 0.0)
-            ok[t] = ok[t] if (good | (nn <= ZERO_COLUMN2)) else 0.0
-    else:
-        for t in range(T):
-            w0 = n0[t]
-            w1 = n1[t]
-            w2 = n2[t]
-            nf = w0 * w0 + w1 * w1
-            nn = nf + w2 * w2
-            x = uu[t] - abs(w0 * g0[t] + w1 * g1[t] + w2 * g2[t]) - rf * math.sqrt(nf) - rm * abs(w2)
-            b0 = xb[t]
-            b1 = nb[t]
-            take = _keep_best(x, nn, b0, b1, t)
-            xb[t] = x if take else b0
-            nb[t] = nn if take else b1
-            good = (smax[t] > 0.0) & (smin[t] < 0.0)
-            ok[t] = ok[t] if (good | (nn <= ZERO_COLUMN2)) else 0.0
+    rf_ = 0.0 if point else rf
+    rm_ = 0.0 if point else rm
+    for t in range(T):
+        v0 = s0 * x0[t]
+        v1 = s1 * x1[t]
+        v2 = s2 * x2[t]
+        u = (h0 * abs(v0) + h1 * abs(v1)) + h2 * abs(v2)
+        u = u if first else uu[t] + u
+        mx = _max(_max(v0, v1), _max(v2, 0.0 if first else smax[t]))
+        mn = _min(_min(v0, v1), _min(v2, 0.0 if first else smin[t]))
+        w0 = n0[t]
+        w1 = n1[t]
+        w2 = n2[t]
+        nf = w0 * w0 + w1 * w1
+        nn = nf + w2 * w2
+        x = u - abs(w0 * g0[t] + w1 * g1[t] + w2 * g2[t])
+        # rigid: the force disk (n_f = (w0, w1)) and the moment interval (n_m = w2)
+        x = x if point else x - rf_ * math.sqrt(nf) - rm_ * abs(w2)
+        b0 = xb[t]
+        b1 = nb[t]
+        take = _keep_best(x, nn, b0, b1, t)
+        xb[t] = x if take else b0
+        nb[t] = nn if take else b1
+        good = (mx > 0.0) & (mn < 0.0)
+        ok[t] = ok[t] if (good | (nn <= ZERO_COLUMN2)) else 0.0
 
 
 @jit
@@ -289,10 +295,11 @@ def facets3(bj, n, T, tmid, half, c, prm, ws, cr, dd, acc, pairs, trips, inc):
             v = n0[t] * j0[t] + n1[t] * j1[t] + n2[t] * j2[t]
             dq[t] = v
             sdet[t] += abs(v)
+    last = inc.shape[1] - 1
     for p in range(npairs):
-        for h in range(inc.shape[1]):
+        for h in range(last):
             _chunk(dd, inc[p, h], half, acc, T, h == 0)
-        _close3(cr[0][p], cr[1][p], cr[2][p], g, rf, rm, point, acc, ws, T)
+        _close3(dd, inc[p, last], half, cr[0][p], cr[1][p], cr[2][p], g, rf, rm, point, acc, ws, T, last == 0)
 
 
 @jit_inline
@@ -656,16 +663,19 @@ def rows_of_j(bu, mult, n, dof, T, bj, bla):
 @jit_inline
 def elastic_k(bj, bla, ea, passive, n, dof, T, bk, kj):
     """Upper triangle of K = J^T D J (row-major pairs c1 <= c2) into bk, D = EA / whole length;
-    kj (dof, T) scratch (k_i J_i)."""
+    kj (dof + 1, T) scratch (k_i J_i and k_i)."""
+    kin = kj[dof]
     for i in range(n):
         la = bla[i]
         e = ea[i]
         lp = passive[i]
+        for t in range(T):
+            kin[t] = e / (la[t] + lp)
         for c1 in range(dof):
             a = bj[i * dof + c1]
             r = kj[c1]
             for t in range(T):
-                r[t] = (e / (la[t] + lp)) * a[t]
+                r[t] = kin[t] * a[t]
         p = 0
         for c1 in range(dof):
             a = kj[c1]

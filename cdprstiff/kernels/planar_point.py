@@ -36,9 +36,10 @@ def _tile(
 ):
     """Fields of points t0:t1 of px, py into the 1-D outputs o_f = (lmin, lmax, ratio, margin)
     and o_b = (wcw, wfw) at o0 + 0 .. o0 + (t1 - t0). prm = (same_mid, same_half, cx, cy, has_c, radius,
-    zero_margin, tol2). Buffers: b_u (3s, T) unit vectors and lengths, b_j (3n, T) J rows and
-    active lengths, b_a (npairs, T) crosses, b_s (2n, T) norms and non-zero flags, b_m (8, T)
-    scalars, b_i (2, T) flags."""
+    zero_margin, tol2). Buffers (tuples of separate arrays, so that LLVM vectorises the loops
+    that write several of them; see _shared.W_XB): b_u = (ux, uy, l) (s, T) unit vectors and
+    lengths, b_j = (jx, jy, l) (n, T) J rows and active lengths, b_a (npairs, T) crosses,
+    b_s = (norm, non-zero) (n, T), b_m 8 (T,) scalars, b_i 2 (T,) flags."""
     s = gx.size
     n = ea.size
     T = t1 - t0
@@ -55,9 +56,9 @@ def _tile(
         sing[t] = 0
     # unit vectors and lengths of the distinct segments
     for k in range(s):
-        ux = b_u[3 * k]
-        uy = b_u[3 * k + 1]
-        ln = b_u[3 * k + 2]
+        ux = b_u[0][k]
+        uy = b_u[1][k]
+        ln = b_u[2][k]
         g0 = gx[k]
         g1 = gy[k]
         for t in range(T):
@@ -73,17 +74,17 @@ def _tile(
                 sing[t] = 1
     # rows of J and active lengths, in the numpy kernel's order (first term, then +=)
     for i in range(n):
-        jx = b_j[3 * i]
-        jy = b_j[3 * i + 1]
-        la = b_j[3 * i + 2]
+        jx = b_j[0][i]
+        jy = b_j[1][i]
+        la = b_j[2][i]
         first = True
         for k in range(s):
             m = mult[i, k]
             if m == 0.0:
                 continue
-            ux = b_u[3 * k]
-            uy = b_u[3 * k + 1]
-            ln = b_u[3 * k + 2]
+            ux = b_u[0][k]
+            uy = b_u[1][k]
+            ln = b_u[2][k]
             if first:
                 for t in range(T):
                     jx[t] = m * ux[t]
@@ -104,9 +105,9 @@ def _tile(
         kxy[t] = 0.0
         kyy[t] = 0.0
     for i in range(n):
-        jx = b_j[3 * i]
-        jy = b_j[3 * i + 1]
-        la = b_j[3 * i + 2]
+        jx = b_j[0][i]
+        jy = b_j[1][i]
+        la = b_j[2][i]
         e = ea[i]
         lp = passive[i]
         for t in range(T):
@@ -132,93 +133,65 @@ def _tile(
     # crosses a_ji = J_j x J_i (j < i), column norms
     p = 0
     for j in range(n):
-        jxj = b_j[3 * j]
-        jyj = b_j[3 * j + 1]
+        jxj = b_j[0][j]
+        jyj = b_j[1][j]
         for i in range(j + 1, n):
-            jxi = b_j[3 * i]
-            jyi = b_j[3 * i + 1]
+            jxi = b_j[0][i]
+            jyi = b_j[1][i]
             aa = b_a[p]
             for t in range(T):
                 aa[t] = jxj[t] * jyi[t] - jyj[t] * jxi[t]
             p += 1
     for j in range(n):
-        jx = b_j[3 * j]
-        jy = b_j[3 * j + 1]
-        nrm = b_s[2 * j]
-        nz = b_s[2 * j + 1]
+        jx = b_j[0][j]
+        jy = b_j[1][j]
+        nrm = b_s[0][j]
+        nz = b_s[1][j]
         for t in range(T):
             n2 = jx[t] * jx[t] + jy[t] * jy[t]
             nz[t] = 1.0 if n2 > ZERO_COLUMN2 else 0.0
             nrm[t] = np.sqrt(n2)
-    # wrench closure
+    # wrench closure (n = 3: the sign test) and the capacity margin (hyperplane shifting
+    # over the columns' normals), in one pass over the pairs of columns
     if n == 3:
-        nz0 = b_s[1]
-        nz1 = b_s[3]
-        nz2 = b_s[5]
+        nz0 = b_s[1][0]
+        nz1 = b_s[1][1]
+        nz2 = b_s[1][2]
         c01 = b_a[0]
         c02 = b_a[1]
         c12 = b_a[2]
         for t in range(T):
             sg = ((c01[t] > 0) & (c12[t] > 0) & (c02[t] < 0)) | ((c01[t] < 0) & (c12[t] < 0) & (c02[t] > 0))
-            ok = sg & (nz0[t] != 0.0) & (nz1[t] != 0.0) & (nz2[t] != 0.0)
-            ob_wcw[o0 + t] = 1 if ok and sing[t] == 0 else 0
-    else:
-        okb = b_i[1]
-        anyc = b_m[3]
-        for t in range(T):
-            okb[t] = 1
-            anyc[t] = 0.0
-        left = b_m[4]
-        right = b_m[5]
-        for j in range(n):
-            nzj = b_s[2 * j + 1]
-            for t in range(T):
-                left[t] = 0.0
-                right[t] = 0.0
-            for i in range(n):
-                if i == j:
-                    continue
-                nzi = b_s[2 * i + 1]
-                if j < i:
-                    aa = b_a[_pair(j, i, n)]
-                    for t in range(T):
-                        both = (nzj[t] != 0.0) & (nzi[t] != 0.0)
-                        if both and aa[t] > 0:
-                            left[t] = 1.0
-                        if both and aa[t] < 0:
-                            right[t] = 1.0
-                else:
-                    aa = b_a[_pair(i, j, n)]
-                    for t in range(T):
-                        both = (nzj[t] != 0.0) & (nzi[t] != 0.0)
-                        if both and aa[t] < 0:
-                            left[t] = 1.0
-                        if both and aa[t] > 0:
-                            right[t] = 1.0
-            for t in range(T):
-                good = ((left[t] != 0.0) & (right[t] != 0.0)) | (nzj[t] == 0.0)
-                if not good:
-                    okb[t] = 0
-                if nzj[t] != 0.0:
-                    anyc[t] = 1.0
-        for t in range(T):
-            ok = (okb[t] != 0) & (anyc[t] != 0.0)
-            ob_wcw[o0 + t] = 1 if ok and sing[t] == 0 else 0
-    # capacity margin (hyperplane shifting over the columns' normals)
+            ok = sg & (nz0[t] != 0.0) & (nz1[t] != 0.0) & (nz2[t] != 0.0) & (sing[t] == 0)
+            ob_wcw[o0 + t] = 1 if ok else 0
+    okb = b_i[1]
+    anyc = b_m[3]
+    left = b_m[7]
+    right = b_m[2]  # K's entries are in the outputs by now
+    for t in range(T):
+        okb[t] = 1
+        anyc[t] = 0.0
     margin = b_m[6]
     u = b_m[4]
     v = b_m[5]
+    wcw = n != 3
     for j in range(n):
+        nzj = b_s[1][j]
         for t in range(T):
             u[t] = 0.0
             v[t] = 0.0
+            left[t] = 0.0
+            right[t] = 0.0
         for i in range(n):
             if i == j:
                 continue
             hi = half[i]
             mi = tmid[i]
+            nzi = b_s[1][i]
+            # a_ji = J_j x J_i: stored for j < i, and a_ij = -a_ji
+            sgn = 1.0 if j < i else -1.0
+            aa = b_a[_pair(j, i, n)] if j < i else b_a[_pair(i, j, n)]
             if j < i:
-                aa = b_a[_pair(j, i, n)]
                 for t in range(T):
                     x = aa[t]
                     du = abs(x) if same_half else hi * abs(x)
@@ -226,28 +199,40 @@ def _tile(
                     u[t] = u[t] + du
                     v[t] = v[t] + dv
             else:
-                aa = b_a[_pair(i, j, n)]
                 for t in range(T):
                     x = aa[t]
                     du = abs(x) if same_half else hi * abs(x)
                     dv = x if same_mid else mi * x
                     u[t] = u[t] + du
                     v[t] = v[t] - dv
-        jx = b_j[3 * j]
-        jy = b_j[3 * j + 1]
-        nrm = b_s[2 * j]
-        nz = b_s[2 * j + 1]
+            if wcw:
+                for t in range(T):
+                    both = (nzj[t] != 0.0) & (nzi[t] != 0.0)
+                    x = sgn * aa[t]
+                    left[t] = 1.0 if both & (x > 0) else left[t]
+                    right[t] = 1.0 if both & (x < 0) else right[t]
+        jx = b_j[0][j]
+        jy = b_j[1][j]
+        nrm = b_s[0][j]
+        nz = b_s[1][j]
         h0 = half[0]
         m0 = tmid[0]
         for t in range(T):
             uu = h0 * u[t] if same_half else u[t]
             vv = m0 * v[t] if same_mid else v[t]
-            if has_c:
-                vv = vv + (jx[t] * cy - jy[t] * cx)
+            vv = vv + (jx[t] * cy - jy[t] * cx) if has_c else vv
             mj = (uu - abs(vv)) / nrm[t]
-            if nz[t] == 0.0:
-                mj = np.nan
+            mj = np.nan if nz[t] == 0.0 else mj
             margin[t] = mj if j == 0 else fmin(margin[t], mj)
+        if wcw:
+            for t in range(T):
+                good = ((left[t] != 0.0) & (right[t] != 0.0)) | (nzj[t] == 0.0)
+                okb[t] = okb[t] if good else 0
+                anyc[t] = 1.0 if nzj[t] != 0.0 else anyc[t]
+    if wcw:
+        for t in range(T):
+            ok = (okb[t] != 0) & (anyc[t] != 0.0) & (sing[t] == 0)
+            ob_wcw[o0 + t] = 1 if ok else 0
     # rank 1 (every non-zero column parallel) or 0: the segment's ends bound Z too
     crosses = b_m[4]
     bound = b_m[5]
@@ -256,9 +241,9 @@ def _tile(
         bound[t] = 0.0
     p = 0
     for j in range(n):
-        nj = b_s[2 * j]
+        nj = b_s[0][j]
         for i in range(j + 1, n):
-            ni = b_s[2 * i]
+            ni = b_s[0][i]
             aa = b_a[p]
             for t in range(T):
                 crosses[t] = crosses[t] + abs(aa[t])
@@ -296,15 +281,15 @@ def _segment_ends(b_j, b_s, n, t, tmin, tmax, cx, cy):
     dx = 0.0
     dy = 0.0
     for j in range(n):
-        nj = b_s[2 * j, t]
-        if b_s[2 * j + 1, t] != 0.0 and nj > best:
-            dx = -b_j[3 * j, t] / nj
-            dy = -b_j[3 * j + 1, t] / nj
+        nj = b_s[0][j, t]
+        if b_s[1][j, t] != 0.0 and nj > best:
+            dx = -b_j[0][j, t] / nj
+            dy = -b_j[1][j, t] / nj
             best = nj
     hp = 0.0
     hm = 0.0
     for i in range(n):
-        sv = -(b_j[3 * i, t] * dx + b_j[3 * i + 1, t] * dy)
+        sv = -(b_j[0][i, t] * dx + b_j[1][i, t] * dy)
         hp = hp + _npmax(sv * tmin[i], sv * tmax[i])
         hm = hm + _npmax(-sv * tmin[i], -sv * tmax[i])
     along = dx * cx + dy * cy
@@ -406,13 +391,14 @@ def _points(px, py, gx, gy, mult, ea, passive, tmin, tmax, tmid, half, prm, T, l
 @njit(cache=True, error_model="numpy")
 def _buffers(s, n, T):
     npairs = n * (n - 1) // 2
+    e = np.empty
     return (
-        np.empty((3 * s, T)),
-        np.empty((3 * n, T)),
-        np.empty((max(npairs, 1), T)),
-        np.empty((2 * n, T)),
-        np.empty((8, T)),
-        np.empty((2, T), dtype=np.uint8),
+        (e((s, T)), e((s, T)), e((s, T))),
+        (e((n, T)), e((n, T)), e((n, T))),
+        e((max(npairs, 1), T)),
+        (e((n, T)), e((n, T))),
+        (e(T), e(T), e(T), e(T), e(T), e(T), e(T), e(T)),
+        (e(T, dtype=np.uint8), e(T, dtype=np.uint8)),
     )
 
 

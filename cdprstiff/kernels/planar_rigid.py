@@ -115,7 +115,7 @@ def _buffers(s, n, npairs, ntrips, T):
         np.empty((n, T)),
         np.empty(T, dtype=np.uint8),
         np.empty((6, T)),
-        np.empty((3, T)),
+        np.empty((4, T)),
         sh.ws_buffers(T),
         (np.empty((npairs, T)), np.empty((npairs, T)), np.empty((npairs, T))),
         np.zeros((max(ntrips, 1), T)),

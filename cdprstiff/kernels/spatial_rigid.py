@@ -149,7 +149,7 @@ def _buffers(s, n, nsix, T):
         np.empty((n, T)),
         np.empty(T, dtype=np.uint8),
         np.empty((21, T)),
-        np.empty((6, T)),
+        np.empty((7, T)),
         sh.ws_buffers(T),
         np.zeros((max(nsix, 1), T)),
         sh.acc9(T),
