@@ -5,8 +5,8 @@
 - compile time: ``compiled.warm_up`` of each class in a fresh process with an empty
   NUMBA_CACHE_DIR (first run: compiles and writes the cache) and again (cached: loads);
 - throughput: the grid-rows kernel over a whole grid in blocks of 256 rows into reused
-  buffers, 1 worker in-process and 2 forked workers (half the rows each, pool start
-  included; the parent warms up before forking), first and best of R; for the planar
+  buffers, 1 worker in-process and 2 forked workers (half the rows each; the parent warms
+  up before forking, the pool is running before the clock starts), first and best of R; for the planar
   point mass side by side with the numpy reference (tests/reference_numpy.py) in the same run.
 Robots: Case 1, synthetic 6/12/24-cable planar point masses (bench.synthetic_yaml), and
 synthetic spatial point (8 cables), planar rigid (5) and spatial rigid (8) robots.
@@ -63,7 +63,8 @@ def robots(quick: bool):
     # planar rigid body, 5 cables (one a differential through platform pulleys)
     ang = np.deg2rad([90, 162, 234, 306, 18, 54])
     ground = 2.0 * np.column_stack([np.cos(ang), np.sin(ang)])
-    body = 0.15 * np.column_stack([np.cos(ang + 0.3), np.sin(ang + 0.3)])
+    twist = 0.3 * np.array([1, -1, 1, -1, 1, -1])  # alternating: wrench-closed over the grid
+    body = 0.15 * np.column_stack([np.cos(ang + twist), np.sin(ang + twist)])
     mult = np.zeros((5, 6), dtype=np.int64)
     mult[np.arange(5), np.arange(5)] = 1
     mult[0, 5] = 1
@@ -131,17 +132,27 @@ def _worker(part: int) -> int:
     return _run_blocks(geom, xs, blocks[part::2], numpy_ref)
 
 
+def _ready(_: int) -> int:
+    return os.getpid()
+
+
 def throughput(geom, xs, blocks, workers: int, numpy_ref=False) -> float:
-    """Wall seconds for the whole grid with 1 worker in-process or 2 forked workers."""
+    """Wall seconds for the whole grid with 1 worker in-process or 2 forked workers.
+
+    The pool is started (and its workers running) before the clock starts: the rows measure
+    the kernels, not process start-up (the end-to-end rows of bench.py include it).
+    """
     warm_up(geom)
-    t0 = time.perf_counter()
     if workers == 1:
+        t0 = time.perf_counter()
         _run_blocks(geom, xs, blocks, numpy_ref)
-    else:
-        _JOB["job"] = (geom, xs, blocks, numpy_ref)
-        with multiprocessing.get_context("fork").Pool(workers) as pool:
-            pool.map(_worker, range(workers))
-    return time.perf_counter() - t0
+        return time.perf_counter() - t0
+    _JOB["job"] = (geom, xs, blocks, numpy_ref)
+    with multiprocessing.get_context("fork").Pool(workers) as pool:
+        pool.map(_ready, range(workers))
+        t0 = time.perf_counter()
+        pool.map(_worker, range(workers), chunksize=1)
+        return time.perf_counter() - t0
 
 
 COMPILE_CODE = """

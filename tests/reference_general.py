@@ -196,3 +196,36 @@ def support_required(spec: Spec, v):
     if spec.rigid:
         h += v[d:] @ spec.mc + spec.mr * np.linalg.norm(v[d:])
     return h
+
+
+def unit_facet_normals(w):
+    """The unit normals (both signs) of the zonotope's facets: one per (d-1)-subset of the
+    non-zero columns that spans a hyperplane (SVD null space), list of (d,) arrays."""
+    d, n = w.shape
+    nz = [i for i in range(n) if np.linalg.norm(w[:, i]) > ZERO]
+    out = []
+    for sub in itertools.combinations(nz, d - 1):
+        nv = normal_of(w[:, list(sub)])
+        if nv is not None:
+            out += [nv, -nv]
+    return out
+
+
+def lp_alpha_facets(spec: Spec, w, vertices) -> float:
+    """The polytope LP's optimum in closed form (METHODS, "Where the time goes"): the largest
+    alpha with c0 + alpha (P - c0) inside Z is min over facet normals c of
+    (h_Z(c) - c.c0) / h_(P - c0)(c); -inf where c0 is outside Z (a negative numerator).
+    W must have full rank (Z's facets are then exactly these normals)."""
+    c0 = np.concatenate([spec.fc, spec.mc]) if spec.rigid else np.asarray(spec.fc, float)
+    dirs = np.asarray(vertices, float) - c0
+    best = math.inf
+    for c in unit_facet_normals(w):
+        s = c @ w
+        hz = sum(max(s[i] * spec.tmin[i], s[i] * spec.tmax[i]) for i in range(w.shape[1]))
+        num = hz - c @ c0
+        if num < 0:
+            return -math.inf
+        hp = float(np.max(dirs @ c))
+        if hp > 0:
+            best = min(best, num / hp)
+    return best

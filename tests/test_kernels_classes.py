@@ -323,10 +323,10 @@ def test_warm_up_and_empty_fields(cls):
 
 
 @pytest.mark.parametrize("cls", ["spatial_point", "planar_rigid", "spatial_rigid"])
-def test_options_of_other_classes_are_a_clear_error(cls):
+def test_the_planar_options_entry_names_the_general_ones(cls):
     from cdprstiff.errors import CdprError
     from cdprstiff.kernels.fields import Options, evaluate_options
 
     geom, _ = random_robot(cls, 40)
-    with pytest.raises(CdprError, match="planar point masses only"):
+    with pytest.raises(CdprError, match="evaluate_options_rows or evaluate_options_points"):
         evaluate_options(geom, np.zeros(1), np.zeros(1), Options(model="full"), None, {})

@@ -10,9 +10,9 @@ Numerical rules (one place, so that a tolerance could be added here later; see i
 - ZERO_COLUMN: a column of W shorter than this is zero (it spans nothing, and is on no side
   of any hyperplane); a (d-1)-subset of columns whose normal (wedge product) is shorter than
   this is linearly dependent and spans no facet.
-- PARALLEL_RTOL: W has lost rank when the sum over facets S and columns i not in S of
-  |det(S, i)| = |n_S . w_i| is at most this times the sum of |n_S| |w_i| (in 2-D: every
-  non-zero column parallel), or when no (d-1)-subset is independent.
+- PARALLEL_RTOL: W has lost rank when the sum over its d-subsets of columns of |det| is at
+  most this times the sum of their Hadamard bounds (the products of their column lengths;
+  in 2-D: every non-zero column parallel), or when no (d-1)-subset is independent.
 - Side tests are strict (``> 0``, ``< 0``), exact ties count on no side (issue 14 will add a
   tolerance here: ``_side``).
 """

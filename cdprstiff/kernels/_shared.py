@@ -718,24 +718,32 @@ def _eliminate(a, k, rest, nrest, dof, T, inv):
 
 
 @jit_inline
-def _pivot_ok(a, k, bk, dof, T, bad):
-    """bad = 1 where the pivot a[k, k] is at most SINGULAR_K_RTOL times K's diagonal entry."""
+def _pivot_ok(a, k, bk, dof, T, bad, definite):
+    """bad = 1 where the pivot a[k, k] is at most SINGULAR_K_RTOL times K's diagonal entry
+    (``definite``: K must be positive definite) or, for an indefinite K (the full model of a
+    rigid body), where |pivot| is at most SINGULAR_K_RTOL |K_kk|."""
     p = a[sym_index(k, k, dof)]
     d = bk[sym_index(k, k, dof)]
-    for t in range(T):
-        good = p[t] > SINGULAR_K_RTOL * d[t] and d[t] > 0.0
-        bad[t] = bad[t] if good else 1.0
+    if definite:
+        for t in range(T):
+            good = (p[t] > SINGULAR_K_RTOL * d[t]) & (d[t] > 0.0)
+            bad[t] = bad[t] if good else 1.0
+    else:
+        for t in range(T):
+            good = (abs(p[t]) > SINGULAR_K_RTOL * abs(d[t])) & (d[t] != 0.0)
+            bad[t] = bad[t] if good else 1.0
 
 
 @jit
-def schur_soa(bk, dof, ndf, T, work, inv, bad):
+def schur_soa(bk, dof, ndf, T, work, inv, bad, definite):
     """Translational and rotational Schur complements of K (packed rows bk (npack, T)).
 
     work (2 npack, T): the first npack rows end with S_t = K_tt - K_tr K_rr^-1 K_rt in their
     translational entries (rotations eliminated in order, then S_t's own pivots checked on
     a copy in the second half, which then holds S_r = K_rr - K_rt K_tt^-1 K_tr in its
     rotational entries, translations eliminated in order). bad (T,) = 1 where any pivot of
-    either elimination (or of S_t) is at most SINGULAR_K_RTOL times its diagonal entry of K.
+    either elimination (or of S_t) is at most SINGULAR_K_RTOL times its diagonal entry of K
+    (``_pivot_ok``).
     """
     npack = bk.shape[0]
     nr = dof - ndf
@@ -752,7 +760,7 @@ def schur_soa(bk, dof, ndf, T, work, inv, bad):
     sr = work[npack:]
     # S_t: eliminate the rotations ndf .. dof - 1
     for k in range(ndf, dof):
-        _pivot_ok(st, k, bk, dof, T, bad)
+        _pivot_ok(st, k, bk, dof, T, bad, definite)
         nrest = 0
         for i in range(dof):
             if i > k or i < ndf:
@@ -766,7 +774,7 @@ def schur_soa(bk, dof, ndf, T, work, inv, bad):
         for t in range(T):
             dst[t] = src[t]
     for k in range(ndf):
-        _pivot_ok(sr, k, bk, dof, T, bad)
+        _pivot_ok(sr, k, bk, dof, T, bad, definite)
         nrest = 0
         for i in range(k + 1, ndf):
             rest[nrest] = i
@@ -779,7 +787,7 @@ def schur_soa(bk, dof, ndf, T, work, inv, bad):
         for t in range(T):
             dst[t] = src[t]
     for k in range(ndf):
-        _pivot_ok(sr, k, bk, dof, T, bad)
+        _pivot_ok(sr, k, bk, dof, T, bad, definite)
         nrest = 0
         for i in range(k + 1, dof):
             rest[nrest] = i

@@ -1,5 +1,7 @@
 """Every per-point field of a planar point-mass sweep (the compiled kernel), and the sweep options
-(LP wrench feasibility, the full stiffness model) with their solver-backed fields."""
+of every robot class (LP wrench feasibility, the full stiffness model) with their
+solver-backed fields: ``evaluate_options_rows`` (rows of a grid) and
+``evaluate_options_points`` (any poses), the planar point mass's ``evaluate_options``."""
 
 from __future__ import annotations
 
@@ -9,11 +11,24 @@ import numpy as np
 
 from .compiled import evaluate_points, evaluate_rows
 from .kinematics import Geometry, jacobian_rows, singular
-from .specs import PLANAR_POINT, FieldSpec
+from .specs import PLANAR_POINT, STIFFNESS_FIELDS, FieldSpec, field_specs
 from .stiffness import eigenvalues_sym2, elastic_stiffness
 from .workspace import column_crosses
 
-__all__ = ["DTYPES", "FIELDS", "SPECS", "UNITS", "FieldSpec", "Options", "empty_fields", "evaluate", "evaluate_options"]
+__all__ = [
+    "DTYPES",
+    "FIELDS",
+    "SPECS",
+    "UNITS",
+    "FieldSpec",
+    "Options",
+    "empty_fields",
+    "empty_option_fields",
+    "evaluate",
+    "evaluate_options",
+    "evaluate_options_points",
+    "evaluate_options_rows",
+]
 
 # The planar point mass's fields (every class's: ``specs.field_specs``).
 SPECS = PLANAR_POINT
@@ -91,14 +106,27 @@ OPTION_SPECS = {
 }
 
 
+# the same fields in the words of a rigid body's wrench (force, moment)
+_RIGID_OPTION_TEXT = {
+    "wfw_alpha": "largest scale of the polytope about the required wrench set the cables can apply (LP); "
+    "wfw = alpha >= 1; -inf: the LP is infeasible (the centre wrench is not available); nan: not solved or singular",
+    "tension": "minimum 2-norm tensions t with W t = (force centre, moment centre), tmin <= t <= tmax; nan where none",
+}
+_SPATIAL_POINT_TEXT = {
+    "wfw_alpha": "largest scale of the polytope about the force ball the cables can apply (LP); wfw = alpha >= 1; "
+    "-inf: the LP is infeasible (the centre force is not available); nan: not solved or singular",
+}
+
+
 @dataclass(frozen=True)
 class Options:
-    """What a sweep computes besides the default (exact WFW, elastic K).
+    """What a sweep computes besides the default (exact WFW, elastic K), for every class.
 
-    wfw_method : "exact" (capacity margin) or "lp" (one LP per point, polygon of
-        ``polygon`` vertices circumscribed about the force disk)
-    model : "elastic" (K = J^T D J) or "full" (plus the tension term, at the tension
-        distribution)
+    wfw_method : "exact" (capacity margin) or "lp" (one LP per point against a polytope of
+        the required wrench set built from ``polygon`` vertices per disk or ball, see
+        ``polytope``)
+    model : "elastic" (K = J^T D J) or "full" (plus the tension term sum_i t_i Hess(l_i), at
+        the tension distribution)
     """
 
     wfw_method: str = "exact"
@@ -110,8 +138,9 @@ class Options:
         """True for the default sweep: the exact, solver-free hot path."""
         return self.wfw_method == "exact" and self.model == "elastic"
 
-    def check(self) -> None:
-        """Raise CdprError for an unknown method or model or a polygon of fewer than 3 vertices."""
+    def check(self, geom: Geometry | None = None) -> None:
+        """Raise CdprError for an unknown method or model or a polygon of fewer than 3 vertices;
+        with ``geom``, also for a polytope the class cannot use (``polytope.check_polygon``)."""
         from ..errors import CdprError
 
         if self.wfw_method not in WFW_METHODS:
@@ -120,19 +149,30 @@ class Options:
             raise CdprError(f"--model: unknown model {self.model!r}; choose one of {', '.join(MODELS)}")
         if self.wfw_method == "lp" and self.polygon < 3:
             raise CdprError(f"--polygon: a polygon needs at least 3 vertices, got {self.polygon}")
+        if self.wfw_method == "lp" and geom is not None and geom.robot_class != "planar_point":
+            from .polytope import check_polygon
 
-    def solves_per_point(self, n_cables: int) -> bool:
-        """Whether each grid point costs a solver call (an LP, or a QP for n != 3)."""
-        return self.wfw_method == "lp" or (self.model == "full" and n_cables != 3)
+            check_polygon(geom, self.polygon)
 
-    def specs(self, n_cables: int) -> dict[str, FieldSpec]:
-        """Every stored field of a sweep with these options."""
-        out = dict(SPECS)
+    def solves_per_point(self, n_cables: int, dof: int = 2) -> bool:
+        """Whether each grid point costs a solver call (an LP, or a QP unless n = dof + 1,
+        where the tension distribution has a closed form)."""
+        return self.wfw_method == "lp" or (self.model == "full" and n_cables != dof + 1)
+
+    def specs(self, n_cables: int, robot_class: str = "planar_point") -> dict[str, FieldSpec]:
+        """Every stored field of a sweep of a ``robot_class`` with these options."""
+        out = field_specs(robot_class)
+        words = {}
+        if robot_class.endswith("rigid"):
+            words = _RIGID_OPTION_TEXT
+        elif robot_class == "spatial_point":
+            words = _SPATIAL_POINT_TEXT
         if self.wfw_method == "lp":
-            out["wfw_alpha"] = OPTION_SPECS["wfw_alpha"]
+            a = OPTION_SPECS["wfw_alpha"]
+            out["wfw_alpha"] = FieldSpec(a.dtype, a.units, words.get("wfw_alpha", a.long_name))
         if self.model == "full":
             t = OPTION_SPECS["tension"]
-            out["tension"] = FieldSpec(t.dtype, t.units, t.long_name, (n_cables,))
+            out["tension"] = FieldSpec(t.dtype, t.units, words.get("tension", t.long_name), (n_cables,))
             out["tension_feasible"] = OPTION_SPECS["tension_feasible"]
         if not self.plain:
             out["unsolved"] = OPTION_SPECS["unsolved"]
@@ -144,15 +184,32 @@ class Options:
             return None
         from .solvers import SolverSet
 
+        lp = self.wfw_method == "lp"
+        if geom.robot_class == "planar_point":
+            return SolverSet(
+                geom.tmin, geom.tmax, geom.center, geom.radius, self.polygon, lp=lp, qp=self.model == "full"
+            )
+        vertices = None
+        if lp:
+            from .polytope import required_vertices
+
+            vertices = required_vertices(geom, self.polygon)
         return SolverSet(
             geom.tmin,
             geom.tmax,
-            geom.center,
-            geom.radius,
+            geom.wrench_center(),
+            geom.force_radius,
             self.polygon,
-            lp=self.wfw_method == "lp",
+            lp=lp,
             qp=self.model == "full",
+            vertices=vertices,
         )
+
+
+def empty_option_fields(geom: Geometry, options: Options, shape: tuple[int, ...]) -> dict[str, np.ndarray]:
+    """Uninitialised arrays of every field of ``options.specs`` (trailing axes included)."""
+    specs = options.specs(geom.n_cables, geom.robot_class)
+    return {name: np.empty((*shape, *spec.extra), dtype=spec.dtype) for name, spec in specs.items()}
 
 
 def evaluate_options(
@@ -176,7 +233,8 @@ def evaluate_options(
         from ..errors import CdprError
 
         raise CdprError(
-            f"--wfw-method lp and --model full are available for planar point masses only, not {geom.robot_class}"
+            f"fields.evaluate_options takes the (x, y) of planar point masses; use evaluate_options_rows or "
+            f"evaluate_options_points for {geom.robot_class}"
         )
 
     px = np.asarray(px, dtype=float)
@@ -235,3 +293,144 @@ def evaluate_options(
         np.copyto(out["tension_feasible"], feasible)
     np.copyto(out["unsolved"], unsolved)
     return out
+
+
+def evaluate_options_points(
+    geom: Geometry, poses: dict, options: Options, solvers, out: dict[str, np.ndarray] | None = None
+) -> dict[str, np.ndarray]:
+    """Every field of ``options.specs(n, robot_class)`` at arbitrary poses of any class.
+
+    Parameters
+    ----------
+    geom : Geometry
+    poses : dict of (N,) arrays, as for ``compiled.evaluate_points`` ("x", "y", "z"; "phi";
+        "orientation" (N, 3) or (3,))
+    options : Options
+    solvers : SolverSet (``options.solver_set(geom)``), or None for the plain options
+    out : dict of arrays of N elements (``tension``: N x n), optional
+
+    Returns ``out``. The class's own fields come from the compiled kernel (bitwise those of
+    ``compiled.evaluate_points``); with wfw_method "lp", ``wfw`` is the LP's decision
+    (alpha >= 1) and ``wfw_alpha`` its optimum, while ``wfw_margin`` stays the exact
+    capacity margin; with model "full", the stiffness fields are those of K = J^T D J +
+    sum_i t_i Hess(l_i) at the tension distribution t (closed form where n = dof + 1 and W
+    has full rank, the QP otherwise), NaN where no feasible t exists or K is singular.
+    Points whose LP or QP did not solve have their bit set in ``unsolved``. Singular poses
+    are skipped (nan, outside, bit clear). The planar point mass runs ``evaluate_options``.
+    """
+    count = np.asarray(poses["x"]).size
+    if out is None:
+        out = empty_option_fields(geom, options, (count,))
+    specs = options.specs(geom.n_cables, geom.robot_class)
+    flat, copies = {}, {}
+    for name, spec in specs.items():
+        a = out[name]
+        if a.flags.c_contiguous:
+            flat[name] = a.reshape(count, *spec.extra)  # a view
+        else:
+            flat[name] = copies[name] = np.empty((count, *spec.extra), dtype=spec.dtype)
+    if geom.robot_class == "planar_point":
+        px = np.asarray(poses["x"], dtype=float).reshape(-1)
+        py = np.asarray(poses["y"], dtype=float).reshape(-1)
+        evaluate_options(geom, px, py, options, solvers, flat)
+    else:
+        _general_options(geom, poses, options, solvers, flat)
+    for name, tmp in copies.items():
+        out[name][...] = tmp.reshape(out[name].shape)
+    return out
+
+
+def evaluate_options_rows(
+    geom: Geometry, xs: np.ndarray, coords: dict, options: Options, solvers, out: dict[str, np.ndarray] | None = None
+) -> dict[str, np.ndarray]:
+    """``evaluate_options_points`` for rows of a grid: ``xs`` (nx,) [m] and ``coords`` the
+    rows' leading coordinates as for ``compiled.evaluate_rows`` ("y"; "z" for spatial
+    classes; "phi" for a planar rigid body, optional); ``out`` arrays (rows, nx) (``tension``
+    (rows, nx, n)). Returns ``out``. The planar point mass's rows are ``evaluate_options``
+    on the grid, bitwise as before."""
+    xs = np.asarray(xs, dtype=float).reshape(-1)
+    ys = np.asarray(coords["y"], dtype=float).reshape(-1)
+    shape = (ys.size, xs.size)
+    if out is None:
+        out = empty_option_fields(geom, options, shape)
+    if geom.robot_class == "planar_point":
+        return evaluate_options(geom, xs[None, :], ys[:, None], options, solvers, out)
+    poses = {"x": np.tile(xs, ys.size), "y": np.repeat(ys, xs.size)}
+    for key in ("z", "phi"):
+        if coords.get(key) is not None:
+            poses[key] = np.repeat(np.asarray(coords[key], dtype=float).reshape(-1), xs.size)
+    return evaluate_options_points(geom, poses, options, solvers, out)
+
+
+def _general_options(geom: Geometry, poses: dict, options: Options, solvers, out: dict[str, np.ndarray]) -> None:
+    """``evaluate_options_points`` of the spatial point mass and the rigid bodies, into flat ``out``."""
+    from . import batch
+    from .compiled import evaluate_points
+    from .solvers import SOLVED, UNSOLVED
+
+    cls = geom.robot_class
+    evaluate_points(geom, poses, {name: out[name] for name in field_specs(cls)})
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        jac, active, sing = batch.jacobians(geom, poses)
+    count = jac.shape[0]
+    regular = ~sing
+    w = -np.swapaxes(jac, 1, 2)  # (N, dof, n)
+    unsolved = np.zeros(count, dtype=np.uint8)
+
+    if options.wfw_method == "lp":
+        todo = np.flatnonzero(regular)
+        alpha = np.full(count, np.nan)
+        a, status = solvers.lp.solve_w(w[todo])
+        alpha[todo] = a
+        unsolved[todo[status == UNSOLVED]] |= UNSOLVED_LP
+        out["wfw_alpha"][...] = alpha
+        np.greater_equal(alpha, 1.0, out=out["wfw"], casting="unsafe")  # nan, -inf: outside
+
+    if options.model == "full":
+        n = geom.n_cables
+        tension = np.full((count, n), np.nan)
+        feasible = np.zeros(count, dtype=bool)
+        need = regular
+        if n == geom.dof + 1:
+            t, ok, decided = batch.min_norm_tensions(w, geom.tmin, geom.tmax, geom.wrench_center())
+            use = regular & decided
+            tension[use] = t[use]
+            feasible[use] = ok[use]
+            need = regular & ~decided
+        todo = np.flatnonzero(need)
+        if todo.size:
+            tq, status = solvers.qp.solve_w(w[todo])
+            tension[todo] = tq
+            feasible[todo] = status == SOLVED
+            unsolved[todo[status == UNSOLVED]] |= UNSOLVED_QP
+        tension[~feasible] = np.nan
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            k = batch.elastic_stiffness(geom, jac, active)
+            k += batch.tension_stiffness(geom, poses, np.where(feasible[:, None], tension, 0.0))
+        _stiffness_from_k(geom, k, ~feasible, out)
+        out["tension"][...] = tension
+        out["tension_feasible"][...] = feasible
+    out["unsolved"][...] = unsolved
+
+
+def _stiffness_from_k(geom: Geometry, k: np.ndarray, none: np.ndarray, out: dict[str, np.ndarray]) -> None:
+    """The class's stiffness fields of K (N, dof, dof) by its compiled kernel's own code, NaN where ``none``."""
+    from . import batch
+    from .compiled import kernel_module
+
+    cls = geom.robot_class
+    count = k.shape[0]
+    bk = batch.packed(k)
+    sing = np.ascontiguousarray(none, dtype=np.uint8)
+    res = {name: np.empty(count) for name in STIFFNESS_FIELDS[cls]}
+    mod = kernel_module(cls)
+    if count:
+        if cls == "spatial_point":
+            mod.stiffness_fields(bk, sing, count, *(res[name] for name in mod.STIFF), 0)
+        elif cls == "planar_rigid":
+            mod.stiffness_fields(bk, sing, count, *(res[name] for name in mod.STIFF), 0, False)
+        else:
+            scratch = np.empty((44, count))
+            mod.stiffness_fields(bk, sing, count, scratch, tuple(res[name] for name in mod.STIFF), 0, False)
+    for name, v in res.items():
+        out[name][...] = v

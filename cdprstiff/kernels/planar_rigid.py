@@ -26,9 +26,12 @@ DOF, DIM = 3, 2
 
 
 @sh.jit
-def stiffness_fields(bk, sing, T, l0, l1, l2, l3, o0):
+def stiffness_fields(bk, sing, T, l0, l1, l2, l3, o0, definite):
     """The stiffness fields from K (packed rows bk (6, T)) into the outputs at o0 + t, in
-    closed form; NaN where ``sing`` or K is singular. Shared by the tile and the full model."""
+    closed form; NaN where ``sing`` or K is singular: a pivot of the elimination (phi first)
+    at most SINGULAR_K_RTOL times its diagonal entry of K (``definite``: the elastic K), or
+    for the full model's K, which may be indefinite, |pivot| at most SINGULAR_K_RTOL |K_kk|
+    (of either elimination order). Shared by the tile and the full model (``fields``)."""
     rtol = SINGULAR_K_RTOL
     for t in range(T):
         # K = [[ka, kb, kc], [kb, kd, ke], [kc, ke, kf]] in (x, y, phi); eliminate phi, then x, y
@@ -42,13 +45,18 @@ def stiffness_fields(bk, sing, T, l0, l1, l2, l3, o0):
         s01 = kb - kc * ke / kf
         s11 = kd - ke * ke / kf
         q2 = s11 - s01 * s01 / s00
-        ok = (kf > 0.0) & (s00 > rtol * ka) & (q2 > rtol * kd) & (sing[t] == 0)
+        dt = ka * kd - kb * kb
+        if definite:
+            ok = (kf > 0.0) & (s00 > rtol * ka) & (q2 > rtol * kd) & (sing[t] == 0)
+        else:
+            ok = (kf != 0.0) & (abs(s00) > rtol * abs(ka)) & (abs(q2) > rtol * abs(kd)) & (sing[t] == 0)
+            ok = ok & (ka != 0.0) & (abs(dt) > rtol * abs(ka * kd))
         m = 0.5 * (s00 + s11)
         h = 0.5 * (s00 - s11)
         dd = math.sqrt(h * h + s01 * s01)
         lmin = m - dd
         lmax = m + dd
-        rot = kf - (kc * kc * kd - 2.0 * kb * kc * ke + ke * ke * ka) / (ka * kd - kb * kb)
+        rot = kf - (kc * kc * kd - 2.0 * kb * kc * ke + ke * ke * ka) / dt
         nan = np.nan
         l0[o0 + t] = lmin if ok else nan
         l1[o0 + t] = lmax if ok else nan
@@ -98,7 +106,7 @@ def _tile(px, py, cphi, sphi, t0, t1, gx, gy, bx, by, mult, ea, passive, tmid, h
     _units(px, py, cphi, sphi, t0, T, gx, gy, bx, by, prm[sh.P_TOL], bu, sing)
     sh.rows_of_j(bu, mult, n, DOF, T, bj, bla)
     sh.elastic_k(bj, bla, ea, passive, n, DOF, T, bk, kj)
-    stiffness_fields(bk, sing, T, o_f[0], o_f[1], o_f[2], o_f[3], o0)
+    stiffness_fields(bk, sing, T, o_f[0], o_f[1], o_f[2], o_f[3], o0, True)
     sh.column_norms(bj, n, DOF, T, bnorm, bnz, ws)
     sh.facets3(bj, n, T, tmid, half, c, prm, ws, cr, dd, acc, pairs, trips, inc)
     sh.finish(bj, bnz, sing, n, DOF, DIM, T, ws, tmid, half, c, prm, o_f[4], o_b[0], o_b[1], o0)

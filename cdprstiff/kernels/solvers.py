@@ -1,4 +1,4 @@
-"""LPs and QPs of a sweep: wrench feasibility against a polygon and the tension distribution.
+"""LPs and QPs of a sweep: wrench feasibility against a polytope and the tension distribution.
 
 Each problem is written once with cvxpy (``*_cvxpy``: the readable statement of the model and
 the reference of the tests) and solved in the sweep through clarabel's native API: one solver
@@ -57,21 +57,26 @@ def _cvxpy():
     return cvxpy
 
 
-def wfw_alpha_cvxpy(w: np.ndarray, tmin, tmax, center, radius: float, m: int = DEFAULT_POLYGON) -> tuple[int, float]:
-    """Largest scale alpha of the circumscribed m-gon about ``center`` that the cables can apply.
+def wfw_alpha_cvxpy(
+    w: np.ndarray, tmin, tmax, center, radius: float = 0.0, m: int = DEFAULT_POLYGON, vertices=None
+) -> tuple[int, float]:
+    """Largest scale alpha of a polytope about ``center`` that the cables can apply.
 
     maximise alpha  subject to  W t_k = c0 + alpha (v_k - c0),  tmin <= t_k <= tmax,
-    k = 1..m (one tension vector per vertex). P is wrench-feasible for the polygon iff
-    alpha >= 1 (sufficient for the disk).
+    k = 1..M (one tension vector per vertex v_k). P is wrench-feasible for the polytope iff
+    alpha >= 1 (sufficient for a required set inside the polytope).
 
     Parameters
     ----------
-    w : ndarray, shape (2, n)
+    w : ndarray, shape (d, n)
         Wrench matrix W = -J^T at the point [-].
     tmin, tmax : array_like, shape (n,) [N]
-    center : array_like, shape (2,) [N]
-    radius : float [N], > 0
-    m : int, >= 3
+    center : array_like, shape (d,) [N, N m]
+    radius : float [N], > 0; m : int, >= 3
+        The planar point mass's polygon: the regular m-gon circumscribed about the force disk
+        (``polygon_vertices``), used when ``vertices`` is not given.
+    vertices : array_like, shape (M, d), optional
+        The polytope's vertices (``polytope.required_vertices``).
 
     Returns
     -------
@@ -85,8 +90,8 @@ def wfw_alpha_cvxpy(w: np.ndarray, tmin, tmax, center, radius: float, m: int = D
     w = np.asarray(w, float)
     n = w.shape[1]
     c0 = np.asarray(center, float)
-    v = polygon_vertices(c0, radius, m)
-    t = cp.Variable((n, m))
+    v = polygon_vertices(c0, radius, m) if vertices is None else np.asarray(vertices, float)
+    t = cp.Variable((n, v.shape[0]))
     alpha = cp.Variable()
     constraints = [
         w @ t == c0[:, None] + alpha * (v - c0).T,  # column k: W t_k = c0 + alpha (v_k - c0)
@@ -101,9 +106,9 @@ def wfw_alpha_cvxpy(w: np.ndarray, tmin, tmax, center, radius: float, m: int = D
 
 
 def tensions_cvxpy(w: np.ndarray, tmin, tmax, center) -> tuple[int, np.ndarray]:
-    """Minimum 2-norm tensions that apply the force ``center``: the tension distribution.
+    """Minimum 2-norm tensions that apply the wrench ``center``: the tension distribution.
 
-    minimise |t|^2  subject to  W t = c0,  tmin <= t <= tmax.
+    minimise |t|^2  subject to  W t = c0,  tmin <= t <= tmax;  W (d, n), c0 (d,).
 
     Returns
     -------
@@ -210,6 +215,12 @@ def _w_rows(jx, jy, todo: np.ndarray) -> np.ndarray:
     return -np.stack([np.ravel(a)[todo] for a in (*jx, *jy)], axis=-1)
 
 
+def w_rows(w: np.ndarray) -> np.ndarray:
+    """W.ravel() (row-major (d, n)) of each of k points: w (k, d, n) -> (k, d n)."""
+    w = np.asarray(w, dtype=float)
+    return np.ascontiguousarray(w.reshape(w.shape[0], -1))
+
+
 def _csc(rows, cols, vals, shape):
     from scipy import sparse
 
@@ -221,7 +232,7 @@ def _csc(rows, cols, vals, shape):
 def _w_places(a, w_axis: np.ndarray, var_cable: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
     """Where W sits in the CSC data of ``a``: (sources, places).
 
-    ``w_axis`` (rows,) is 0 or 1 for a row that holds W's x or y row, -1 otherwise;
+    ``w_axis`` (rows,) is the row of W (0 .. d - 1) a constraint row holds, -1 otherwise;
     ``var_cable`` (cols,) is the cable of a tension variable, -1 for other variables.
     """
     col_of = np.repeat(np.arange(a.shape[1]), np.diff(a.indptr))
@@ -232,33 +243,55 @@ def _w_places(a, w_axis: np.ndarray, var_cable: np.ndarray, n: int) -> tuple[np.
 
 
 class WfwLP:
-    """The polygon LP of ``wfw_alpha_cvxpy``, one clarabel solver reused point by point.
+    """The polytope LP of ``wfw_alpha_cvxpy``, one clarabel solver reused point by point.
 
-    Variables, in tensions scaled by tau = max(tmax): x = (t_1, ..., t_m, rho) with
-    t_k (n,) and rho = alpha R / tau, R = radius / cos(pi / m) the vertex distance. Rows:
-    W t_k - rho u_k = c0 / tau (2m, zero cone), t_k <= tmax / tau and -t_k <= -tmin / tau
-    (2 n m, nonnegative cone). Maximise rho.
+    ``WfwLP(tmin, tmax, center, radius, m)``: the planar point mass's m-gon circumscribed
+    about the force disk; ``WfwLP.for_vertices(tmin, tmax, center, vertices)``: any
+    polytope (``polytope.required_vertices``) in d dimensions.
+
+    Variables, in tensions scaled by tau = max(tmax): x = (t_1, ..., t_M, rho) with
+    t_k (n,) and rho = alpha R / tau, R the largest vertex distance from c0 (the m-gon's:
+    radius / cos(pi / m)) and u_k = (v_k - c0) / R. Rows: W t_k - rho u_k = c0 / tau
+    (d M, zero cone), t_k <= tmax / tau and -t_k <= -tmin / tau (2 n M, nonnegative cone).
+    Maximise rho.
     """
 
     def __init__(self, tmin, tmax, center, radius: float, m: int = DEFAULT_POLYGON):
-        tmin, tmax = np.asarray(tmin, float), np.asarray(tmax, float)
-        n = tmin.size
         if m < 3:
             raise SolverError(f"--polygon: a polygon needs at least 3 vertices, got {m}")
         if not radius > 0:
             raise SolverError("--wfw-method lp: the force disk has radius 0, so the polygon has no size")
-        self.n, self.m, self.radius = n, m, float(radius)
-        self.tau = tau = float(tmax.max())
-        self.scale = tau * math.cos(math.pi / m) / self.radius  # alpha = scale * rho
         theta = 2.0 * np.pi * np.arange(m) / m
         u = np.stack([np.cos(theta), np.sin(theta)], axis=-1)
+        self._build(tmin, tmax, center, u, float(radius) / math.cos(math.pi / m))
+        self.scale = self.tau * math.cos(math.pi / m) / float(radius)  # alpha = scale * rho, as always
+
+    @classmethod
+    def for_vertices(cls, tmin, tmax, center, vertices) -> WfwLP:
+        """The LP of the polytope with ``vertices`` (M, d) about ``center`` (d,)."""
+        c0 = np.asarray(center, float)
+        dirs = np.asarray(vertices, float) - c0
+        reach = float(np.max(np.sqrt(np.sum(dirs * dirs, axis=1)))) if dirs.size else 0.0
+        if not reach > 0:
+            raise SolverError("--wfw-method lp: the required wrench set has radius 0, so the polytope has no size")
+        self = cls.__new__(cls)
+        self._build(tmin, tmax, c0, dirs / reach, reach)
+        return self
+
+    def _build(self, tmin, tmax, center, u: np.ndarray, reach: float) -> None:
+        tmin, tmax = np.asarray(tmin, float), np.asarray(tmax, float)
+        n = tmin.size
+        m, d = u.shape
+        self.n, self.m, self.d, self.reach = n, m, d, reach
+        self.tau = tau = float(tmax.max())
+        self.scale = tau / reach  # alpha = scale * rho
         nv = n * m + 1
-        eq = 2 * m
+        eq = d * m
         rows, cols, vals = [], [], []
         for k in range(m):
-            for ax in range(2):
+            for ax in range(d):
                 # W's row ax times t_k (placeholders, set per point), then -rho u_k
-                rows += [2 * k + ax] * (n + 1)
+                rows += [d * k + ax] * (n + 1)
                 cols += [*range(k * n, (k + 1) * n), nv - 1]
                 vals += [1.0] * n + [-u[k, ax]]
         rows += list(range(eq, eq + 2 * n * m))
@@ -267,7 +300,7 @@ class WfwLP:
         shape = (eq + 2 * n * m, nv)
         a = _csc(rows, cols, vals, shape)
         w_axis = np.full(shape[0], -1)
-        w_axis[:eq] = np.arange(eq) % 2
+        w_axis[:eq] = np.arange(eq) % d
         var_cable = np.full(nv, -1)
         var_cable[: n * m] = np.arange(n * m) % n
         sources, places = _w_places(a, w_axis, var_cable, n)
@@ -281,15 +314,21 @@ class WfwLP:
         self.native = _Native("wrench-feasibility LP", zero, q, a, b, cones, sources, places)
 
     def solve(self, jx, jy, todo: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """alpha and status at the flat indices ``todo`` of the points of jx, jy (tuples of n arrays).
+        """alpha and status at the flat indices ``todo`` of the points of jx, jy (planar: tuples
+        of n arrays). Returns alpha (k,) float64 (-inf infeasible, nan unsolved) and status
+        (k,) uint8."""
+        return self._solve_rows(_w_rows(jx, jy, todo))
 
-        Returns alpha (k,) float64 (-inf infeasible, nan unsolved) and status (k,) uint8.
-        """
-        wrows = _w_rows(jx, jy, todo)
-        alpha = np.full(todo.size, np.nan)
-        status = np.full(todo.size, UNSOLVED, dtype=np.uint8)
+    def solve_w(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """alpha and status of k points from their wrench matrices w (k, d, n)."""
+        return self._solve_rows(w_rows(w))
+
+    def _solve_rows(self, wrows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        k = wrows.shape[0]
+        alpha = np.full(k, np.nan)
+        status = np.full(k, UNSOLVED, dtype=np.uint8)
         solve_one, scale = self.native.solve_one, self.scale
-        for p in range(todo.size):
+        for p in range(k):
             code, x = solve_one(wrows[p])
             status[p] = code
             if code == SOLVED:
@@ -302,34 +341,44 @@ class WfwLP:
 class TensionQP:
     """The tension QP of ``tensions_cvxpy``, one clarabel solver reused point by point.
 
-    Variables t / tau (n,), tau = max(tmax); rows W t = c0 (2, zero cone), the bounds
-    (2n, nonnegative cone); minimise |t|^2 / 2.
+    Variables t / tau (n,), tau = max(tmax); rows W t = c0 (d = len(center), zero cone), the
+    bounds (2n, nonnegative cone); minimise |t|^2 / 2.
     """
 
     def __init__(self, tmin, tmax, center):
         tmin, tmax = np.asarray(tmin, float), np.asarray(tmax, float)
+        center = np.asarray(center, float).reshape(-1)
         n = self.n = tmin.size
+        d = self.d = center.size
         self.tau = tau = float(tmax.max())
-        rows = [0] * n + [1] * n + list(range(2, 2 + 2 * n))
-        cols = list(range(n)) * 4
-        vals = [1.0] * (3 * n) + [-1.0] * n
-        a = _csc(rows, cols, vals, (2 + 2 * n, n))
-        w_axis = np.full(2 + 2 * n, -1)
-        w_axis[:2] = [0, 1]
+        rows = [r for r in range(d) for _ in range(n)] + list(range(d, d + 2 * n))
+        cols = list(range(n)) * (d + 2)
+        vals = [1.0] * ((d + 1) * n) + [-1.0] * n
+        a = _csc(rows, cols, vals, (d + 2 * n, n))
+        w_axis = np.full(d + 2 * n, -1)
+        w_axis[:d] = np.arange(d)
         sources, places = _w_places(a, w_axis, np.arange(n), n)
-        b = np.concatenate([np.asarray(center, float) / tau, tmax / tau, -tmin / tau])
+        b = np.concatenate([center / tau, tmax / tau, -tmin / tau])
         clarabel = _clarabel()
-        cones = [clarabel.ZeroConeT(2), clarabel.NonnegativeConeT(2 * n)]
+        cones = [clarabel.ZeroConeT(d), clarabel.NonnegativeConeT(2 * n)]
         P = _csc(range(n), range(n), np.ones(n), (n, n))
         self.native = _Native("tension QP", P, np.zeros(n), a, b, cones, sources, places, QP_GAP_TOL)
 
     def solve(self, jx, jy, todo: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Tensions (k, n) [N] (nan unless solved) and status (k,) uint8 at the flat indices ``todo``."""
-        wrows = _w_rows(jx, jy, todo)
-        t = np.full((todo.size, self.n), np.nan)
-        status = np.full(todo.size, UNSOLVED, dtype=np.uint8)
+        """Tensions (k, n) [N] (nan unless solved) and status (k,) uint8 at the flat indices
+        ``todo`` (planar: jx, jy tuples of n arrays)."""
+        return self._solve_rows(_w_rows(jx, jy, todo))
+
+    def solve_w(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Tensions (k, n) and status (k,) of k points from their wrench matrices w (k, d, n)."""
+        return self._solve_rows(w_rows(w))
+
+    def _solve_rows(self, wrows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        k = wrows.shape[0]
+        t = np.full((k, self.n), np.nan)
+        status = np.full(k, UNSOLVED, dtype=np.uint8)
         solve_one, tau = self.native.solve_one, self.tau
-        for p in range(todo.size):
+        for p in range(k):
             code, x = solve_one(wrows[p])
             status[p] = code
             if code == SOLVED:
@@ -343,19 +392,25 @@ class SolverSet:
 
     A sweep's task carries one of these to its workers; pickling drops the started solvers
     (clarabel objects stay in the process that made them), so each process starts its own.
-    ``start`` starts them now, to fail early with a SolverError.
+    ``start`` starts them now, to fail early with a SolverError. ``vertices`` (M, d), when
+    given, is the LP's polytope (every class but the planar point mass, whose LP is the
+    m-gon of ``radius`` and ``polygon``).
     """
 
-    def __init__(self, tmin, tmax, center, radius: float, polygon: int, *, lp: bool, qp: bool):
+    def __init__(self, tmin, tmax, center, radius: float, polygon: int, *, lp: bool, qp: bool, vertices=None):
         self.args = (np.asarray(tmin, float), np.asarray(tmax, float), np.asarray(center, float), float(radius))
         self.polygon, self.need_lp, self.need_qp = polygon, lp, qp
+        self.vertices = None if vertices is None else np.asarray(vertices, float)
         self._lp: WfwLP | None = None
         self._qp: TensionQP | None = None
 
     @property
     def lp(self) -> WfwLP:
         if self._lp is None:
-            self._lp = WfwLP(*self.args, self.polygon)
+            if self.vertices is None:
+                self._lp = WfwLP(*self.args, self.polygon)
+            else:
+                self._lp = WfwLP.for_vertices(*self.args[:3], self.vertices)
         return self._lp
 
     @property

@@ -48,14 +48,15 @@ def rotation(roll, pitch, yaw):
 
 
 @sh.jit
-def stiffness_fields(bk, sing, T, scratch, o_f, o0):
+def stiffness_fields(bk, sing, T, scratch, o_f, o0, definite):
     """The stiffness fields from K (packed rows bk (21, T)) into o_f = (lambda_min,
     lambda_mid, lambda_max, ratio, rot_min, rot_max) at o0 + t; NaN where ``sing`` or K is
-    singular. scratch (44, T). Shared by the tile and the full model (``options``)."""
+    singular (``_shared.schur_soa``; ``definite``: the elastic K, else the full model's).
+    scratch (44, T). Shared by the tile and the full model (``fields``)."""
     work = scratch[:42]
     inv = scratch[42]
     bad = scratch[43]
-    sh.schur_soa(bk, DOF, DIM, T, work, inv, bad)
+    sh.schur_soa(bk, DOF, DIM, T, work, inv, bad, definite)
     st = work[:21]
     sr = work[21:]
     lmin, lmid, lmax, ratio, rmin, rmax = o_f[0], o_f[1], o_f[2], o_f[3], o_f[4], o_f[5]
@@ -124,7 +125,7 @@ def _tile(px, py, pz, rot, t0, t1, g, b, mult, ea, passive, tmid, half, c, prm, 
     _units(px, py, pz, rot, t0, T, g, b, prm[sh.P_TOL], bu, sing)
     sh.rows_of_j(bu, mult, n, DOF, T, bj, bla)
     sh.elastic_k(bj, bla, ea, passive, n, DOF, T, bk, kj)
-    stiffness_fields(bk, sing, T, scratch, o_f, o0)
+    stiffness_fields(bk, sing, T, scratch, o_f, o0, True)
     sh.column_norms(bj, n, DOF, T, bnorm, bnz, ws)
     sh.facets6(bj, n, T, tmid, half, c, prm, ws, dd, acc, inc, wtabs, wb)
     sh.finish(bj, bnz, sing, n, DOF, DIM, T, ws, tmid, half, c, prm, o_f[6], o_b[0], o_b[1], o0)
