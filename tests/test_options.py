@@ -401,3 +401,19 @@ def test_option_specs_of_every_class():
     assert Options().specs(3) == Options().specs(3, "planar_point")
     assert not Options(model="full").solves_per_point(4, 3)
     assert Options(model="full").solves_per_point(5, 3)
+
+
+@pytest.mark.parametrize("cls", OTHER)
+def test_singular_poses_are_skipped_by_the_solvers(cls):
+    geom, _ = feasible_robot(cls, 79)
+    # the attachment point of the first segment on its ground point, and a regular pose
+    at = geom.ground[0] - geom.rotation @ geom.body[0]
+    poses = {k: np.array([at[i], 0.05]) for i, k in enumerate(("x", "y", "z")[: geom.dim])}
+    options = Options(model="full", wfw_method="lp", polygon=POLYGON[cls] // 2 + 2)
+    out = evaluate_options_points(geom, poses, options, options.solver_set(geom))
+    assert np.isnan(out["wfw_alpha"][0])
+    assert out["wfw"][0] == out["wcw"][0] == out["tension_feasible"][0] == out["unsolved"][0] == 0
+    assert np.isnan(out["tension"][0]).all()
+    assert all(np.isnan(out[name][0]) for name in STIFFNESS_FIELDS[cls])
+    assert np.isnan(out["wfw_margin"][0])
+    assert not np.isnan(out["wfw_alpha"][1])

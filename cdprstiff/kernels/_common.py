@@ -53,7 +53,9 @@ def eig_sym2(a, b, c):
 def eig_sym3(a00, a01, a02, a11, a12, a22):
     """Eigenvalues of a symmetric 3 x 3, ascending, closed form (trigonometric; Smith 1961).
 
-    Absolute error about eps times the largest |eigenvalue|; NaN in, NaN out.
+    Absolute error about eps times the largest |eigenvalue| where the eigenvalues are apart;
+    where two coincide the acos of r = +/-1 loses half the digits (about 1e-8 relative,
+    measured); NaN in, NaN out.
     """
     p1 = a01 * a01 + a02 * a02 + a12 * a12
     q = (a00 + a11 + a22) / 3.0

@@ -2,8 +2,8 @@
 
 Pose q = (x, y, z) [m], wrench w = force (3) [N]. J row i = sum of the unit vectors of cable
 i's active segments (from the ground points to P); K = J^T D J; ``lambda_min`` <=
-``lambda_mid`` <= ``lambda_max`` its eigenvalues (closed form, absolute error about eps
-lambda_max) and ``ratio`` = min / max; WCW and the capacity margin over the facets of the
+``lambda_mid`` <= ``lambda_max`` its eigenvalues (closed form, ``_common.eig_sym3``) and
+``ratio`` = min / max; WCW and the capacity margin over the facets of the
 3-D zonotope (pairs of columns, normals their cross products), see ``_shared`` and ``_common``
 for the rules of zero, parallel and rank-deficient columns.
 """
