@@ -417,3 +417,20 @@ def test_singular_poses_are_skipped_by_the_solvers(cls):
     assert all(np.isnan(out[name][0]) for name in STIFFNESS_FIELDS[cls])
     assert np.isnan(out["wfw_margin"][0])
     assert not np.isnan(out["wfw_alpha"][1])
+
+
+@pytest.mark.parametrize("cls", OTHER)
+def test_options_do_not_depend_on_the_poses_evaluated_together(cls):
+    """Bitwise the same for any chunking: each pose's numbers are its own (no BLAS sums)."""
+    geom, _ = feasible_robot(cls, 80)
+    _, poses = random_poses(geom, np.random.default_rng(81), 37)
+    options = Options(model="full")
+    ss = options.solver_set(geom)
+    whole = evaluate_options_points(geom, poses, options, ss)
+    parts = [
+        evaluate_options_points(geom, {k: v[sl] for k, v in poses.items()}, options, ss)
+        for sl in (slice(0, 5), slice(5, 37))
+    ]
+    for name, a in whole.items():
+        b = np.concatenate([p[name] for p in parts])
+        assert np.array_equal(a.view(np.uint8), b.view(np.uint8)), name

@@ -69,7 +69,9 @@ def jacobians(geom: Geometry, poses: dict):
     r, d, ln = segments(geom, poses)
     rows = segment_rows(geom, r, d, ln)
     mult = geom.mult.astype(float)
-    return np.einsum("is,nsq->niq", mult, rows), ln @ mult.T, singular(geom, ln)
+    # einsum, not a matmul: BLAS may sum in an order that depends on N, and a pose's numbers
+    # must not depend on the poses evaluated with it
+    return np.einsum("is,nsq->niq", mult, rows), np.einsum("is,ns->ni", mult, ln), singular(geom, ln)
 
 
 def elastic_stiffness(geom: Geometry, jac: np.ndarray, active: np.ndarray) -> np.ndarray:
@@ -102,18 +104,18 @@ def segment_hessians(geom: Geometry, r, d, lengths) -> np.ndarray:
     a[..., 0, 1], a[..., 0, 2] = r[..., 2], -r[..., 1]
     a[..., 1, 0], a[..., 1, 2] = -r[..., 2], r[..., 0]
     a[..., 2, 0], a[..., 2, 1] = r[..., 1], -r[..., 0]
-    pt = proj @ a
+    pt = np.einsum("nsij,nsjk->nsik", proj, a)  # einsum: no BLAS (see jacobians)
     out[..., :3, 3:] = pt
     out[..., 3:, :3] = np.swapaxes(pt, -1, -2)
     sym = 0.5 * (u[..., :, None] * r[..., None, :] + r[..., :, None] * u[..., None, :])
-    out[..., 3:, 3:] = np.swapaxes(a, -1, -2) @ pt + sym - ur[..., None, None] * np.eye(3)
+    out[..., 3:, 3:] = np.einsum("nsji,nsjk->nsik", a, pt) + sym - ur[..., None, None] * np.eye(3)
     return out
 
 
 def tension_stiffness(geom: Geometry, poses: dict, tensions: np.ndarray) -> np.ndarray:
     """The tension term sum_i t_i Hess(l_i), (N, dof, dof), for tensions (N, n) [N]."""
     r, d, ln = segments(geom, poses)
-    weights = np.asarray(tensions, dtype=float) @ geom.mult.astype(float)  # (N, s)
+    weights = np.einsum("ni,is->ns", np.asarray(tensions, dtype=float), geom.mult.astype(float))  # (N, s)
     return np.einsum("ns,nsij->nij", weights, segment_hessians(geom, r, d, ln))
 
 
@@ -154,7 +156,7 @@ def min_norm_tensions(w: np.ndarray, tmin, tmax, center):
         finite = np.isfinite(w).all(axis=(1, 2))
         ws = np.where(finite[:, None, None], w, 0.0)
         m = np.stack([(-1.0) ** i * np.linalg.det(np.delete(ws, i, axis=2)) for i in range(n)], axis=-1)
-        gram = ws @ np.swapaxes(ws, 1, 2)
+        gram = np.einsum("kai,kbi->kab", ws, ws)
         det = np.sum(m * m, axis=-1)
         trace = np.trace(gram, axis1=1, axis2=2)
         decided = finite & (det > RANK_RTOL * trace**d)
