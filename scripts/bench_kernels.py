@@ -6,7 +6,9 @@
   NUMBA_CACHE_DIR (first run: compiles and writes the cache) and again (cached: loads);
 - throughput: the grid-rows kernel over a whole grid in blocks of 256 rows into reused
   buffers, 1 worker in-process and 2 forked workers (half the rows each; the parent warms
-  up before forking, the pool is running before the clock starts), first and best of R; for the planar
+  up before forking, the pool is running before the clock starts), first and best of R on
+  the wall clock (the targets' measure), and the best on the busiest worker's CPU time (the
+  kernels' speed where other processes share the machine); for the planar
   point mass side by side with the numpy reference (tests/reference_numpy.py) in the same run.
 Robots: Case 1, synthetic 6/12/24-cable planar point masses (bench.synthetic_yaml), and
 synthetic spatial point (8 cables), planar rigid (5) and spatial rigid (8) robots.
@@ -127,32 +129,38 @@ def _run_blocks(geom, xs, blocks, numpy_ref=False):
 _JOB: dict = {}
 
 
-def _worker(part: int) -> int:
+def _worker(part: int) -> float:
+    """CPU seconds of this worker's half of the grid."""
     geom, xs, blocks, numpy_ref = _JOB["job"]
-    return _run_blocks(geom, xs, blocks[part::2], numpy_ref)
+    c0 = time.process_time()
+    _run_blocks(geom, xs, blocks[part::2], numpy_ref)
+    return time.process_time() - c0
 
 
 def _ready(_: int) -> int:
     return os.getpid()
 
 
-def throughput(geom, xs, blocks, workers: int, numpy_ref=False) -> float:
-    """Wall seconds for the whole grid with 1 worker in-process or 2 forked workers.
+def throughput(geom, xs, blocks, workers: int, numpy_ref=False) -> tuple[float, float]:
+    """(wall seconds, CPU seconds of the busiest worker) for the whole grid with 1 worker
+    in-process or 2 forked workers.
 
     The pool is started (and its workers running) before the clock starts: the rows measure
-    the kernels, not process start-up (the end-to-end rows of bench.py include it).
+    the kernels, not process start-up (the end-to-end rows of bench.py include it). The CPU
+    time is what the wall time would be with a core per worker: on a machine that other
+    processes share, it shows the kernels' speed where the wall clock shows the machine's.
     """
     warm_up(geom)
     if workers == 1:
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         _run_blocks(geom, xs, blocks, numpy_ref)
-        return time.perf_counter() - t0
+        return time.perf_counter() - t0, time.process_time() - c0
     _JOB["job"] = (geom, xs, blocks, numpy_ref)
     with multiprocessing.get_context("fork").Pool(workers) as pool:
         pool.map(_ready, range(workers))
         t0 = time.perf_counter()
-        pool.map(_worker, range(workers), chunksize=1)
-        return time.perf_counter() - t0
+        cpu = pool.map(_worker, range(workers), chunksize=1)
+        return time.perf_counter() - t0, max(cpu)
 
 
 COMPILE_CODE = """
@@ -207,9 +215,10 @@ def kernel_rows(quick: bool, repeat: int) -> list[tuple[str, str, str, bool | No
     }
     for label, geom, xs, blocks, npts in robots(quick):
         for workers in (1, 2):
-            times = [throughput(geom, xs, blocks, workers) for _ in range(repeat)]
-            rate = [npts / t / 1e6 for t in times]
-            measured = f"{rate[0]:6.2f} / {max(rate):6.2f} M pts/s"
+            runs = [throughput(geom, xs, blocks, workers) for _ in range(repeat)]
+            rate = [npts / wall / 1e6 for wall, _ in runs]
+            cpu_rate = max(npts / cpu / 1e6 for _, cpu in runs)
+            measured = f"{rate[0]:6.2f} / {max(rate):6.2f} M pts/s (CPU time: {cpu_rate:6.2f})"
             target = targets.get(label) if workers == 2 else None
             verdict = None if target is None else max(rate) >= target
             rows.append(
@@ -221,7 +230,7 @@ def kernel_rows(quick: bool, repeat: int) -> list[tuple[str, str, str, bool | No
                 )
             )
             if geom.robot_class == "planar_point":
-                t = min(throughput(geom, xs, blocks, workers, numpy_ref=True) for _ in range(max(1, repeat - 1)))
+                t = min(throughput(geom, xs, blocks, workers, numpy_ref=True)[0] for _ in range(max(1, repeat - 1)))
                 rows.append(
                     (
                         f"  numpy reference, same grid, {workers} worker{'s' if workers > 1 else ''}",
@@ -243,7 +252,7 @@ def main(argv=None) -> int:
     width = max(len(r[0]) for r in rows)
     for what, measured, target, verdict in rows:
         v = "" if verdict is None else ("PASS" if verdict else "FAIL")
-        print(f"{what:<{width}}  {measured:<28}  {target:<15}  {v}")
+        print(f"{what:<{width}}  {measured:<46}  {target:<15}  {v}")
     print(f"note: load average (1, 5, 15 min) {load0} at the start, {os.getloadavg()} at the end")
     return 0
 
