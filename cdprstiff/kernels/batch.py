@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .geometry import Geometry, rotation_matrix
+from .geometry import Geometry
 
 
 def positions(geom: Geometry, poses: dict) -> np.ndarray:
@@ -30,7 +30,15 @@ def rotations(geom: Geometry, poses: dict, count: int) -> np.ndarray:
         return np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)
     if geom.robot_class == "spatial_rigid" and poses.get("orientation") is not None:
         ang = np.broadcast_to(np.asarray(poses["orientation"], dtype=float).reshape(-1, 3), (count, 3))
-        return np.stack([rotation_matrix("spatial_rigid", tuple(a)) for a in ang]) if count else np.zeros((0, 3, 3))
+        cr, cp, cy = np.cos(ang).T
+        sr, sp, sy = np.sin(ang).T
+        # Rz(yaw) Ry(pitch) Rx(roll), as geometry.rotation_matrix writes it out
+        rows = [
+            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+            [-sp, cp * sr, cp * cr],
+        ]
+        return np.stack([np.stack(r, axis=-1) for r in rows], axis=-2)
     return np.broadcast_to(np.asarray(geom.rotation, dtype=float), (count, geom.dim, geom.dim))
 
 
