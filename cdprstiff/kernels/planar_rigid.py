@@ -65,8 +65,10 @@ def stiffness_fields(bk, sing, T, l0, l1, l2, l3, o0, definite):
 
 
 @sh.jit_inline
-def _units(px, py, cphi, sphi, t0, T, gx, gy, bx, by, tol, bu, sing):
-    """Per distinct segment: unit vector u, moment arm (R b) x u and length."""
+def _units(px, py, cphi, sphi, t0, T, gx, gy, bx, by, tol, bu, sing, rb, fixed):
+    """Per distinct segment: unit vector u, moment arm (R b) x u and length. R b from each
+    pose's cos, sin of phi, or, where phi is ``fixed`` (grid rows of one orientation), the
+    rows of ``rb`` (s, 2), computed once by the same expression."""
     for t in range(T):
         sing[t] = 0
     for k in range(gx.size):
@@ -78,11 +80,17 @@ def _units(px, py, cphi, sphi, t0, T, gx, gy, bx, by, tol, bu, sing):
         g1 = gy[k]
         b0 = bx[k]
         b1 = by[k]
+        f0 = rb[k, 0]
+        f1 = rb[k, 1]
         for t in range(T):
-            co = cphi[t0 + t]
-            si = sphi[t0 + t]
-            rx = co * b0 - si * b1
-            ry = si * b0 + co * b1
+            if fixed:
+                rx = f0
+                ry = f1
+            else:
+                co = cphi[t0 + t]
+                si = sphi[t0 + t]
+                rx = co * b0 - si * b1
+                ry = si * b0 + co * b1
             dx = px[t0 + t] + rx - g0
             dy = py[t0 + t] + ry - g1
             d2 = dx * dx + dy * dy
@@ -98,12 +106,47 @@ def _units(px, py, cphi, sphi, t0, T, gx, gy, bx, by, tol, bu, sing):
 
 
 @sh.jit
-def _tile(px, py, cphi, sphi, t0, t1, gx, gy, bx, by, mult, ea, passive, tmid, half, c, prm, tabs, bufs, o_f, o_b, o0):
+def _offsets(co, si, bx, by):
+    """R b of every segment, (s, 2): the expression ``_units`` evaluates per pose."""
+    rb = np.empty((bx.size, 2))
+    for k in range(bx.size):
+        rb[k, 0] = co * bx[k] - si * by[k]
+        rb[k, 1] = si * bx[k] + co * by[k]
+    return rb
+
+
+@sh.jit
+def _tile(
+    px,
+    py,
+    cphi,
+    sphi,
+    rb,
+    fixed,
+    t0,
+    t1,
+    gx,
+    gy,
+    bx,
+    by,
+    mult,
+    ea,
+    passive,
+    tmid,
+    half,
+    c,
+    prm,
+    tabs,
+    bufs,
+    o_f,
+    o_b,
+    o0,
+):
     bu, bj, bla, bnorm, bnz, sing, bk, kj, ws, cr, dd, acc = bufs
     pairs, trips, inc = tabs
     n = ea.size
     T = t1 - t0
-    _units(px, py, cphi, sphi, t0, T, gx, gy, bx, by, prm[sh.P_TOL], bu, sing)
+    _units(px, py, cphi, sphi, t0, T, gx, gy, bx, by, prm[sh.P_TOL], bu, sing, rb, fixed)
     sh.rows_of_j(bu, mult, n, DOF, T, bj, bla)
     sh.elastic_k(bj, bla, ea, passive, n, DOF, T, bk, kj)
     stiffness_fields(bk, sing, T, o_f[0], o_f[1], o_f[2], o_f[3], o0, True)
@@ -167,9 +210,12 @@ def _rows(
     sphi = np.empty(T)
     cr = np.empty(ys.size)
     sr = np.empty(ys.size)
+    fixed = True
     for r in range(ys.size):
         cr[r] = math.cos(phis[r])
         sr[r] = math.sin(phis[r])
+        fixed = fixed and phis[r] == phis[0]
+    rb = _offsets(cr[0], sr[0], bx, by) if ys.size else np.zeros((bx.size, 2))
     o_f = (lmin.reshape(N), lmax.reshape(N), ratio.reshape(N), rot.reshape(N), margin.reshape(N))
     o_b = (wcw.reshape(N), wfw.reshape(N))
     for f0 in range(0, N, T):
@@ -180,7 +226,32 @@ def _rows(
             py[t] = ys[r]
             cphi[t] = cr[r]
             sphi[t] = sr[r]
-        _tile(px, py, cphi, sphi, 0, m, gx, gy, bx, by, mult, ea, passive, tmid, half, c, prm, tabs, bufs, o_f, o_b, f0)
+        _tile(
+            px,
+            py,
+            cphi,
+            sphi,
+            rb,
+            fixed,
+            0,
+            m,
+            gx,
+            gy,
+            bx,
+            by,
+            mult,
+            ea,
+            passive,
+            tmid,
+            half,
+            c,
+            prm,
+            tabs,
+            bufs,
+            o_f,
+            o_b,
+            f0,
+        )
 
 
 @sh.jit
@@ -216,12 +287,36 @@ def _points(
     for t in range(N):
         cphi[t] = math.cos(phi[t])
         sphi[t] = math.sin(phi[t])
+    rb = np.zeros((bx.size, 2))  # unused: every pose has its own phi
     o_f = (lmin, lmax, ratio, rot, margin)
     o_b = (wcw, wfw)
     for x0 in range(0, N, T):
         x1 = min(x0 + T, N)
         _tile(
-            px, py, cphi, sphi, x0, x1, gx, gy, bx, by, mult, ea, passive, tmid, half, c, prm, tabs, bufs, o_f, o_b, x0
+            px,
+            py,
+            cphi,
+            sphi,
+            rb,
+            False,
+            x0,
+            x1,
+            gx,
+            gy,
+            bx,
+            by,
+            mult,
+            ea,
+            passive,
+            tmid,
+            half,
+            c,
+            prm,
+            tabs,
+            bufs,
+            o_f,
+            o_b,
+            x0,
         )
 
 

@@ -75,8 +75,10 @@ def stiffness_fields(bk, sing, T, scratch, o_f, o0, definite):
 
 
 @sh.jit_inline
-def _units(px, py, pz, rot, t0, T, g, b, tol, bu, sing):
-    """Per distinct segment: unit vector u, moment arm (R b) x u and length."""
+def _units(px, py, pz, rot, t0, T, g, b, tol, bu, sing, rb, fixed):
+    """Per distinct segment: unit vector u, moment arm (R b) x u and length. R b: from the
+    rotations ``rot`` (9, N) of each pose, or, where the orientation is ``fixed`` (grid rows),
+    the rows of ``rb`` (s, 3), computed once by the same expression."""
     for t in range(T):
         sing[t] = 0
     for k in range(g.shape[0]):
@@ -93,11 +95,19 @@ def _units(px, py, pz, rot, t0, T, g, b, tol, bu, sing):
         b0 = b[k, 0]
         b1 = b[k, 1]
         b2 = b[k, 2]
+        f0 = rb[k, 0]
+        f1 = rb[k, 1]
+        f2 = rb[k, 2]
         for t in range(T):
             q = t0 + t
-            rx = rot[0, q] * b0 + rot[1, q] * b1 + rot[2, q] * b2
-            ry = rot[3, q] * b0 + rot[4, q] * b1 + rot[5, q] * b2
-            rz = rot[6, q] * b0 + rot[7, q] * b1 + rot[8, q] * b2
+            if fixed:
+                rx = f0
+                ry = f1
+                rz = f2
+            else:
+                rx = rot[0, q] * b0 + rot[1, q] * b1 + rot[2, q] * b2
+                ry = rot[3, q] * b0 + rot[4, q] * b1 + rot[5, q] * b2
+                rz = rot[6, q] * b0 + rot[7, q] * b1 + rot[8, q] * b2
             dx = px[q] + rx - g0
             dy = py[q] + ry - g1
             dz = pz[q] + rz - g2
@@ -117,12 +127,26 @@ def _units(px, py, pz, rot, t0, T, g, b, tol, bu, sing):
 
 
 @sh.jit
-def _tile(px, py, pz, rot, t0, t1, g, b, mult, ea, passive, tmid, half, c, prm, tabs, bufs, o_f, o_b, o0):
+def _offsets(r3, b):
+    """R b of every segment, (s, 3): the expression ``_units`` evaluates per pose."""
+    rb = np.empty((b.shape[0], 3))
+    for k in range(b.shape[0]):
+        b0 = b[k, 0]
+        b1 = b[k, 1]
+        b2 = b[k, 2]
+        rb[k, 0] = r3[0, 0] * b0 + r3[0, 1] * b1 + r3[0, 2] * b2
+        rb[k, 1] = r3[1, 0] * b0 + r3[1, 1] * b1 + r3[1, 2] * b2
+        rb[k, 2] = r3[2, 0] * b0 + r3[2, 1] * b1 + r3[2, 2] * b2
+    return rb
+
+
+@sh.jit
+def _tile(px, py, pz, rot, rb, fixed, t0, t1, g, b, mult, ea, passive, tmid, half, c, prm, tabs, bufs, o_f, o_b, o0):
     bu, bj, bla, bnorm, bnz, sing, bk, kj, ws, dd, acc, scratch, wb = bufs
     inc, wtabs, _ = tabs
     n = ea.size
     T = t1 - t0
-    _units(px, py, pz, rot, t0, T, g, b, prm[sh.P_TOL], bu, sing)
+    _units(px, py, pz, rot, t0, T, g, b, prm[sh.P_TOL], bu, sing, rb, fixed)
     sh.rows_of_j(bu, mult, n, DOF, T, bj, bla)
     sh.elastic_k(bj, bla, ea, passive, n, DOF, T, bk, kj)
     stiffness_fields(bk, sing, T, scratch, o_f, o0, True)
@@ -194,10 +218,8 @@ def _rows(
     px = np.empty(T)
     py = np.empty(T)
     pz = np.empty(T)
-    rot = np.empty((9, T))
-    r3 = rotation(angles[0], angles[1], angles[2])
-    for q in range(9):
-        rot[q, :] = r3[q // 3, q % 3]
+    rot = np.empty((9, 1))  # unused: the orientation is fixed
+    rb = _offsets(rotation(angles[0], angles[1], angles[2]), b)
     o_f = (
         lmin.reshape(N),
         lmid.reshape(N),
@@ -215,7 +237,7 @@ def _rows(
             px[t] = xs[f0 + t - r * nx]
             py[t] = ys[r]
             pz[t] = zs[r]
-        _tile(px, py, pz, rot, 0, m, g, b, mult, ea, passive, tmid, half, c, prm, tabs, bufs, o_f, o_b, f0)
+        _tile(px, py, pz, rot, rb, True, 0, m, g, b, mult, ea, passive, tmid, half, c, prm, tabs, bufs, o_f, o_b, f0)
 
 
 @sh.jit
@@ -252,11 +274,12 @@ def _points(
         r3 = rotation(angles[t, 0], angles[t, 1], angles[t, 2])
         for q in range(9):
             rot[q, t] = r3[q // 3, q % 3]
+    rb = np.zeros((b.shape[0], 3))  # unused: every pose has its own rotation
     o_f = (lmin, lmid, lmax, ratio, rmin, rmax, margin)
     o_b = (wcw, wfw)
     for x0 in range(0, N, T):
         x1 = min(x0 + T, N)
-        _tile(px, py, pz, rot, x0, x1, g, b, mult, ea, passive, tmid, half, c, prm, tabs, bufs, o_f, o_b, x0)
+        _tile(px, py, pz, rot, rb, False, x0, x1, g, b, mult, ea, passive, tmid, half, c, prm, tabs, bufs, o_f, o_b, x0)
 
 
 ORDER = (*STIFF, "wfw_margin", "wcw", "wfw")
