@@ -82,27 +82,30 @@ def _units(px, py, cphi, sphi, t0, T, gx, gy, bx, by, tol, bu, sing, rb, fixed):
         b1 = by[k]
         f0 = rb[k, 0]
         f1 = rb[k, 1]
-        for t in range(T):
-            if fixed:
-                rx = f0
-                ry = f1
-            else:
+        if fixed:
+            for t in range(T):
+                _segment(px[t0 + t] + f0 - g0, py[t0 + t] + f1 - g1, f0, f1, ux, uy, um, ln, t)
+        else:
+            for t in range(T):
                 co = cphi[t0 + t]
                 si = sphi[t0 + t]
                 rx = co * b0 - si * b1
                 ry = si * b0 + co * b1
-            dx = px[t0 + t] + rx - g0
-            dy = py[t0 + t] + ry - g1
-            d2 = dx * dx + dy * dy
-            lng = math.sqrt(d2)
-            inv = 1.0 / lng
-            u0 = dx * inv
-            u1 = dy * inv
-            ux[t] = u0
-            uy[t] = u1
-            um[t] = rx * u1 - ry * u0
-            ln[t] = lng
+                _segment(px[t0 + t] + rx - g0, py[t0 + t] + ry - g1, rx, ry, ux, uy, um, ln, t)
         sh.mark_singular(ln, tol, sing, T)
+
+
+@sh.jit_inline
+def _segment(dx, dy, rx, ry, ux, uy, um, ln, t):
+    """One pose's segment: d = p + R b - G and r = R b in, u, r x u and |d| out at t."""
+    lng = math.sqrt(dx * dx + dy * dy)
+    inv = 1.0 / lng
+    u0 = dx * inv
+    u1 = dy * inv
+    ux[t] = u0
+    uy[t] = u1
+    um[t] = rx * u1 - ry * u0
+    ln[t] = lng
 
 
 @sh.jit

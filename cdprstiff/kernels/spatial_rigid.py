@@ -98,32 +98,35 @@ def _units(px, py, pz, rot, t0, T, g, b, tol, bu, sing, rb, fixed):
         f0 = rb[k, 0]
         f1 = rb[k, 1]
         f2 = rb[k, 2]
-        for t in range(T):
-            q = t0 + t
-            if fixed:
-                rx = f0
-                ry = f1
-                rz = f2
-            else:
+        if fixed:
+            for t in range(T):
+                q = t0 + t
+                _segment(px[q] + f0 - g0, py[q] + f1 - g1, pz[q] + f2 - g2, f0, f1, f2, u0, u1, u2, m0, m1, m2, ln, t)
+        else:
+            for t in range(T):
+                q = t0 + t
                 rx = rot[0, q] * b0 + rot[1, q] * b1 + rot[2, q] * b2
                 ry = rot[3, q] * b0 + rot[4, q] * b1 + rot[5, q] * b2
                 rz = rot[6, q] * b0 + rot[7, q] * b1 + rot[8, q] * b2
-            dx = px[q] + rx - g0
-            dy = py[q] + ry - g1
-            dz = pz[q] + rz - g2
-            lng = math.sqrt(dx * dx + dy * dy + dz * dz)
-            inv = 1.0 / lng
-            ux = dx * inv
-            uy = dy * inv
-            uz = dz * inv
-            u0[t] = ux
-            u1[t] = uy
-            u2[t] = uz
-            m0[t] = ry * uz - rz * uy
-            m1[t] = rz * ux - rx * uz
-            m2[t] = rx * uy - ry * ux
-            ln[t] = lng
+                _segment(px[q] + rx - g0, py[q] + ry - g1, pz[q] + rz - g2, rx, ry, rz, u0, u1, u2, m0, m1, m2, ln, t)
         sh.mark_singular(ln, tol, sing, T)
+
+
+@sh.jit_inline
+def _segment(dx, dy, dz, rx, ry, rz, u0, u1, u2, m0, m1, m2, ln, t):
+    """One pose's segment: d = p + R b - G and r = R b in, u, r x u and |d| out at t."""
+    lng = math.sqrt(dx * dx + dy * dy + dz * dz)
+    inv = 1.0 / lng
+    ux = dx * inv
+    uy = dy * inv
+    uz = dz * inv
+    u0[t] = ux
+    u1[t] = uy
+    u2[t] = uz
+    m0[t] = ry * uz - rz * uy
+    m1[t] = rz * ux - rx * uz
+    m2[t] = rx * uy - ry * ux
+    ln[t] = lng
 
 
 @sh.jit
