@@ -565,7 +565,8 @@ def evaluate(
     orientation : (roll, pitch, yaw) of array_likes, or array (..., 3) [rad], optional
         Spatial rigid bodies: R = Rz(yaw) Ry(pitch) Rx(roll) (default: the robot's).
     model, wfw_method, polygon
-        As ``sweep`` (the full model and the LP: planar point masses).
+        As ``sweep``: the full model (tensions and the tension term) and the LP wrench
+        feasibility, for every class.
 
     The inputs broadcast against each other: numpy arrays by numpy's rules (the result has
     the dimensions ``pose`` for one axis, ``pose_0``, ``pose_1``, ... for more), xarray
@@ -638,13 +639,14 @@ def _evaluate_flat(robot: Robot, geom, flat: dict, options: SweepOptions) -> tup
         poses["orientation"] = np.stack([flat["roll"], flat["pitch"], flat["yaw"]], axis=-1)
     if options.plain:
         return evaluate_points(geom, poses), field_specs(robot.robot_class)
-    from .kernels.fields import Options, evaluate_options
+    from .kernels.fields import Options, evaluate_options_points
 
     opts = Options(wfw_method=str(options.wfw_method), polygon=options.polygon, model=str(options.model))
-    specs = opts.specs(geom.n_cables)
+    opts.check(geom)
+    specs = opts.specs(geom.n_cables, geom.robot_class)
     n = flat["x"].size
     out = {name: np.empty((n, *s.extra), dtype=s.dtype) for name, s in specs.items()}
-    evaluate_options(geom, flat["x"], flat["y"], opts, opts.solver_set(geom), out)
+    evaluate_options_points(geom, poses, opts, opts.solver_set(geom), out)
     return out, specs
 
 

@@ -272,6 +272,11 @@ def test_evaluate_broadcasts_numpy_arrays_along_a_trajectory():
     assert "phi" in rigid.coords
     spatial = cdprstiff.evaluate("spatial_rigid8", 0.0, 0.0, 1.0, orientation=(0.0, 0.0, np.radians([0.0, 10.0])))
     assert spatial.rot_min.shape == (2,)
+    for name, z in (("planar_rigid5", None), ("spatial_point8", 1.0), ("spatial_rigid8", 1.0)):  # every class
+        lp = cdprstiff.evaluate(name, [0.0, 0.1], [0.0, 0.1], z, wfw_method="lp", polygon=8)
+        assert lp.wfw_alpha.dims == ("pose",)
+        tensions = cdprstiff.evaluate(name, [0.0, 0.1], [0.0, 0.1], z, model="full")
+        assert tensions.tension.shape == (2, cdprstiff.load_robot(name).n_cables)
     full = cdprstiff.evaluate("case1", [0.1, -0.2], [0.2, 0.0], model="full")
     assert full.tension.dims == ("pose", "cable")
     assert bool(full.tension_feasible.all())

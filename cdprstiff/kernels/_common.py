@@ -10,9 +10,9 @@ Numerical rules (one place, so that a tolerance could be added here later; see i
 - ZERO_COLUMN: a column of W shorter than this is zero (it spans nothing, and is on no side
   of any hyperplane); a (d-1)-subset of columns whose normal (wedge product) is shorter than
   this is linearly dependent and spans no facet.
-- PARALLEL_RTOL: W has lost rank when the sum over facets S and columns i not in S of
-  |det(S, i)| = |n_S . w_i| is at most this times the sum of |n_S| |w_i| (in 2-D: every
-  non-zero column parallel), or when no (d-1)-subset is independent.
+- PARALLEL_RTOL: W has lost rank when the sum over its d-subsets of columns of |det| is at
+  most this times the sum of their Hadamard bounds (the products of their column lengths;
+  in 2-D: every non-zero column parallel), or when no (d-1)-subset is independent.
 - Side tests are strict (``> 0``, ``< 0``), exact ties count on no side (issue 14 will add a
   tolerance here: ``_side``).
 """
@@ -36,12 +36,8 @@ TILE = 128  # points per tile: the work buffers of 24 cables stay within L2
 
 @njit(cache=True, error_model="numpy", inline="always")
 def fmin(a, b):
-    """np.fmin: the smaller, ignoring a NaN (NaN only when both are)."""
-    if a != a:
-        return b
-    if b != b:
-        return a
-    return b if b <= a else a
+    """np.fmin: the smaller, ignoring a NaN (NaN only when both are); branch-free."""
+    return b if (b <= a) | (a != a) else a
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -57,7 +53,9 @@ def eig_sym2(a, b, c):
 def eig_sym3(a00, a01, a02, a11, a12, a22):
     """Eigenvalues of a symmetric 3 x 3, ascending, closed form (trigonometric; Smith 1961).
 
-    Absolute error about eps times the largest |eigenvalue|; NaN in, NaN out.
+    Absolute error about eps times the largest |eigenvalue| where the eigenvalues are apart;
+    where two coincide the acos of r = +/-1 loses half the digits (about 1e-8 relative,
+    measured); NaN in, NaN out.
     """
     p1 = a01 * a01 + a02 * a02 + a12 * a12
     q = (a00 + a11 + a22) / 3.0

@@ -689,7 +689,7 @@ def choose_chunk_size(robot: Robot, workers: int, wfw_method: str = "exact", mod
     SOLVER_CHUNK where every point costs an LP or QP (about 0.5 s a task); at least
     MIN_TASK_POINTS points (one row with a solver). Results do not depend on it."""
     options = Options(wfw_method=str(wfw_method), polygon=32, model=str(model))
-    solves = options.solves_per_point(robot.n_cables)
+    solves = options.solves_per_point(robot.n_cables, robot.dof)
     cap = SOLVER_CHUNK if solves else DEFAULT_CHUNK
     if workers <= 1:
         return cap
