@@ -842,8 +842,9 @@ def wfw_lp_problem(
     can add constraints to (``WfwProblem.with_constraints``) and solve with any solver.
 
     The pose as for ``point``; ``polygon``: vertices of the polygon circumscribed about the
-    force disk. Example: may the pose keep the whole force disk if cable 1 pulls at most
-    0.6 N (whatever the force)?
+    force disk (the other classes: the polytope about their required wrench set that the
+    sweep uses, ``kernels.polytope.required_vertices``). Example: may the pose keep the
+    whole force disk if cable 1 pulls at most 0.6 N (whatever the force)?
 
     >>> lp = cdprstiff.wfw_lp_problem("case1", -0.2, 0.1)
     >>> lp.solve() >= 1, lp.with_constraints(lp.t[0] <= 0.6).solve() >= 1
@@ -873,12 +874,10 @@ def wfw_lp_problem(
             raise CdprError("--wfw-method lp: the force disk has radius 0, so the polygon has no size")
         vertices = polygon_vertices(center, robot.force_radius, polygon)
     else:
-        try:
-            from .kernels.polytope import required_vertices
-        except ImportError:
-            raise CdprError(
-                f"the LP wrench feasibility is available for planar point masses only, not {robot.robot_class}"
-            ) from None
+        from .kernels.fields import Options
+        from .kernels.polytope import required_vertices
+
+        Options(wfw_method="lp", polygon=polygon).check(geom)  # a polytope the class can use
         vertices = required_vertices(geom, polygon)
     tmin = np.array([c.tmin for c in robot.cables])
     tmax = np.array([c.tmax for c in robot.cables])

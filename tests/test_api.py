@@ -379,6 +379,10 @@ def test_the_lp_is_a_cvxpy_model_that_gives_the_sweeps_alpha_and_takes_constrain
     assert lp.solve() == pytest.approx(other.solve(), rel=1e-9)
     with pytest.raises(CdprError, match="--polygon: a polygon needs at least 3 vertices"):
         cdprstiff.wfw_lp_problem("case1", 0.0, 0.0, polygon=2)
+    for name, z, extra in (("spatial_point8", 1.0, {}), ("planar_rigid5", None, {"phi": 0.05})):  # other classes
+        lp = cdprstiff.wfw_lp_problem(name, 0.1, 0.05, z, polygon=8, **extra)
+        want = float(cdprstiff.evaluate(name, 0.1, 0.05, z, wfw_method="lp", polygon=8, **extra).wfw_alpha)
+        assert lp.solve() == pytest.approx(want, rel=1e-6)
 
 
 def test_solver_solves_the_sweeps_lp_through_cvxpy(tmp_path):
