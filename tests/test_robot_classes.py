@@ -430,3 +430,31 @@ def test_point_refuses_a_pose_the_class_does_not_take(args, words):
     result = invoke("point", *args)
     assert_one_error_line(result)
     assert words in result.output, result.output
+
+
+@pytest.mark.parametrize("config", list(POSES))
+def test_point_with_the_full_model_is_the_sweeps(config, tmp_path):
+    # point --model full at a grid pose gives the --model full sweep's fields there, bitwise
+    import json
+
+    from helpers import ok
+
+    from cdprstiff.robot.bundled import resolve
+    from cdprstiff.run.sweep import run_sweep
+
+    robot = load_robot(resolve(config)).with_grid(n=3)
+    out = tmp_path / "full.h5"
+    run_sweep(robot, out, workers=1, model="full")
+    import h5py
+
+    with h5py.File(out, "r") as f:
+        centre = tuple(1 for _ in robot.grid.shape)  # the middle grid point
+        want = {name: f[name][centre] for name in ("lambda_min", "lambda_max", "ratio", "wcw", "wfw_margin")}
+        tension = f["tension"][centre]
+        coords = [float(f[a][1]) for a in ("x", "y", "z") if a in f]
+    args = [f"{v!r}" for v in coords]
+    report = json.loads(ok("point", config, *args, "--model", "full", "--json").output)
+    for name, value in want.items():
+        got = report[name]
+        assert (got is None and np.isnan(value)) or got == value, name
+    np.testing.assert_array_equal(np.array(report["tension"], dtype=float), tension)

@@ -232,3 +232,42 @@ def test_a_planar_result_has_no_sidecar(tmp_path, case1):
     out = tmp_path / "p.h5"
     run_sweep(case1.with_grid(n=5), out, workers=1)
     assert not out.with_suffix(".xdmf").exists()
+
+
+# ---------------------------------------------------------------- options of every class
+
+
+@pytest.mark.parametrize("name", list(SMALL))
+@pytest.mark.parametrize("options", [{"model": "full"}, {"wfw_method": "lp", "polygon": 6}])
+def test_sweeps_with_options_for_every_class(tmp_path, name, options):
+    robot = load_robot(resolve(name)).with_grid(n=4)
+    one = tmp_path / "one.h5"
+    summary = run_sweep(robot, one, workers=1, **options)
+    two = tmp_path / "two.h5"
+    assert run_sweep(robot, two, workers=2, chunk_size=9, **options) == summary
+    assert_same_results(two, one)  # bitwise, for any workers and chunking
+    data, attrs, stored = read_file(one)
+    assert attrs["robot_class"] == robot.robot_class
+    assert attrs["wfw_method"] == options.get("wfw_method", "exact")
+    shape = robot.grid.shape
+    assert data["unsolved"].shape == shape
+    assert stored["n_mean"] == summary["n_mean"]
+    if options.get("model") == "full":
+        assert data["tension"].shape == (*shape, robot.n_cables)
+        feasible = data["tension_feasible"].astype(bool)
+        assert summary["n_tension_feasible"] == int(feasible.sum())
+        t = data["tension"][feasible]
+        tmin = np.array([c.tmin for c in robot.cables])
+        tmax = np.array([c.tmax for c in robot.cables])
+        assert np.all(t >= tmin - 1e-9 * tmax)
+        assert np.all(t <= tmax * (1 + 1e-9))
+        mask = data["wcw"].astype(bool) & feasible
+        assert summary["n_mean"] == int(mask.sum())
+        if mask.any():
+            assert summary["mean_lambda_min"] == pytest.approx(float(np.mean(data["lambda_min"][mask])), rel=1e-12)
+    else:
+        # the polytope contains the required set: the LP's WFW lies inside the exact one
+        lp = data["wfw"].astype(bool)
+        assert np.all(data["wfw_margin"][lp] >= 0)
+        assert summary["n_wfw_exact"] == int(np.count_nonzero(data["wfw_margin"] >= 0))
+        assert summary["n_lp_unsolved"] == 0

@@ -22,7 +22,7 @@ from ..errors import CdprError, SweepError
 from ..kernels.compiled import empty_fields as empty_class_fields
 from ..kernels.compiled import evaluate_rows as kernel_rows
 from ..kernels.compiled import warm_up
-from ..kernels.fields import FIELDS, SPECS, Options, empty_fields, evaluate_options
+from ..kernels.fields import FIELDS, SPECS, Options, empty_fields
 from ..kernels.kinematics import Geometry, geometry_from_robot
 from ..kernels.specs import field_specs
 from ..robot.schema import Robot
@@ -155,34 +155,58 @@ def _chunk(
 
 
 def _evaluate_rows_options(geom, xs, ys, r0, r1, out, options: Options, solvers) -> Chunk:
-    """``evaluate_rows`` with LP wrench feasibility and/or the full model (``evaluate_options``).
+    """``evaluate_rows`` with LP wrench feasibility and/or the full model: ``OptionsTask`` on a
+    planar grid of abscissae ``xs`` and ordinates ``ys``."""
+    return OptionsTask(geom, None, options, solvers, xs=xs, ys=ys)(r0, r1, out)
 
-    The statistics' sums run over the WCW points, and with the full model over the WCW
-    points that have feasible tensions (the others have no stiffness).
-    """
-    nx = xs.size
-    rows = r1 - r0
-    specs = options.specs(geom.n_cables)
-    if out is None:
-        out = {name: np.empty((rows, nx, *s.extra), dtype=s.dtype) for name, s in specs.items()}
-    fields = {name: out[name][:rows] for name in specs}
-    step = max(1, _BLOCK // nx)
-    px = xs[None, :]
-    for b0 in range(0, rows, step):
-        b1 = min(b0 + step, rows)
-        block = {name: v[b0:b1] for name, v in fields.items()}
-        evaluate_options(geom, px, ys[r0 + b0 : r0 + b1, None], options, solvers, block)
-    wcw = fields["wcw"].view(bool)
-    mask = wcw & fields["tension_feasible"].view(bool) if options.model == "full" else wcw
-    unsolved = fields["unsolved"]
-    counts = {"n_mean": np.count_nonzero(mask, axis=1)}
-    if options.wfw_method == "lp":
-        counts["n_lp_unsolved"] = np.count_nonzero(unsolved & 1, axis=1)
-        counts["n_wfw_exact"] = np.count_nonzero(fields["wfw_margin"] >= 0.0, axis=1)
-    if options.model == "full":
-        counts["n_qp_unsolved"] = np.count_nonzero(unsolved & 2, axis=1)
-        counts["n_tension_feasible"] = np.count_nonzero(fields["tension_feasible"], axis=1)
-    return _chunk(r0, r1, fields, mask, counts)
+
+@dataclass(frozen=True)
+class OptionsTask:
+    """The chunk task of a sweep with options (LP wrench feasibility, the full model) of a
+    robot of any class: flat rows r0:r1 of ``grid`` through ``fields.evaluate_options_rows``,
+    in blocks of at most _BLOCK points (the solvers' temporaries stay small), with the
+    per-row statistics. The sums of the means run over the WCW points, and with the full
+    model over the WCW points that have feasible tensions (the others have no stiffness).
+    ``xs``, ``ys`` replace ``grid`` for a planar grid given by its axes. Picklable."""
+
+    geom: Geometry
+    grid: Any  # robot.model.Grid, or None with xs and ys
+    options: Options
+    solvers: Any
+    xs: np.ndarray | None = None
+    ys: np.ndarray | None = None
+
+    def _axes(self, r0: int, r1: int) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        if self.grid is None:
+            return self.xs, {"y": self.ys[r0:r1]}
+        return self.grid.xs, self.grid.row_coords(r0, r1)
+
+    def __call__(self, r0: int, r1: int, out: dict[str, np.ndarray] | None = None) -> Chunk:
+        from ..kernels.fields import evaluate_options_rows
+
+        geom, options = self.geom, self.options
+        xs, coords = self._axes(r0, r1)
+        nx, rows = xs.size, r1 - r0
+        specs = options.specs(geom.n_cables, geom.robot_class)
+        if out is None:
+            out = {name: np.empty((rows, nx, *s.extra), dtype=s.dtype) for name, s in specs.items()}
+        fields = {name: out[name][:rows] for name in specs}
+        step = max(1, _BLOCK // nx)
+        for b0 in range(0, rows, step):
+            b1 = min(b0 + step, rows)
+            block = {name: v[b0:b1] for name, v in fields.items()}
+            evaluate_options_rows(geom, xs, {k: v[b0:b1] for k, v in coords.items()}, options, self.solvers, block)
+        wcw = fields["wcw"].view(bool)
+        mask = wcw & fields["tension_feasible"].view(bool) if options.model == "full" else wcw
+        unsolved = fields["unsolved"]
+        counts = {"n_mean": np.count_nonzero(mask, axis=1)}
+        if options.wfw_method == "lp":
+            counts["n_lp_unsolved"] = np.count_nonzero(unsolved & 1, axis=1)
+            counts["n_wfw_exact"] = np.count_nonzero(fields["wfw_margin"] >= 0.0, axis=1)
+        if options.model == "full":
+            counts["n_qp_unsolved"] = np.count_nonzero(unsolved & 2, axis=1)
+            counts["n_tension_feasible"] = np.count_nonzero(fields["tension_feasible"], axis=1)
+        return _chunk(r0, r1, fields, mask, counts, stats=stat_fields(geom.robot_class))
 
 
 def count_keys(options: Options | None) -> tuple[str, ...]:
@@ -299,14 +323,17 @@ def _task_and_specs(geom: Geometry, xs, ys, options: Options | None, grid=None, 
     if options is None or options.plain:
         return partial(evaluate_rows, geom, xs, ys), SPECS
     solvers = solvers if solvers is not None else options.solver_set(geom)
-    task = partial(evaluate_rows, geom, xs, ys, options=options, solvers=solvers)
-    return task, options.specs(geom.n_cables)
+    if geom.robot_class == "planar_point":
+        task = OptionsTask(geom, None, options, solvers, xs=xs, ys=ys)
+    else:
+        task = OptionsTask(geom, grid, options, solvers)
+    return task, options.specs(geom.n_cables, geom.robot_class)
 
 
-def solver_chunk(chunk_size: int, options: Options | None, n_cables: int) -> int:
+def solver_chunk(chunk_size: int, options: Options | None, n_cables: int, dof: int = 2) -> int:
     """``chunk_size``, capped at SOLVER_CHUNK when every point costs a solver call (results
     do not depend on the chunking; small tasks keep the progress display and the load even)."""
-    if options is not None and options.solves_per_point(n_cables):
+    if options is not None and options.solves_per_point(n_cables, dof):
         return min(chunk_size, SOLVER_CHUNK)
     return chunk_size
 
@@ -388,7 +415,7 @@ def iter_chunks(
     asks for the next chunk: use them (or copy them) before that.
     """
     task, specs = _task_and_specs(geom, xs, ys, options)
-    chunk_size = solver_chunk(chunk_size, options, geom.n_cables)
+    chunk_size = solver_chunk(chunk_size, options, geom.n_cables, geom.dof)
     plan = plan_chunks(ys.size, xs.size, chunk_size)
     rows = max(r1 - r0 for r0, r1 in plan)
     warm_up(geom)  # load the compiled kernels before the pool forks
@@ -650,7 +677,7 @@ def run_sweep(
     geom = geometry_from_robot(robot)
     xs, ys = robot.grid.xs, robot.grid.ys
     options = Options(wfw_method=wfw_method, polygon=polygon, model=model)
-    options.check()
+    options.check(geom)
     solvers, extra = _solver_set(geom, options, solver)
     task, specs = _task_and_specs(geom, xs, ys, options, robot.grid, solvers)
     warm_up(geom)  # load the compiled kernels before the pool forks
@@ -663,7 +690,7 @@ def run_sweep(
         stats=stat_fields(robot.robot_class),
         totals=getattr(robot.grid, "phi", None) is not None,
         counts=count_keys(options),
-        chunk_size=solver_chunk(chunk_size, options, geom.n_cables),
+        chunk_size=solver_chunk(chunk_size, options, geom.n_cables, geom.dof),
         workers=workers,
         executor=executor,
         scheduler=scheduler,
@@ -749,7 +776,7 @@ def sweep_memory(
     geom = geometry_from_robot(robot)
     xs, ys = robot.grid.xs, robot.grid.ys
     options = Options(wfw_method=wfw_method, polygon=polygon, model=model)
-    options.check()
+    options.check(geom)
     solvers, extra = _solver_set(geom, options, solver)
     task, specs = _task_and_specs(geom, xs, ys, options, robot.grid, solvers)
     warm_up(geom)
@@ -757,7 +784,7 @@ def sweep_memory(
     layout = store.Layout(
         tuple(axes),
         dict(specs),
-        rows_per_chunk(xs.size, solver_chunk(chunk_size, options, geom.n_cables)),
+        rows_per_chunk(xs.size, solver_chunk(chunk_size, options, geom.n_cables, geom.dof)),
         count_keys(options),
         None,
         stat_fields(robot.robot_class),

@@ -11,6 +11,7 @@ import numpy as np
 from ..errors import CdprError
 from ..kernels.fields import Options, evaluate, evaluate_options
 from ..kernels.kinematics import Geometry, geometry_from_robot, jacobian_rows, singular
+from ..kernels.specs import field_specs
 from ..kernels.stiffness import eigenvalues_sym2, elastic_stiffness, tension_stiffness
 from ..robot.schema import END_EFFECTOR, Robot
 
@@ -325,11 +326,13 @@ def _pose_report(robot: Robot, x, y, model, *, z, phi, orientation) -> dict[str,
     if orientation is not None:
         pose["orientation"] = tuple(float(v) for v in orientation)
     tensions = None
+    full = None
     if model == "full":
-        tensions = _full_tensions(geom, pose)
+        full = _full_fields(geom, pose)
+        tensions = full.pop("tension")
     with np.errstate(divide="ignore", invalid="ignore"):
         r = pose_report(geom, pose, tensions)
-    f = r["fields"]
+    f = r["fields"] if full is None else full  # the full model's fields are the sweep's
     out: dict[str, Any] = {"robot": robot.name, "robot_class": robot.robot_class, **pose, "model": model}
     if robot.rigid and "phi" not in pose and "orientation" not in pose:
         key = "phi" if robot.dim == 2 else "orientation"
@@ -353,15 +356,20 @@ def _pose_report(robot: Robot, x, y, model, *, z, phi, orientation) -> dict[str,
     return out
 
 
-def _full_tensions(geom: Geometry, pose: dict) -> np.ndarray:
-    """The tension distribution at one pose, as the sweep's full model computes it."""
-    from ..kernels.pose import wrench_matrix
-    from ..kernels.solvers import tensions_cvxpy
+def _full_fields(geom: Geometry, pose: dict) -> dict[str, Any]:
+    """The fields of a ``--model full`` sweep at one pose (``fields.evaluate_options_points``,
+    the sweep's own path): the stiffness values, workspaces, margin and the tensions (n,)."""
+    from ..kernels.fields import evaluate_options_points
 
-    w = wrench_matrix(geom, pose)
-    target = np.concatenate([geom.force_center, geom.moment_center])
-    _status, t = tensions_cvxpy(w, geom.tmin, geom.tmax, target)  # nan unless solved
-    return t
+    options = Options(model="full")
+    poses = {k: np.atleast_1d(np.asarray(v, dtype=float)) for k, v in pose.items()}
+    if "orientation" in poses:
+        poses["orientation"] = poses["orientation"].reshape(1, -1)
+    out = evaluate_options_points(geom, poses, options, options.solver_set(geom))
+    names = field_specs(geom.robot_class)
+    fields = {name: out[name].reshape(-1)[0].item() for name in names}
+    fields["tension"] = np.asarray(out["tension"], dtype=float).reshape(-1)
+    return fields
 
 
 def _eigenvectors(stiff: np.ndarray) -> np.ndarray:
