@@ -446,8 +446,7 @@ def open_result(path: str | os.PathLike) -> xr.Dataset:
 def _summary_keys(row: Mapping[str, Any]) -> list[str]:
     from .run import store
 
-    known = {*store.SUMMARY_KEYS, *store.OPTION_SUMMARY_KEYS, *store.TOTAL_SUMMARY_KEYS}
-    return [k for k in row if k in known or k.startswith("mean_")]
+    return [k for k in row if store.is_summary_key(k)]
 
 
 def summary(result: xr.Dataset | str | os.PathLike | Mapping[str, Any]) -> dict[str, Any]:
@@ -917,12 +916,16 @@ def study_file(
     workers: int | None = None,
     scheduler: str | None = None,
     progress: ProgressArg = None,
+    converged: float | None = None,
 ) -> dict[str, Any]:
     """Run a design study into the study file ``output``, as ``cdprstiff study`` does.
 
     Returns ``name``, ``file``, ``nx``, ``ny``, ``shape`` (the grid's points per axis, slowest
     first), ``n_designs``, ``n_front`` and ``cases``
     [(name, design number or None, on the front, dominating design or None, why not)].
+    ``converged`` (a relative tolerance, ``study --converged --rtol``): also the front of the
+    designs' converged statistics, ``n_front_converged`` and ``front_changes`` (the designs
+    whose front membership differs from the grid's), the file's ``*_converged`` columns.
     """
     from .run.study import run_study
     from .run.sweep import default_workers
@@ -935,7 +938,9 @@ def study_file(
         raise CdprError(f"{out}: is a directory; give a file name with -o")
     show = _progress(progress, f"study {spec.name}")
     try:
-        result = run_study(spec, out, workers=workers or default_workers(), progress=show, scheduler=scheduler)
+        result = run_study(
+            spec, out, workers=workers or default_workers(), progress=show, scheduler=scheduler, converged=converged
+        )
     finally:
         if show is not progress:
             _close(show)

@@ -386,6 +386,13 @@ def paper(
         bool,
         typer.Option("--force", help="Replace result files in DIR made from other robots, grids or models."),
     ] = False,
+    converged: Annotated[
+        bool,
+        typer.Option(
+            "--converged/--no-converged",
+            help="Also print every statistic converged to 1e-3 with its error bar (cdprstiff integrate; about 5 s).",
+        ),
+    ] = True,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress display.")] = False,
 ) -> None:
     """Reproduce the paper: sweep Cases 1 to 6; Tables 3 and 4 beside the published values."""
@@ -416,6 +423,9 @@ def paper(
     typer.echo(reproduce.render_models(summaries, full, n))
     typer.echo("")
     typer.echo(reproduce.NOTES)
+    if converged:
+        typer.echo("")
+        typer.echo(reproduce.render_converged(summaries, reproduce.converged(robots), n))
     if converge:
         typer.echo("")
         typer.echo(reproduce.render_convergence(reproduce.convergence(robots, nworkers)))
@@ -664,6 +674,16 @@ def study(
     fmt: Annotated[
         str, typer.Option("--format", "-f", metavar=StudyFormat.metavar(), help="Format of the --report.")
     ] = "text",
+    converged: Annotated[
+        bool,
+        typer.Option(
+            "--converged",
+            help="Also rank the designs by their converged statistics (cdprstiff integrate; planar families).",
+        ),
+    ] = False,
+    rtol: Annotated[
+        float, typer.Option("--rtol", metavar="R", help="Relative tolerance of --converged (in (0, 1)).")
+    ] = 1e-3,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress display and no summary.")] = False,
 ) -> None:
     """Sweep every distinct design of a family; the Pareto front of stiffness against workspace."""
@@ -675,8 +695,10 @@ def study(
         fmt = StudyFormat.parse(fmt, "--format")
         if (study_file is None) == (report is None):
             raise CdprError("give a study file to run, or --report OUT.h5 to print a finished study (not both)")
-        if report is not None and (output, n, workers, scheduler) != (None, None, None, None):
-            raise CdprError("-o, --n, --workers and --scheduler are for running a study, not for --report")
+        if report is not None and ((output, n, workers, scheduler) != (None, None, None, None) or converged):
+            raise CdprError("-o, --n, --workers, --scheduler and --converged are for running a study, not for --report")
+        if converged and scheduler:
+            raise CdprError("--converged runs on the local workers, not on --scheduler")
         result = None
         if study_file is not None:
             from . import api
@@ -684,7 +706,10 @@ def study(
             spec = api.load_study(study_file)
             report = output if output is not None else Path("results") / "studies" / f"{spec.name}.h5"
             show = _Progress(f"study {spec.name}", quiet)
-            result = api.study_file(spec, report, n=n, workers=workers, scheduler=scheduler, progress=show)
+            conv = rtol if converged else None
+            result = api.study_file(
+                spec, report, n=n, workers=workers, scheduler=scheduler, progress=show, converged=conv
+            )
             show.close()
         data = read_study(report) if result is None or plot_file is not None else None
         if plot_file is not None:
@@ -713,6 +738,14 @@ def study(
             f"{report}: {result['n_designs']} designs on {' x '.join(map(str, reversed(result['shape'])))} points, "
             f"{result['n_front']} on the Pareto front" + "".join(f"; {p}" for p in places)
         )
+        if "front_changes" in result:
+            changed = result["front_changes"]
+            listed = ", ".join(map(str, changed[:12])) + (" ..." if len(changed) > 12 else "")
+            typer.echo(
+                f"converged statistics (rtol {result['converged_rtol']:g}): {result['n_front_converged']} on the "
+                f"Pareto front; {len(changed)} front membership{'s' if len(changed) != 1 else ''} changed against "
+                "the grid ranking" + (f" (designs {listed})" if changed else "")
+            )
         typer.echo(f"print the front with: cdprstiff study --report {report}")
     if plot_file is not None and not quiet:
         typer.echo(f"drawn: {plot_file}")

@@ -3,6 +3,11 @@
 The reference is tests/reference_numpy.py (the package's former numpy kernel, unchanged).
 Equality is np.array_equal with NaN equal; +0 and -0 count as equal (an exact-zero margin's
 sign of zero follows np.fmin, whose SIMD and scalar paths differ in numpy itself).
+
+The decisions changed deliberately at ties (issue 14): ``wcw`` and ``wfw`` equal the former
+kernel's wherever the margin is beyond its decision tolerance, and are 0 within it (where the
+former kernel let rounding decide); ``wcw_margin``, new, equals ``analysis.margins``'s rule
+(numpy, on the numpy W) to 1e-13.
 """
 
 from __future__ import annotations
@@ -13,15 +18,24 @@ import reference_numpy
 from helpers import CASES, case
 from test_kernels import MIXED, robot_with
 
+from cdprstiff.analysis.planar import planar_margins
 from cdprstiff.kernels import fields
+from cdprstiff.kernels.closure import DECISION_RTOL, wfw_tolerance
 from cdprstiff.kernels.geometry import geometry_from_robot
 
 
-def assert_bitwise(got, want):
-    assert got.keys() == want.keys()
+def assert_bitwise(got, want, geom, px, py):
+    assert got.keys() == {*want, "wcw_margin"}
     for name in want:
         assert got[name].dtype == want[name].dtype, name
-        assert np.array_equal(got[name], want[name], equal_nan=True), name
+        if name not in ("wcw", "wfw", "wcw_margin"):  # the reference fills its outputs but this one
+            assert np.array_equal(got[name], want[name], equal_nan=True), name
+    ref = planar_margins(geom, px, py)["wcw_margin"]
+    assert np.allclose(got["wcw_margin"], ref, rtol=0, atol=1e-13, equal_nan=True)
+    for w, tol in (("wcw", DECISION_RTOL), ("wfw", wfw_tolerance(geom))):
+        clear = ~(np.abs(got[f"{w}_margin"]) <= tol)  # NaN (singular) counts as clear: outside
+        assert np.array_equal(got[w][clear], want[w][clear]), w
+        assert not got[w][~clear].any(), w  # a tie is never inside
 
 
 @pytest.mark.parametrize("name", CASES)
@@ -29,9 +43,8 @@ def test_paper_cases_equal_the_numpy_kernel_bitwise(name):
     robot = case(name).with_grid(n=301)
     geom = geometry_from_robot(robot)
     xs, ys = robot.grid.xs, robot.grid.ys
-    assert_bitwise(
-        fields.evaluate(geom, xs[None, :], ys[:, None]), reference_numpy.evaluate(geom, xs[None, :], ys[:, None])
-    )
+    X, Y = xs[None, :], ys[:, None]
+    assert_bitwise(fields.evaluate(geom, X, Y), reference_numpy.evaluate(geom, X, Y), geom, X, Y)
 
 
 @pytest.mark.parametrize("seed", range(6))
@@ -43,13 +56,12 @@ def test_random_robots_equal_the_numpy_kernel_bitwise(seed):
     geom = geometry_from_robot(robot_with(points=points, tension=tension, force=force))
     xs = np.linspace(-1.5, 1.5, 201)
     ys = np.concatenate([np.linspace(-1.5, 1.5, 101), [p[1] for p in points.values()]])  # rows through anchors
-    assert_bitwise(
-        fields.evaluate(geom, xs[None, :], ys[:, None]), reference_numpy.evaluate(geom, xs[None, :], ys[:, None])
-    )
+    X, Y = xs[None, :], ys[:, None]
+    assert_bitwise(fields.evaluate(geom, X, Y), reference_numpy.evaluate(geom, X, Y), geom, X, Y)
     # and scattered points, anchors among them
     px = np.concatenate([rng.uniform(-1.5, 1.5, 500), [p[0] for p in points.values()]])
     py = np.concatenate([rng.uniform(-1.5, 1.5, 500), [p[1] for p in points.values()]])
-    assert_bitwise(fields.evaluate(geom, px, py), reference_numpy.evaluate(geom, px, py))
+    assert_bitwise(fields.evaluate(geom, px, py), reference_numpy.evaluate(geom, px, py), geom, px, py)
 
 
 @pytest.mark.parametrize(("n", "seed"), [(5, 0), (12, 1), (24, 2)])
@@ -77,6 +89,5 @@ def test_many_cables_with_their_own_limits_equal_the_numpy_kernel_bitwise(n, see
     )
     xs = np.linspace(-1.2, 1.2, 157)
     ys = np.linspace(-1.2, 1.2, 61)
-    assert_bitwise(
-        fields.evaluate(geom, xs[None, :], ys[:, None]), reference_numpy.evaluate(geom, xs[None, :], ys[:, None])
-    )
+    X, Y = xs[None, :], ys[:, None]
+    assert_bitwise(fields.evaluate(geom, X, Y), reference_numpy.evaluate(geom, X, Y), geom, X, Y)

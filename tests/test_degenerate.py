@@ -25,6 +25,7 @@ import reference_numpy
 from helpers import robot_from
 
 from cdprstiff.kernels import fields
+from cdprstiff.kernels.closure import wfw_tolerance
 from cdprstiff.kernels.compiled import evaluate_points
 from cdprstiff.kernels.geometry import geometry_from_robot, make_geometry
 from cdprstiff.kernels.kinematics import singular
@@ -115,9 +116,10 @@ def test_lp_sweep_counts_a_zero_margin_as_exactly_feasible(tmp_path):
     exact = run_sweep(robot, tmp_path / "exact.h5")
     got = at(fields.evaluate, geometry_from_robot(robot), 0.0, 0.0)
     assert got["wfw_margin"][0] == 0.0
-    assert got["wfw"][0]
+    assert not got["wfw"][0]  # a tie: on the boundary (issue 14), counted as such
+    assert exact["n_wfw_boundary"] >= 1
     lp = run_sweep(robot, tmp_path / "lp.h5", wfw_method="lp")
-    assert lp["n_wfw_exact"] == exact["n_wfw"] >= 1
+    assert lp["n_wfw_exact"] == exact["n_wfw"]
 
 
 @both
@@ -212,7 +214,10 @@ def test_spatial_parallel_columns_keep_the_margin_sign_exact(center, feasible):
     g = spatial([(-1, 0, 0), (1, 0, 0)], np.eye(2, dtype=int), force_center=center)
     got = evaluate_points(g, pts3((-0.3, 0, 0), (0.4, 0, 0)))
     assert (got["wfw_margin"] >= 0).tolist() == [feasible] * 2
-    assert got["wfw"].tolist() == [int(feasible)] * 2
+    # a force inside the flat Z fits only on its line: a boundary point (issue 14)
+    tol = wfw_tolerance(g)
+    assert (np.abs(got["wfw_margin"]) <= tol).tolist() == [feasible] * 2
+    assert not got["wfw"].any()
     assert not got["wcw"].any()
 
 
@@ -222,7 +227,11 @@ def test_spatial_rank_two_keeps_the_margin_sign_exact():
     inside = spatial(ground, np.eye(4, dtype=int), force_center=(0.1, 0.0, 0.0))
     off = spatial(ground, np.eye(4, dtype=int), force_center=(0.1, 0.0, 1e-6))
     p = pts3((0.1, 0.2, 0.0))
-    assert evaluate_points(inside, p)["wfw"][0] == 1
+    fits = evaluate_points(inside, p)
+    assert fits["wfw_margin"][0] >= 0
+    assert abs(fits["wfw_margin"][0]) <= wfw_tolerance(inside)
+    assert fits["wfw"][0] == 0  # a boundary point, not inside (issue 14)
+    assert evaluate_points(off, p)["wfw_margin"][0] < -wfw_tolerance(off)
     assert evaluate_points(off, p)["wfw"][0] == 0
 
 

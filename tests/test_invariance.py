@@ -44,8 +44,11 @@ def summary_of(robot, tmp_path, label):
 
 
 def assert_same_statistics(a, b):
-    for key in ("n_points", "n_wcw", "n_wfw", "wcw_coverage", "wfw_coverage"):
+    for key in ("n_points", "n_wcw", "n_wfw", "wcw_coverage", "wfw_coverage", "n_wcw_boundary", "n_wfw_boundary"):
         assert a[key] == b[key], key  # counts over a grid that maps onto itself: exactly equal
+    for key in ("wcw_area", "wfw_area", "wcw_area_inner", "wcw_area_outer"):
+        # the Kuhn split of the cells turns with the grid: the interpolant differs at O(h^2)
+        assert a[key] == pytest.approx(b[key], abs=2e-3), key
     for key in ("mean_lambda_min", "mean_lambda_max", "mean_ratio"):
         # the same values summed in another order (rows become columns)
         assert a[key] == pytest.approx(b[key], rel=1e-12, abs=0), key

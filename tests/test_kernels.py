@@ -529,8 +529,9 @@ def test_segment_zonotope_is_bounded_at_its_ends():
     got = evaluate(geometry_from_robot(robot), px, np.zeros(3))
     assert not got["wfw"].any()
     np.testing.assert_allclose(got["wfw_margin"], 0.9 - 5.0)  # to the segment's far end
-    # a centre force inside the segment is available: margin 0 (r = 0, on the line)
+    # a centre force inside the segment is available, but only on its line: margin 0, a
+    # boundary point (issue 14: within the decision tolerance is neither inside nor outside)
     inside = parse_robot(text.replace("center: [5, 0]", "center: [0.5, 0]"))
     got = evaluate(geometry_from_robot(inside), px, np.zeros(3))
-    assert got["wfw"].all()
+    assert not got["wfw"].any()
     np.testing.assert_array_equal(got["wfw_margin"], 0.0)

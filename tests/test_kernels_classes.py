@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 import reference_general as rg
 
+from cdprstiff.kernels import closure
 from cdprstiff.kernels import pose as kpose
 from cdprstiff.kernels.compiled import empty_fields, evaluate_points, evaluate_rows, warm_up
 from cdprstiff.kernels.geometry import make_geometry
@@ -283,7 +284,14 @@ def test_spatial_point_in_a_plane_has_the_planar_stiffness_and_feasibility():
     assert not b["wcw"].any()  # rank 2 in 3-D
     sure = np.abs(a["wfw_margin"]) > 1e-9
     assert sure.sum() > 150
-    assert np.array_equal(a["wfw"][sure], b["wfw"][sure])
+    # the force fits in the flat zonotope where the planar one holds it, but only on its
+    # plane: a boundary point (margin 0 within the tolerance), never inside (issue 14)
+    inside = sure & (a["wfw"] == 1)
+    assert inside.sum() > 10
+    assert np.all(np.abs(b["wfw_margin"][inside]) <= closure.wfw_tolerance(sgeom))
+    assert not b["wfw"].any()
+    outside = sure & (a["wfw"] == 0)
+    assert np.all(b["wfw_margin"][outside] < -closure.wfw_tolerance(sgeom))
     # and a positive force radius cannot fit in a flat zonotope
     rgeom = make_geometry(sgeom.ground, sgeom.mult, tmin=sgeom.tmin, tmax=sgeom.tmax, force_radius=1e-3)
     c = evaluate_points(rgeom, {"x": pts[:, 0], "y": pts[:, 1], "z": np.zeros(len(pts))})

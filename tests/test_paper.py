@@ -120,6 +120,21 @@ def test_paper_check_passes_at_the_default_grid(tmp_path):
     table = CliRunner().invoke(app, ["table", str(tmp_path / "case1.h5"), str(tmp_path / "case1_full.h5")])
     assert table.exit_code == 0, table.output
     assert "case1 (full)" in table.output
+    # the converged statistics with their error bars, and the published value's distance in bars
+    assert "Converged statistics (cdprstiff integrate --rtol 0.001)" in result.output
+    lines = result.output.split("Converged statistics")[1].splitlines()
+    case3 = next(i for i, line in enumerate(lines) if line.startswith("case3"))
+    wcw = next(line for line in lines[case3 : case3 + 5] if "WCW (%)" in line).split()
+    value, error = float(wcw[3]), float(wcw[5])  # WCW (%) grid converged +- error paper bars ...
+    assert abs(value - 100 * 3 * math.sqrt(3) / 16) <= error < 0.01  # the triangle's area
+    paper_value, bars = float(wcw[6]), float(wcw[7])
+    assert bars == pytest.approx((paper_value - value) / error, rel=0.03)  # the error printed to 2 digits
+
+
+def test_paper_without_converged_statistics(tmp_path):
+    result = CliRunner().invoke(app, ["paper", "--n", "21", "--no-converged", "--out", str(tmp_path), "--quiet"])
+    assert result.exit_code == 0, result.output
+    assert "Converged statistics" not in result.output
 
 
 def test_paper_check_fails_on_a_coarse_grid(tmp_path):

@@ -295,7 +295,7 @@ def test_the_plain_sweep_is_untouched(tmp_path):
     robot = case("case1").with_grid(n=21)
     run_sweep(robot, tmp_path / "plain.h5", workers=1)
     data, attrs, s = read_file(tmp_path / "plain.h5")
-    assert set(data) == {"x", "y", "lambda_min", "lambda_max", "ratio", "wcw", "wfw", "wfw_margin"}
+    assert set(data) == {"x", "y", "lambda_min", "lambda_max", "ratio", "wcw", "wfw", "wfw_margin", "wcw_margin"}
     assert "wfw_method" not in attrs
     assert "n_mean" not in s
 

@@ -58,6 +58,7 @@ class FakeTask:
         np.greater(f["lambda_min"], 0.0, out=f["wcw"], casting="unsafe")
         np.greater(f["lambda_min"], 0.5, out=f["wfw"], casting="unsafe")
         np.subtract(f["lambda_min"], 0.5, out=f["wfw_margin"])
+        np.copyto(f["wcw_margin"], f["lambda_min"])
         return sweep._chunk(r0, r1, f, f["wcw"].view(bool))
 
 
@@ -329,7 +330,7 @@ def test_format_1_files_written_by_the_previous_cdprstiff_are_read(tmp_path, nam
     old, _, old_s = read_file(path)
     for key in old:
         assert np.array_equal(got[key], old[key], equal_nan=True), key  # the numbers did not change
-    assert got_s == old_s
+    assert {k: got_s[k] for k in old_s} == old_s  # and more now: the ties, the areas (issue 14)
     table = invoke("table", path, "--format", "json")
     assert table.exit_code == 0, table.output
     plot = invoke("plot", path, "-o", tmp_path / "p.png")

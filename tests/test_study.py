@@ -679,3 +679,67 @@ def test_congruence_in_space_keeps_the_vertical_axis():
     assert len(perms) == 8
     for p in perms:  # floor anchors stay at the floor
         assert set(p[:4]) == {0, 1, 2, 3}
+
+
+# ---------------------------------------------------------------- converged statistics (issue 14)
+
+SMALL_FAMILY = {
+    "name": "small_family",
+    "anchors": {"circle": {"count": 6, "radius": 1, "phase": 0}},
+    "cables": 3,
+    "shapes": ["classic", "two-segment"],
+    "symmetry": 3,
+    "mirror": False,
+    "cable": {"E": 1.0, "A": 0.001},
+    "tension": {"min": 0.1, "max": 1.0},
+    "force": {"radius": 0.1, "center": [0, 0]},
+    "grid": {"x": [-1, 1], "y": [-1, 1], "n": 41},
+    "cases": [],
+}
+
+
+def _front_by_loops(values: np.ndarray) -> np.ndarray:
+    """The Pareto front (every objective maximised, nan worst) by a plain double loop."""
+    v = np.where(np.isnan(values), -np.inf, values)
+    front = []
+    for i in range(len(v)):
+        beaten = any(all(v[j] >= v[i]) and any(v[j] > v[i]) for j in range(len(v)) if j != i)
+        front.append(not beaten)
+    return np.array(front)
+
+
+def test_study_converged_ranks_by_converged_statistics(tmp_path):
+    from cdprstiff.analysis import integrate_robot
+
+    path = tmp_path / "small.yaml"
+    path.write_text(yaml.safe_dump(SMALL_FAMILY, sort_keys=False))
+    out = tmp_path / "small.h5"
+    result = ok("study", path, "-o", out, "--converged", "--rtol", "1e-2", "-w", "2")
+    data = read_study(out)
+    d = data["designs"]
+    objectives = ("mean_lambda_min", "mean_ratio", "wcw_coverage", "wfw_coverage")
+    conv = np.column_stack([d[f"{k}_converged"] for k in objectives])
+    errors = np.column_stack([d[f"{k}_error"] for k in objectives])
+    some = d["wcw_coverage_converged"] > 0  # a design with an empty WCW has exact zeros (and nan means)
+    assert (errors[some] > 0).all()
+    assert some.sum() >= 5
+    front = d["pareto_converged"].astype(bool)
+    assert np.array_equal(front, _front_by_loops(conv))
+    changed = np.flatnonzero(front != d["pareto"].astype(bool))
+    assert data["attrs"]["n_front_changes"] == changed.size
+    assert data["attrs"]["n_front_converged"] == front.sum()
+    assert f"{changed.size} front membership" in result.output
+    # a design's converged statistics are integrate's for its robot (independent call)
+    study = load_study(path)
+    robot = design_robot(study, enumerate_designs(study)[0])
+    direct = integrate_robot(robot, 1e-2)
+    for k in objectives:
+        assert d[f"{k}_converged"][0] == pytest.approx(direct.stats[k].value, rel=1e-12)
+
+
+def test_study_converged_refuses_spatial_families(tmp_path):
+    out = tmp_path / "x.h5"
+    result = invoke("study", CONFIGS / "study_spatial_family.yaml", "-o", out, "--converged")
+    assert_one_error_line(result)
+    assert "planar point masses" in result.output
+    assert not out.exists()

@@ -22,6 +22,7 @@ FIELD_DTYPES = {
     "wcw": np.uint8,
     "wfw": np.uint8,
     "wfw_margin": np.float64,
+    "wcw_margin": np.float64,
 }
 SUMMARY_KEYS = (
     "mean_lambda_min",

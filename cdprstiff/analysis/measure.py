@@ -135,7 +135,18 @@ def grid_measure(
             fs = F[:, s]
             bad = np.isnan(fs).any(axis=1)
             total["undefined"] += factor * float(vol[bad].sum())
-            rows = np.flatnonzero(~bad & (fs > 0).any(axis=1))
+            positive = fs > 0
+            whole = positive.all(axis=1)  # inside at every corner (never NaN): no clipping needed
+            rows = np.flatnonzero(~bad & positive.any(axis=1) & ~whole)
+            total["measure"] += factor * float(vol[whole].sum())
+            if names:  # a whole simplex: the interpolant's integral is the corners' mean
+                vw = V[whole][:, s, :]
+                finite = np.isfinite(vw).all(axis=1)
+                mean = np.where(finite, vw.mean(axis=1), 0.0)
+                wvol = factor * vol[whole]
+                for j, k in enumerate(names):
+                    integrals[k] += float(np.dot(mean[:, j], wvol))
+                    supports[k] += float(np.dot(finite[:, j], wvol))
             if rows.size == 0:
                 continue
             svol = factor * vol[rows]

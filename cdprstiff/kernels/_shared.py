@@ -36,21 +36,23 @@ import numpy as np
 from numba import njit
 
 from ._common import PARALLEL_RTOL, SINGULAR_K_RTOL, ZERO_COLUMN2, eig_sym3, fmin
+from .closure import DECISION_RTOL, SAME_DIRECTION, ZERO_RTOL, wfw_tolerance
 
 jit = njit(cache=True, error_model="numpy")
 jit_inline = njit(cache=True, error_model="numpy", inline="always")
 
 # Rows of prm, the float parameters of every general kernel.
-P_RF, P_RM, P_ZERO_MARGIN, P_TOL, P_POINT = 0, 1, 2, 3, 4
-N_PRM = 5
+P_RF, P_RM, P_ZERO_MARGIN, P_TOL, P_POINT, P_WFW_TOL = 0, 1, 2, 3, 4, 5
+N_PRM = 6
 
 # Members of ws, the workspace accumulators of a tile (a tuple of separate (T,) arrays: LLVM
 # vectorises a loop that writes several of them only when they are distinct allocations,
 # not rows of one 2-D array): the best facet so far (X, |n|^2), the wrench-closure flag, the
 # sum of |det| over the d-subsets and the elementary symmetric sums e_1 .. e_d of the
 # column lengths (e_d: the sum of the d-subsets' Hadamard bounds).
-W_XB, W_NB, W_OK, W_SDET, W_E = 0, 1, 2, 3, 4
-N_WS = W_E + 6
+W_XB, W_NB, W_WM, W_SDET, W_E = 0, 1, 2, 3, 4
+W_SC = W_E + 6  # scratch: a facet's product of rinv (6-D)
+N_WS = W_SC + 1
 CHUNK = 3  # columns folded into a facet's accumulators per pass
 
 
@@ -144,10 +146,12 @@ def _min(a, b):
 
 
 @jit_inline
-def _chunk(dd, rows, half, acc, T, first):
-    """Fold CHUNK columns' s_i = sign * dd[q] into a facet's accumulators acc = (sum half |s|,
-    max(s, 0), min(s, 0), ...) (separate arrays), assigning when ``first``. rows (CHUNK, >= 3): (q, sign, i); a
-    sign of 0 pads."""
+def _chunk(dd, rows, half, rinv, acc, T, first):
+    """Fold CHUNK columns' s_i = sign * dd[q] into a facet's accumulators (separate arrays),
+    assigning when ``first``: acc[0] = sum half_i |s_i| (the WFW margin) and, over the
+    columns the WCW margin keeps (rinv_i = 1 / |J_i| > 0, a real row), of z_i = s_i rinv_i:
+    acc[1] = max z_i, acc[2] = min z_i, acc[-2] = sum max(0, z_i), acc[-1] = sum z_i.
+    rows (CHUNK, >= 3): (q, sign, i); a sign of 0 pads."""
     x0 = dd[rows[0, 0]]
     x1 = dd[rows[1, 0]]
     x2 = dd[rows[2, 0]]
@@ -157,25 +161,58 @@ def _chunk(dd, rows, half, acc, T, first):
     h0 = half[rows[0, 2]]
     h1 = half[rows[1, 2]]
     h2 = half[rows[2, 2]]
+    r0 = rinv[rows[0, 2]]
+    r1 = rinv[rows[1, 2]]
+    r2 = rinv[rows[2, 2]]
+    k0 = s0 != 0.0
+    k1 = s1 != 0.0
+    k2 = s2 != 0.0
     uu = acc[0]
     smax = acc[1]
     smin = acc[2]
-    if first:
-        for t in range(T):
-            v0 = s0 * x0[t]
-            v1 = s1 * x1[t]
-            v2 = s2 * x2[t]
-            uu[t] = (h0 * abs(v0) + h1 * abs(v1)) + h2 * abs(v2)
-            smax[t] = _max(_max(v0, v1), _max(v2, 0.0))
-            smin[t] = _min(_min(v0, v1), _min(v2, 0.0))
-    else:
-        for t in range(T):
-            v0 = s0 * x0[t]
-            v1 = s1 * x1[t]
-            v2 = s2 * x2[t]
-            uu[t] += (h0 * abs(v0) + h1 * abs(v1)) + h2 * abs(v2)
-            smax[t] = _max(_max(v0, v1), _max(v2, smax[t]))
-            smin[t] = _min(_min(v0, v1), _min(v2, smin[t]))
+    zp = acc[len(acc) - 2]
+    zs = acc[len(acc) - 1]
+    inf = np.inf
+    for t in range(T):
+        v0 = s0 * x0[t]
+        v1 = s1 * x1[t]
+        v2 = s2 * x2[t]
+        u = (h0 * abs(v0) + h1 * abs(v1)) + h2 * abs(v2)
+        q0 = r0[t]
+        q1 = r1[t]
+        q2 = r2[t]
+        z0 = v0 * q0
+        z1 = v1 * q1
+        z2 = v2 * q2
+        a0 = k0 & (q0 > 0.0)
+        a1 = k1 & (q1 > 0.0)
+        a2 = k2 & (q2 > 0.0)
+        mx = _max(_max(z0 if a0 else -inf, z1 if a1 else -inf), z2 if a2 else -inf)
+        mn = _min(_min(z0 if a0 else inf, z1 if a1 else inf), z2 if a2 else inf)
+        p = (_max(z0, 0.0) + _max(z1, 0.0)) + _max(z2, 0.0)
+        sm = (z0 + z1) + z2
+        uu[t] = u if first else uu[t] + u
+        smax[t] = mx if first else _max(mx, smax[t])
+        smin[t] = mn if first else _min(mn, smin[t])
+        zp[t] = p if first else zp[t] + p
+        zs[t] = sm if first else zs[t] + sm
+
+
+@jit_inline
+def _close_wcw(acc, sc, nn, wm, t):
+    """Fold the facet's WCW value into the running margin wm[t]: sc = the product of its
+    members' rinv (0 if one is left out), nn = |n|^2 of its normal (of J's columns)."""
+    top = acc[1][t]
+    low = acc[2][t]
+    zp = acc[len(acc) - 2][t]
+    zs = acc[len(acc) - 1][t]
+    g_plus = zp if top > 0.0 else top
+    g_minus = zp - zs if low < 0.0 else -low
+    value = _min(g_plus, g_minus) * sc
+    # the unit columns' normal is |n| sc: no hyperplane where it is at most PARALLEL_RTOL
+    valid = (sc > 0.0) & (top > -np.inf) & (nn * (sc * sc) > PARALLEL_RTOL * PARALLEL_RTOL)
+    old = wm[t]
+    wm[t] = value if valid & (value < old) else old
 
 
 @jit_inline
@@ -202,43 +239,26 @@ def _keep_best(x, nn, xb, nb, t):
 
 
 @jit_inline
-def _close3(dd, rows, half, n0, n1, n2, g, rf, rm, point, acc, ws, T, first):
-    """The facet's last CHUNK columns (as ``_chunk``) and its X, folded into the best facet
-    and the wrench-closure flag."""
-    x0 = dd[rows[0, 0]]
-    x1 = dd[rows[1, 0]]
-    x2 = dd[rows[2, 0]]
-    s0 = float(rows[0, 1])
-    s1 = float(rows[1, 1])
-    s2 = float(rows[2, 1])
-    h0 = half[rows[0, 2]]
-    h1 = half[rows[1, 2]]
-    h2 = half[rows[2, 2]]
+def _close3(dd, rows, half, rinv, ra, rb, n0, n1, n2, g, rf, rm, point, acc, ws, T, first):
+    """The facet's last CHUNK columns (as ``_chunk``), then its X folded into the best facet
+    and its WCW value into the WCW margin; ra, rb: rinv of the facet's two columns."""
+    _chunk(dd, rows, half, rinv, acc, T, first)
     uu = acc[0]
-    smax = acc[1]
-    smin = acc[2]
     g0 = g[0]
     g1 = g[1]
     g2 = g[2]
     xb = ws[W_XB]
     nb = ws[W_NB]
-    ok = ws[W_OK]
+    wm = ws[W_WM]
     rf_ = 0.0 if point else rf
     rm_ = 0.0 if point else rm
     for t in range(T):
-        v0 = s0 * x0[t]
-        v1 = s1 * x1[t]
-        v2 = s2 * x2[t]
-        u = (h0 * abs(v0) + h1 * abs(v1)) + h2 * abs(v2)
-        u = u if first else uu[t] + u
-        mx = _max(_max(v0, v1), _max(v2, 0.0 if first else smax[t]))
-        mn = _min(_min(v0, v1), _min(v2, 0.0 if first else smin[t]))
         w0 = n0[t]
         w1 = n1[t]
         w2 = n2[t]
         nf = w0 * w0 + w1 * w1
         nn = nf + w2 * w2
-        x = u - abs(w0 * g0[t] + w1 * g1[t] + w2 * g2[t])
+        x = uu[t] - abs(w0 * g0[t] + w1 * g1[t] + w2 * g2[t])
         # rigid: the force disk (n_f = (w0, w1)) and the moment interval (n_m = w2)
         x = x if point else x - rf_ * math.sqrt(nf) - rm_ * abs(w2)
         b0 = xb[t]
@@ -246,12 +266,11 @@ def _close3(dd, rows, half, n0, n1, n2, g, rf, rm, point, acc, ws, T, first):
         take = _keep_best(x, nn, b0, b1, t)
         xb[t] = x if take else b0
         nb[t] = nn if take else b1
-        good = (mx > 0.0) & (mn < 0.0)
-        ok[t] = ok[t] if (good | (nn <= ZERO_COLUMN2)) else 0.0
+        _close_wcw(acc, ra[t] * rb[t], nn, wm, t)
 
 
 @jit
-def facets3(bj, n, T, tmid, half, c, prm, ws, cr, dd, acc, pairs, trips, inc):
+def facets3(bj, n, T, tmid, half, c, prm, ws, cr, dd, acc, pairs, trips, inc, rinv):
     """Every facet of a 3-D wrench space (pairs of columns, normals J_a x J_b) folded into ws.
 
     cr = 3 arrays (npairs, T): the normals' components; dd (ntrips, T): det(J_a, J_b, J_c)
@@ -298,8 +317,12 @@ def facets3(bj, n, T, tmid, half, c, prm, ws, cr, dd, acc, pairs, trips, inc):
     last = inc.shape[1] - 1
     for p in range(npairs):
         for h in range(last):
-            _chunk(dd, inc[p, h], half, acc, T, h == 0)
-        _close3(dd, inc[p, last], half, cr[0][p], cr[1][p], cr[2][p], g, rf, rm, point, acc, ws, T, last == 0)
+            _chunk(dd, inc[p, h], half, rinv, acc, T, h == 0)
+        ra = rinv[pairs[p, 0]]
+        rb = rinv[pairs[p, 1]]
+        _close3(
+            dd, inc[p, last], half, rinv, ra, rb, cr[0][p], cr[1][p], cr[2][p], g, rf, rm, point, acc, ws, T, last == 0
+        )
 
 
 @jit_inline
@@ -375,8 +398,8 @@ def _normal6(src, tab, tn, x, dst, T):
 
 
 @jit_inline
-def _facet6(nrm, f, bj, T, tmid, half, c, prm, ws, dd, acc, inc):
-    """Fold the facet f (normal nrm (6, T)) into ws."""
+def _facet6(nrm, f, bj, T, tmid, half, c, prm, ws, dd, acc, inc, rinv, sc):
+    """Fold the facet f (normal nrm (6, T)) into ws; sc (T,): the product of its members' rinv."""
     n0 = nrm[0]
     n1 = nrm[1]
     n2 = nrm[2]
@@ -402,7 +425,7 @@ def _facet6(nrm, f, bj, T, tmid, half, c, prm, ws, dd, acc, inc):
                     )
                     dq[t] = v
                     sdet[t] += abs(v)
-        _chunk(dd, inc[f, h], half, acc, T, h == 0)
+        _chunk(dd, inc[f, h], half, rinv, acc, T, h == 0)
     rf = prm[P_RF]
     rm = prm[P_RM]
     g = acc[3:9]
@@ -413,11 +436,9 @@ def _facet6(nrm, f, bj, T, tmid, half, c, prm, ws, dd, acc, inc):
     g4 = g[4]
     g5 = g[5]
     uu = acc[0]
-    smax = acc[1]
-    smin = acc[2]
     xb = ws[W_XB]
     nb = ws[W_NB]
-    ok = ws[W_OK]
+    wm = ws[W_WM]
     for t in range(T):
         w0 = n0[t]
         w1 = n1[t]
@@ -435,12 +456,11 @@ def _facet6(nrm, f, bj, T, tmid, half, c, prm, ws, dd, acc, inc):
         take = _keep_best(x, nn, b0, b1, t)
         xb[t] = x if take else b0
         nb[t] = nn if take else b1
-        good = (smax[t] > 0.0) & (smin[t] < 0.0)
-        ok[t] = ok[t] if (good | (nn <= ZERO_COLUMN2)) else 0.0
+        _close_wcw(acc, sc[t], nn, wm, t)
 
 
 @jit
-def facets6(bj, n, T, tmid, half, c, prm, ws, dd, acc, inc, tabs, wb):
+def facets6(bj, n, T, tmid, half, c, prm, ws, dd, acc, inc, tabs, wb, rinv, sc):
     """Every facet of the 6-D wrench space (5-subsets, lexicographic; normals from the
     incremental wedges of their prefixes) folded into ws. wb = (w2 (15, T), w3 (20, T),
     w4 (15, T), nrm (6, T)); dd (C(n, 6), T) the 6 x 6 determinants; acc (9, T) scratch."""
@@ -456,9 +476,16 @@ def facets6(bj, n, T, tmid, half, c, prm, ws, dd, acc, inc, tabs, wb):
                 _extend3(w2, t23, bj[6 * cc : 6 * cc + 6], w3, T)
                 for d in range(cc + 1, n - 1):
                     _extend4(w3, t34, bj[6 * d : 6 * d + 6], w4, T)
+                    ra = rinv[a]
+                    rb = rinv[b]
+                    rc = rinv[cc]
+                    rd = rinv[d]
                     for e in range(d + 1, n):
                         _normal6(w4, t45, tn, bj[6 * e : 6 * e + 6], nrm, T)
-                        _facet6(nrm, f, bj, T, tmid, half, c, prm, ws, dd, acc, inc)
+                        re = rinv[e]
+                        for t in range(T):
+                            sc[t] = ((ra[t] * rb[t]) * (rc[t] * rd[t])) * re[t]
+                        _facet6(nrm, f, bj, T, tmid, half, c, prm, ws, dd, acc, inc, rinv, sc)
                         f += 1
 
 
@@ -826,6 +853,7 @@ def params(geom) -> np.ndarray:
     prm[P_ZERO_MARGIN] = zero_margin(geom)
     prm[P_TOL] = float(geom.singular_tol)  # singular: a segment shorter than this
     prm[P_POINT] = 0.0 if geom.rigid else 1.0
+    prm[P_WFW_TOL] = wfw_tolerance(geom)
     return prm
 
 
@@ -847,25 +875,28 @@ def ws_buffers(T):
         np.empty(T),
         np.empty(T),
         np.empty(T),
+        np.empty(T),
     )
 
 
 @jit
 def acc6(T):
-    """acc of the 3-D facets: 6 separate (T,) arrays."""
-    return (np.empty(T), np.empty(T), np.empty(T), np.empty(T), np.empty(T), np.empty(T))
+    """acc of the 3-D facets: 8 separate (T,) arrays."""
+    e = np.empty
+    return (e(T), e(T), e(T), e(T), e(T), e(T), e(T), e(T))
 
 
 @jit
 def acc9(T):
-    """acc of the 6-D facets: 9 separate (T,) arrays."""
+    """acc of the 6-D facets: 11 separate (T,) arrays."""
     e = np.empty
-    return (e(T), e(T), e(T), e(T), e(T), e(T), e(T), e(T), e(T))
+    return (e(T), e(T), e(T), e(T), e(T), e(T), e(T), e(T), e(T), e(T), e(T))
 
 
 @jit
-def finish(bj, bnz, sing, n, dof, ndf, T, ws, tmid, half, c, prm, o_margin, o_wcw, o_wfw, o0):
-    """Margin, WCW and WFW from the accumulated facets (ws), with the rank-loss fallback.
+def finish(bj, bnz, sing, n, dof, ndf, T, ws, tmid, half, c, prm, o_margin, o_wcm, o_wcw, o_wfw, o0):
+    """Margins, WCW and WFW from the accumulated facets (ws), with the rank-loss fallback;
+    the decisions are margin > tolerance (DECISION_RTOL for the WCW margin, prm[P_WFW_TOL]).
 
     margin = X / |n| of the best facet; a point whose best facet is still none (every
     facet's normal zero) is flat, as is one whose sum of |det| over the d-subsets is at most
@@ -873,7 +904,8 @@ def finish(bj, bnz, sing, n, dof, ndf, T, ws, tmid, half, c, prm, o_margin, o_wc
     """
     xb = ws[W_XB]
     nb = ws[W_NB]
-    ok = ws[W_OK]
+    wm = ws[W_WM]
+    wfw_tol = prm[P_WFW_TOL]
     sdet = ws[W_SDET]
     bound = ws[W_E + dof - 1]
     point = prm[P_POINT] != 0.0
@@ -898,15 +930,17 @@ def finish(bj, bnz, sing, n, dof, ndf, T, ws, tmid, half, c, prm, o_margin, o_wc
                 mg = fmin(mg, flat_margin(jpt, nzp, tmid, half, c, ndf, prm))
             if point:
                 mg = mg - prm[P_RF]
-        wcw = ok[t] != 0.0 and anyind and not flat
+        wcm = 0.0 if wm[t] == np.inf else wm[t]  # no facet: rank loss, a boundary point
         if sing[t] != 0:
             o_margin[o0 + t] = np.nan
+            o_wcm[o0 + t] = np.nan
             o_wcw[o0 + t] = 0
             o_wfw[o0 + t] = 0
         else:
             o_margin[o0 + t] = mg
-            o_wcw[o0 + t] = 1 if wcw else 0
-            o_wfw[o0 + t] = 1 if mg >= 0.0 else 0
+            o_wcm[o0 + t] = wcm
+            o_wcw[o0 + t] = 1 if wcm > DECISION_RTOL else 0
+            o_wfw[o0 + t] = 1 if mg > wfw_tol else 0
 
 
 @jit
@@ -917,7 +951,7 @@ def column_norms(bj, n, dof, T, bnorm, bnz, ws):
     for t in range(T):
         ws[W_XB][t] = np.nan
         ws[W_NB][t] = np.nan
-        ws[W_OK][t] = 1.0
+        ws[W_WM][t] = np.inf
         ws[W_SDET][t] = 0.0
     for k in range(dof):
         e = ws[W_E + k]
@@ -946,3 +980,31 @@ def column_norms(bj, n, dof, T, bnorm, bnz, ws):
         e = ws[W_E]
         for t in range(T):
             e[t] += nr[t]
+
+
+@jit
+def wcw_weights(bj, n, dof, T, bnorm):
+    """Turn the column lengths bnorm (n, T) into the WCW margin's weights, in place: 1 / |J_i|
+    for the columns it keeps, 0 for one shorter than ZERO_RTOL x the longest or the same
+    direction as an earlier kept one (within SAME_DIRECTION; see ``closure``)."""
+    for t in range(T):
+        big = 0.0
+        for i in range(n):
+            big = _max(big, bnorm[i, t])
+        for i in range(n):
+            r = bnorm[i, t]
+            bnorm[i, t] = 1.0 / r if r > ZERO_RTOL * big else 0.0
+        for i in range(1, n):
+            ri = bnorm[i, t]
+            if ri == 0.0:
+                continue
+            for j in range(i):
+                rj = bnorm[j, t]
+                if rj != 0.0:
+                    s = 0.0
+                    for q in range(dof):
+                        x = bj[i * dof + q, t] * ri - bj[j * dof + q, t] * rj
+                        s += x * x
+                    if s <= SAME_DIRECTION * SAME_DIRECTION:
+                        bnorm[i, t] = 0.0
+                        break

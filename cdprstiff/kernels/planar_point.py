@@ -26,8 +26,9 @@ import numpy as np
 from numba import njit
 
 from ._common import PARALLEL_RTOL, ZERO_COLUMN2, as_f8, fmin, tile_for
+from .closure import DECISION_RTOL, SAME_DIRECTION, ZERO_RTOL, wfw_tolerance
 
-FIELD_NAMES = ("lambda_min", "lambda_max", "ratio", "wcw", "wfw", "wfw_margin")
+FIELD_NAMES = ("lambda_min", "lambda_max", "ratio", "wcw", "wfw", "wfw_margin", "wcw_margin")
 
 
 @njit(cache=True, error_model="numpy")
@@ -36,7 +37,7 @@ def _tile(
 ):
     """Fields of points t0:t1 of px, py into the 1-D outputs o_f = (lmin, lmax, ratio, margin)
     and o_b = (wcw, wfw) at o0 + 0 .. o0 + (t1 - t0). prm = (same_mid, same_half, cx, cy, has_c, radius,
-    zero_margin, tol2). Buffers (tuples of separate arrays, so that LLVM vectorises the loops
+    zero_margin, tol2, wfw_tol). Buffers (tuples of separate arrays, so that LLVM vectorises the loops
     that write several of them; see _shared.W_XB): b_u = (ux, uy, l) (s, T) unit vectors and
     lengths, b_j = (jx, jy, l) (n, T) J rows and active lengths, b_a (npairs, T) crosses,
     b_s = (norm, non-zero) (n, T), b_m 8 (T,) scalars, b_i 2 (T,) flags."""
@@ -51,6 +52,7 @@ def _tile(
     radius = prm[5]
     zero_margin = prm[6]
     tol2 = prm[7]
+    wfw_tol = prm[8]
     sing = b_i[0]
     for t in range(T):
         sing[t] = 0
@@ -116,7 +118,7 @@ def _tile(
             kxx[t] = kxx[t] + kax * jx[t]
             kxy[t] = kxy[t] + kax * jy[t]
             kyy[t] = kyy[t] + ki * jy[t] * jy[t]
-    of_lmin, of_lmax, of_ratio, of_margin = o_f
+    of_lmin, of_lmax, of_ratio, of_margin, of_wcm = o_f
     ob_wcw, ob_wfw = o_b
     for t in range(T):
         a = kxx[t]
@@ -151,43 +153,60 @@ def _tile(
             n2 = jx[t] * jx[t] + jy[t] * jy[t]
             nz[t] = 1.0 if n2 > ZERO_COLUMN2 else 0.0
             nrm[t] = np.sqrt(n2)
-    # wrench closure (n = 3: the sign test) and the capacity margin (hyperplane shifting
-    # over the columns' normals), in one pass over the pairs of columns
-    if n == 3:
-        nz0 = b_s[1][0]
-        nz1 = b_s[1][1]
-        nz2 = b_s[1][2]
-        c01 = b_a[0]
-        c02 = b_a[1]
-        c12 = b_a[2]
-        for t in range(T):
-            sg = ((c01[t] > 0) & (c12[t] > 0) & (c02[t] < 0)) | ((c01[t] < 0) & (c12[t] < 0) & (c02[t] > 0))
-            ok = sg & (nz0[t] != 0.0) & (nz1[t] != 0.0) & (nz2[t] != 0.0) & (sing[t] == 0)
-            ob_wcw[o0 + t] = 1 if ok else 0
-    okb = b_i[1]
-    anyc = b_m[3]
-    left = b_m[7]
-    right = b_m[2]  # K's entries are in the outputs by now
+    # the WCW margin's weights: 1 / |J_i|, or 0 for a column shorter than ZERO_RTOL x the
+    # longest or the same direction as an earlier kept one (see ``closure``)
+    rinv = b_s[2]
+    big = b_m[8]
     for t in range(T):
-        okb[t] = 1
-        anyc[t] = 0.0
+        big[t] = 0.0
+    for j in range(n):
+        nrm = b_s[0][j]
+        for t in range(T):
+            big[t] = max(big[t], nrm[t])
+    for j in range(n):
+        nrm = b_s[0][j]
+        rj = rinv[j]
+        for t in range(T):
+            rj[t] = 1.0 / nrm[t] if nrm[t] > ZERO_RTOL * big[t] else 0.0
+    for i in range(1, n):
+        jxi = b_j[0][i]
+        jyi = b_j[1][i]
+        ri = rinv[i]
+        for j in range(i):
+            jxj = b_j[0][j]
+            jyj = b_j[1][j]
+            rj = rinv[j]
+            for t in range(T):
+                dx = jxi[t] * ri[t] - jxj[t] * rj[t]
+                dy = jyi[t] * ri[t] - jyj[t] * rj[t]
+                same = (ri[t] != 0.0) & (rj[t] != 0.0) & (dx * dx + dy * dy <= SAME_DIRECTION * SAME_DIRECTION)
+                ri[t] = 0.0 if same else ri[t]
+    # the capacity margin (hyperplane shifting over the columns' normals) and the WCW
+    # margin (the same facets, unit columns), in one pass over the pairs of columns
     margin = b_m[6]
     u = b_m[4]
     v = b_m[5]
-    wcw = n != 3
+    zp = b_m[9]
+    zs = b_m[10]
+    top = b_m[11]
+    low = b_m[12]
+    wm = b_m[3]
+    for t in range(T):
+        wm[t] = np.inf
     for j in range(n):
-        nzj = b_s[1][j]
         for t in range(T):
             u[t] = 0.0
             v[t] = 0.0
-            left[t] = 0.0
-            right[t] = 0.0
+            zp[t] = 0.0
+            zs[t] = 0.0
+            top[t] = -np.inf
+            low[t] = np.inf
         for i in range(n):
             if i == j:
                 continue
             hi = half[i]
             mi = tmid[i]
-            nzi = b_s[1][i]
+            ri = rinv[i]
             # a_ji = J_j x J_i: stored for j < i, and a_ij = -a_ji
             sgn = 1.0 if j < i else -1.0
             aa = b_a[_pair(j, i, n)] if j < i else b_a[_pair(i, j, n)]
@@ -205,12 +224,13 @@ def _tile(
                     dv = x if same_mid else mi * x
                     u[t] = u[t] + du
                     v[t] = v[t] - dv
-            if wcw:
-                for t in range(T):
-                    both = (nzj[t] != 0.0) & (nzi[t] != 0.0)
-                    x = sgn * aa[t]
-                    left[t] = 1.0 if both & (x > 0) else left[t]
-                    right[t] = 1.0 if both & (x < 0) else right[t]
+            for t in range(T):
+                z = sgn * aa[t] * ri[t]
+                kept = ri[t] > 0.0
+                zp[t] = zp[t] + max(z, 0.0)
+                zs[t] = zs[t] + z
+                top[t] = max(top[t], z) if kept else top[t]
+                low[t] = min(low[t], z) if kept else low[t]
         jx = b_j[0][j]
         jy = b_j[1][j]
         nrm = b_s[0][j]
@@ -224,15 +244,13 @@ def _tile(
             mj = (uu - abs(vv)) / nrm[t]
             mj = np.nan if nz[t] == 0.0 else mj
             margin[t] = mj if j == 0 else fmin(margin[t], mj)
-        if wcw:
-            for t in range(T):
-                good = ((left[t] != 0.0) & (right[t] != 0.0)) | (nzj[t] == 0.0)
-                okb[t] = okb[t] if good else 0
-                anyc[t] = 1.0 if nzj[t] != 0.0 else anyc[t]
-    if wcw:
+        rj = rinv[j]
         for t in range(T):
-            ok = (okb[t] != 0) & (anyc[t] != 0.0) & (sing[t] == 0)
-            ob_wcw[o0 + t] = 1 if ok else 0
+            g_plus = zp[t] if top[t] > 0.0 else top[t]
+            g_minus = zp[t] - zs[t] if low[t] < 0.0 else -low[t]
+            value = min(g_plus, g_minus) * rj[t]
+            valid = (rj[t] > 0.0) & (top[t] > -np.inf)
+            wm[t] = value if valid & (value < wm[t]) else wm[t]
     # rank 1 (every non-zero column parallel) or 0: the segment's ends bound Z too
     crosses = b_m[4]
     bound = b_m[5]
@@ -256,15 +274,20 @@ def _tile(
         mg = margin[t] - radius
         if mg != mg:
             mg = zero_margin
+        wcm = 0.0 if wm[t] == np.inf else wm[t]  # no facet: rank loss, a boundary point
         if sing[t] != 0:
             of_lmin[o0 + t] = np.nan
             of_lmax[o0 + t] = np.nan
             of_ratio[o0 + t] = np.nan
             of_margin[o0 + t] = np.nan
+            of_wcm[o0 + t] = np.nan
+            ob_wcw[o0 + t] = 0
             ob_wfw[o0 + t] = 0
         else:
             of_margin[o0 + t] = mg
-            ob_wfw[o0 + t] = 1 if mg >= 0.0 else 0
+            of_wcm[o0 + t] = wcm
+            ob_wcw[o0 + t] = 1 if wcm > DECISION_RTOL else 0
+            ob_wfw[o0 + t] = 1 if mg > wfw_tol else 0
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -314,14 +337,14 @@ def _npmin(a, b):
 
 
 @njit(cache=True, error_model="numpy")
-def _rows(xs, ys, gx, gy, mult, ea, passive, tmin, tmax, tmid, half, prm, T, lmin, lmax, ratio, margin, wcw, wfw):
+def _rows(xs, ys, gx, gy, mult, ea, passive, tmin, tmax, tmid, half, prm, T, lmin, lmax, ratio, margin, wcm, wcw, wfw):
     """Grid rows: y = ys[r] across xs, into the (rows, nx) outputs."""
     nx = xs.size
     b_u, b_j, b_a, b_s, b_m, b_i = _buffers(gx.size, ea.size, T)
     py = np.empty(nx)
     for r in range(ys.size):
         py[:] = ys[r]
-        o_f = (lmin[r], lmax[r], ratio[r], margin[r])
+        o_f = (lmin[r], lmax[r], ratio[r], margin[r], wcm[r])
         o_b = (wcw[r], wfw[r])
         for x0 in range(0, nx, T):
             x1 = min(x0 + T, nx)
@@ -353,11 +376,13 @@ def _rows(xs, ys, gx, gy, mult, ea, passive, tmin, tmax, tmid, half, prm, T, lmi
 
 
 @njit(cache=True, error_model="numpy")
-def _points(px, py, gx, gy, mult, ea, passive, tmin, tmax, tmid, half, prm, T, lmin, lmax, ratio, margin, wcw, wfw):
+def _points(
+    px, py, gx, gy, mult, ea, passive, tmin, tmax, tmid, half, prm, T, lmin, lmax, ratio, margin, wcm, wcw, wfw
+):
     """Arbitrary points px, py (N,) into the (N,) outputs."""
     N = px.size
     b_u, b_j, b_a, b_s, b_m, b_i = _buffers(gx.size, ea.size, T)
-    o_f = (lmin, lmax, ratio, margin)
+    o_f = (lmin, lmax, ratio, margin, wcm)
     o_b = (wcw, wfw)
     for x0 in range(0, N, T):
         x1 = min(x0 + T, N)
@@ -396,8 +421,8 @@ def _buffers(s, n, T):
         (e((s, T)), e((s, T)), e((s, T))),
         (e((n, T)), e((n, T)), e((n, T))),
         e((max(npairs, 1), T)),
-        (e((n, T)), e((n, T))),
-        (e(T), e(T), e(T), e(T), e(T), e(T), e(T), e(T)),
+        (e((n, T)), e((n, T)), e((n, T))),
+        (e(T), e(T), e(T), e(T), e(T), e(T), e(T), e(T), e(T), e(T), e(T), e(T), e(T)),
         (e(T, dtype=np.uint8), e(T, dtype=np.uint8)),
     )
 
@@ -420,6 +445,7 @@ def kernel_args(geom) -> tuple:
             radius,
             -(radius + float(np.hypot(cx, cy))),
             tol * tol,
+            wfw_tolerance(geom),
         ]
     )
     ground = as_f8(geom.ground)
@@ -440,7 +466,7 @@ def kernel_args(geom) -> tuple:
     )
 
 
-ORDER = ("lambda_min", "lambda_max", "ratio", "wfw_margin", "wcw", "wfw")
+ORDER = ("lambda_min", "lambda_max", "ratio", "wfw_margin", "wcw_margin", "wcw", "wfw")
 
 
 def rows(geom, xs, coords: dict, out: dict, args: tuple | None = None) -> None:

@@ -20,7 +20,7 @@ import numpy as np
 from . import _shared as sh
 from ._common import SINGULAR_K_RTOL, as_f8, tile_for
 
-FIELD_NAMES = ("lambda_min", "lambda_max", "ratio", "rot", "wcw", "wfw", "wfw_margin")
+FIELD_NAMES = ("lambda_min", "lambda_max", "ratio", "rot", "wcw", "wfw", "wfw_margin", "wcw_margin")
 STIFF = ("lambda_min", "lambda_max", "ratio", "rot")
 DOF, DIM = 3, 2
 
@@ -154,8 +154,9 @@ def _tile(
     sh.elastic_k(bj, bla, ea, passive, n, DOF, T, bk, kj)
     stiffness_fields(bk, sing, T, o_f[0], o_f[1], o_f[2], o_f[3], o0, True)
     sh.column_norms(bj, n, DOF, T, bnorm, bnz, ws)
-    sh.facets3(bj, n, T, tmid, half, c, prm, ws, cr, dd, acc, pairs, trips, inc)
-    sh.finish(bj, bnz, sing, n, DOF, DIM, T, ws, tmid, half, c, prm, o_f[4], o_b[0], o_b[1], o0)
+    sh.wcw_weights(bj, n, DOF, T, bnorm)  # bnorm: now the WCW margin's 1 / |J_i|
+    sh.facets3(bj, n, T, tmid, half, c, prm, ws, cr, dd, acc, pairs, trips, inc, bnorm)
+    sh.finish(bj, bnz, sing, n, DOF, DIM, T, ws, tmid, half, c, prm, o_f[4], o_f[5], o_b[0], o_b[1], o0)
 
 
 @sh.jit
@@ -200,6 +201,7 @@ def _rows(
     ratio,
     rot,
     margin,
+    wcm,
     wcw,
     wfw,
 ):
@@ -219,7 +221,7 @@ def _rows(
         sr[r] = math.sin(phis[r])
         fixed = fixed and phis[r] == phis[0]
     rb = _offsets(cr[0], sr[0], bx, by) if ys.size else np.zeros((bx.size, 2))
-    o_f = (lmin.reshape(N), lmax.reshape(N), ratio.reshape(N), rot.reshape(N), margin.reshape(N))
+    o_f = (lmin.reshape(N), lmax.reshape(N), ratio.reshape(N), rot.reshape(N), margin.reshape(N), wcm.reshape(N))
     o_b = (wcw.reshape(N), wfw.reshape(N))
     for f0 in range(0, N, T):
         m = min(T, N - f0)
@@ -280,6 +282,7 @@ def _points(
     ratio,
     rot,
     margin,
+    wcm,
     wcw,
     wfw,
 ):
@@ -291,7 +294,7 @@ def _points(
         cphi[t] = math.cos(phi[t])
         sphi[t] = math.sin(phi[t])
     rb = np.zeros((bx.size, 2))  # unused: every pose has its own phi
-    o_f = (lmin, lmax, ratio, rot, margin)
+    o_f = (lmin, lmax, ratio, rot, margin, wcm)
     o_b = (wcw, wfw)
     for x0 in range(0, N, T):
         x1 = min(x0 + T, N)
@@ -323,7 +326,7 @@ def _points(
         )
 
 
-ORDER = (*STIFF, "wfw_margin", "wcw", "wfw")
+ORDER = (*STIFF, "wfw_margin", "wcw_margin", "wcw", "wfw")
 
 
 def kernel_args(geom) -> tuple:

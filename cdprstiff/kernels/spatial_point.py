@@ -17,7 +17,7 @@ import numpy as np
 from . import _shared as sh
 from ._common import as_f8, tile_for
 
-FIELD_NAMES = ("lambda_min", "lambda_mid", "lambda_max", "ratio", "wcw", "wfw", "wfw_margin")
+FIELD_NAMES = ("lambda_min", "lambda_mid", "lambda_max", "ratio", "wcw", "wfw", "wfw_margin", "wcw_margin")
 STIFF = ("lambda_min", "lambda_mid", "lambda_max", "ratio")
 DOF, DIM = 3, 3
 
@@ -75,8 +75,9 @@ def _tile(px, py, pz, t0, t1, gx, gy, gz, mult, ea, passive, tmid, half, c, prm,
     sh.elastic_k(bj, bla, ea, passive, n, DOF, T, bk, kj)
     stiffness_fields(bk, sing, T, o_f[0], o_f[1], o_f[2], o_f[3], o0)
     sh.column_norms(bj, n, DOF, T, bnorm, bnz, ws)
-    sh.facets3(bj, n, T, tmid, half, c, prm, ws, cr, dd, acc, pairs, trips, inc)
-    sh.finish(bj, bnz, sing, n, DOF, DIM, T, ws, tmid, half, c, prm, o_f[4], o_b[0], o_b[1], o0)
+    sh.wcw_weights(bj, n, DOF, T, bnorm)  # bnorm: now the WCW margin's 1 / |J_i|
+    sh.facets3(bj, n, T, tmid, half, c, prm, ws, cr, dd, acc, pairs, trips, inc, bnorm)
+    sh.finish(bj, bnz, sing, n, DOF, DIM, T, ws, tmid, half, c, prm, o_f[4], o_f[5], o_b[0], o_b[1], o0)
 
 
 @sh.jit
@@ -100,7 +101,29 @@ def _buffers(s, n, npairs, ntrips, T):
 
 @sh.jit
 def _rows(
-    xs, ys, zs, gx, gy, gz, mult, ea, passive, tmid, half, c, prm, tabs, T, lmin, lmid, lmax, ratio, margin, wcw, wfw
+    xs,
+    ys,
+    zs,
+    gx,
+    gy,
+    gz,
+    mult,
+    ea,
+    passive,
+    tmid,
+    half,
+    c,
+    prm,
+    tabs,
+    T,
+    lmin,
+    lmid,
+    lmax,
+    ratio,
+    margin,
+    wcm,
+    wcw,
+    wfw,
 ):
     """Grid rows (y, z) = (ys[r], zs[r]) across xs, tiled over the flattened grid (a tile
     may span rows), into the (rows, nx) outputs."""
@@ -110,7 +133,7 @@ def _rows(
     px = np.empty(T)
     py = np.empty(T)
     pz = np.empty(T)
-    o_f = (lmin.reshape(N), lmid.reshape(N), lmax.reshape(N), ratio.reshape(N), margin.reshape(N))
+    o_f = (lmin.reshape(N), lmid.reshape(N), lmax.reshape(N), ratio.reshape(N), margin.reshape(N), wcm.reshape(N))
     o_b = (wcw.reshape(N), wfw.reshape(N))
     for f0 in range(0, N, T):
         m = min(T, N - f0)
@@ -124,18 +147,40 @@ def _rows(
 
 @sh.jit
 def _points(
-    px, py, pz, gx, gy, gz, mult, ea, passive, tmid, half, c, prm, tabs, T, lmin, lmid, lmax, ratio, margin, wcw, wfw
+    px,
+    py,
+    pz,
+    gx,
+    gy,
+    gz,
+    mult,
+    ea,
+    passive,
+    tmid,
+    half,
+    c,
+    prm,
+    tabs,
+    T,
+    lmin,
+    lmid,
+    lmax,
+    ratio,
+    margin,
+    wcm,
+    wcw,
+    wfw,
 ):
     N = px.size
     bufs = _buffers(gx.size, ea.size, tabs[0].shape[0], tabs[1].shape[0], T)
-    o_f = (lmin, lmid, lmax, ratio, margin)
+    o_f = (lmin, lmid, lmax, ratio, margin, wcm)
     o_b = (wcw, wfw)
     for x0 in range(0, N, T):
         x1 = min(x0 + T, N)
         _tile(px, py, pz, x0, x1, gx, gy, gz, mult, ea, passive, tmid, half, c, prm, tabs, bufs, o_f, o_b, x0)
 
 
-ORDER = (*STIFF, "wfw_margin", "wcw", "wfw")
+ORDER = (*STIFF, "wfw_margin", "wcw_margin", "wcw", "wfw")
 
 
 def kernel_args(geom) -> tuple:

@@ -20,7 +20,18 @@ import numpy as np
 from . import _shared as sh
 from ._common import as_f8, tile_for
 
-FIELD_NAMES = ("lambda_min", "lambda_mid", "lambda_max", "ratio", "rot_min", "rot_max", "wcw", "wfw", "wfw_margin")
+FIELD_NAMES = (
+    "lambda_min",
+    "lambda_mid",
+    "lambda_max",
+    "ratio",
+    "rot_min",
+    "rot_max",
+    "wcw",
+    "wfw",
+    "wfw_margin",
+    "wcw_margin",
+)
 STIFF = ("lambda_min", "lambda_mid", "lambda_max", "ratio", "rot_min", "rot_max")
 DOF, DIM = 6, 3
 
@@ -154,8 +165,9 @@ def _tile(px, py, pz, rot, rb, fixed, t0, t1, g, b, mult, ea, passive, tmid, hal
     sh.elastic_k(bj, bla, ea, passive, n, DOF, T, bk, kj)
     stiffness_fields(bk, sing, T, scratch, o_f, o0, True)
     sh.column_norms(bj, n, DOF, T, bnorm, bnz, ws)
-    sh.facets6(bj, n, T, tmid, half, c, prm, ws, dd, acc, inc, wtabs, wb)
-    sh.finish(bj, bnz, sing, n, DOF, DIM, T, ws, tmid, half, c, prm, o_f[6], o_b[0], o_b[1], o0)
+    sh.wcw_weights(bj, n, DOF, T, bnorm)  # bnorm: now the WCW margin's 1 / |J_i|
+    sh.facets6(bj, n, T, tmid, half, c, prm, ws, dd, acc, inc, wtabs, wb, bnorm, ws[sh.W_SC])
+    sh.finish(bj, bnz, sing, n, DOF, DIM, T, ws, tmid, half, c, prm, o_f[6], o_f[7], o_b[0], o_b[1], o0)
 
 
 @sh.jit
@@ -210,6 +222,7 @@ def _rows(
     rmin,
     rmax,
     margin,
+    wcm,
     wcw,
     wfw,
 ):
@@ -231,6 +244,7 @@ def _rows(
         rmin.reshape(N),
         rmax.reshape(N),
         margin.reshape(N),
+        wcm.reshape(N),
     )
     o_b = (wcw.reshape(N), wfw.reshape(N))
     for f0 in range(0, N, T):
@@ -267,6 +281,7 @@ def _points(
     rmin,
     rmax,
     margin,
+    wcm,
     wcw,
     wfw,
 ):
@@ -278,14 +293,14 @@ def _points(
         for q in range(9):
             rot[q, t] = r3[q // 3, q % 3]
     rb = np.zeros((b.shape[0], 3))  # unused: every pose has its own rotation
-    o_f = (lmin, lmid, lmax, ratio, rmin, rmax, margin)
+    o_f = (lmin, lmid, lmax, ratio, rmin, rmax, margin, wcm)
     o_b = (wcw, wfw)
     for x0 in range(0, N, T):
         x1 = min(x0 + T, N)
         _tile(px, py, pz, rot, rb, False, x0, x1, g, b, mult, ea, passive, tmid, half, c, prm, tabs, bufs, o_f, o_b, x0)
 
 
-ORDER = (*STIFF, "wfw_margin", "wcw", "wfw")
+ORDER = (*STIFF, "wfw_margin", "wcw_margin", "wcw", "wfw")
 _WTABS = (*sh.WEDGE6[0], sh.WEDGE6[1])
 
 

@@ -19,16 +19,19 @@ class FieldSpec:
 
 _F8, _U1 = np.float64, np.uint8
 _WS = {
-    "wcw": FieldSpec(_U1, "1", "1 inside the wrench-closure workspace"),
-    "wfw": FieldSpec(_U1, "1", "1 inside the wrench-feasible workspace"),
+    "wcw": FieldSpec(_U1, "1", "1 inside the wrench-closure workspace (wcw_margin > 1e-12)"),
+    "wfw": FieldSpec(_U1, "1", "1 inside the wrench-feasible workspace (wfw_margin > its tolerance)"),
 }
+# the WCW margin of unit columns: > 0 exactly inside, 0 on the boundary (analysis.margins)
+_WCM = {"wcw_margin": FieldSpec(_F8, "1", "wrench-closure margin of the unit columns, > 1e-12 inside the WCW")}
 
 PLANAR_POINT = {
     "lambda_min": FieldSpec(_F8, "N/m", "smallest eigenvalue of the stiffness matrix K"),
     "lambda_max": FieldSpec(_F8, "N/m", "largest eigenvalue of the stiffness matrix K"),
     "ratio": FieldSpec(_F8, "1", "lambda_min / lambda_max"),
     **_WS,
-    "wfw_margin": FieldSpec(_F8, "N", "capacity margin of the force disk, >= 0 inside the WFW"),
+    "wfw_margin": FieldSpec(_F8, "N", "capacity margin of the force disk, > its tolerance inside the WFW"),
+    **_WCM,
 }
 SPATIAL_POINT = {
     "lambda_min": FieldSpec(_F8, "N/m", "smallest eigenvalue of the stiffness matrix K"),
@@ -36,11 +39,12 @@ SPATIAL_POINT = {
     "lambda_max": FieldSpec(_F8, "N/m", "largest eigenvalue of the stiffness matrix K"),
     "ratio": FieldSpec(_F8, "1", "lambda_min / lambda_max"),
     **_WS,
-    "wfw_margin": FieldSpec(_F8, "N", "capacity margin of the force ball, >= 0 inside the WFW"),
+    "wfw_margin": FieldSpec(_F8, "N", "capacity margin of the force ball, > its tolerance inside the WFW"),
+    **_WCM,
 }
 _T = "translational stiffness under a pure force (Schur complement of K's rotational block)"
 _R = "rotational stiffness under a pure moment (Schur complement of K's translational block)"
-_M = "capacity margin of the force x moment set (N and N m mixed), >= 0 inside the WFW"
+_M = "capacity margin of the force x moment set (N and N m mixed), > its tolerance inside the WFW"
 PLANAR_RIGID = {
     "lambda_min": FieldSpec(_F8, "N/m", f"smallest {_T}"),
     "lambda_max": FieldSpec(_F8, "N/m", f"largest {_T}"),
@@ -48,6 +52,7 @@ PLANAR_RIGID = {
     "rot": FieldSpec(_F8, "N m/rad", _R),
     **_WS,
     "wfw_margin": FieldSpec(_F8, "N", _M),
+    **_WCM,
 }
 SPATIAL_RIGID = {
     "lambda_min": FieldSpec(_F8, "N/m", f"smallest {_T}"),
@@ -58,6 +63,7 @@ SPATIAL_RIGID = {
     "rot_max": FieldSpec(_F8, "N m/rad", f"largest {_R}"),
     **_WS,
     "wfw_margin": FieldSpec(_F8, "N", _M),
+    **_WCM,
 }
 SPECS_BY_CLASS = {
     "planar_point": PLANAR_POINT,
@@ -66,7 +72,7 @@ SPECS_BY_CLASS = {
     "spatial_rigid": SPATIAL_RIGID,
 }
 STIFFNESS_FIELDS = {
-    cls: tuple(name for name in specs if name not in ("wcw", "wfw", "wfw_margin"))
+    cls: tuple(name for name in specs if name not in ("wcw", "wfw", "wfw_margin", "wcw_margin"))
     for cls, specs in SPECS_BY_CLASS.items()
 }
 

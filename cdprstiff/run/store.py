@@ -192,15 +192,32 @@ class Layout:
     def row_keys(self) -> tuple[str, ...]:
         return ("n_wcw", "n_wfw", *(f"sum_{s}" for s in self.stats), *self.counts)
 
+    @property
+    def areas(self) -> tuple[str, ...]:
+        """The workspaces whose boundary-accurate measure and boundary count the summary
+        holds: those with a margin field (``wcw_margin``, ``wfw_margin``)."""
+        return tuple(w for w in ("wcw", "wfw") if f"{w}_margin" in self.specs)
+
     def summary_keys(self) -> tuple[str, ...]:
         extra = {"n_wfw_exact": ("n_wfw_exact", "wfw_exact_coverage")}
         keys = [*SUMMARY_KEYS, *(f"mean_{s}" for s in self.stats if s not in BASE_STATS)]
+        for w in self.areas:
+            keys += [f"{w}{suffix}" for suffix in AREA_SUFFIXES] + [f"n_{w}_boundary"]
         for key in OPTION_SUMMARY_KEYS:
             if key in self.counts:
                 keys += extra.get(key, (key,))
         if self.totals:
             keys += TOTAL_SUMMARY_KEYS
         return tuple(keys)
+
+
+AREA_SUFFIXES = ("_area", "_area_inner", "_area_outer")  # wcw_area, ...: boundary-accurate measures
+
+
+def is_summary_key(key: str) -> bool:
+    """Whether ``key`` is one of the statistics a sweep's summary group may hold."""
+    known = {*SUMMARY_KEYS, *OPTION_SUMMARY_KEYS, *TOTAL_SUMMARY_KEYS}
+    return key in known or key.startswith("mean_") or key.endswith((*AREA_SUFFIXES, "_boundary"))
 
 
 def run_attrs(robot, model: str, extra: dict[str, Any] | None = None) -> dict[str, Any]:
@@ -215,8 +232,19 @@ def run_attrs(robot, model: str, extra: dict[str, Any] | None = None) -> dict[st
         "cdprstiff_version": __version__,
         "n_cables": robot.n_cables,
         "robot_class": robot.robot_class,
+        **tolerances(robot),
         **(extra or {}),
     }
+
+
+def tolerances(robot) -> dict[str, float]:
+    """The decision tolerances of the sweep's workspaces (root attributes): a point is inside
+    where its margin is above, on the boundary where |margin| is at most ``wcw_tolerance``
+    (unit columns: 1e-12) or ``wfw_tolerance`` [N] (``kernels.closure.wfw_tolerance``)."""
+    from ..kernels.closure import DECISION_RTOL, wfw_tolerance
+    from ..kernels.geometry import geometry_from_robot
+
+    return {"wcw_tolerance": DECISION_RTOL, "wfw_tolerance": wfw_tolerance(geometry_from_robot(robot))}
 
 
 def _filters(layout: Layout) -> dict[str, Any]:
@@ -621,6 +649,14 @@ class SweepWriter:
                 self.file[total][...] = acc
                 out[f"n_{total}"] = int(np.count_nonzero(acc))
         return out
+
+    def read_lines(self, name: str, i0: int, i1: int) -> np.ndarray:
+        """Grid lines i0:i1 along the slowest axis of a field, read back (once every chunk is in)."""
+        assert self.file is not None
+        self.commit()
+        with interrupt.shielded():
+            self.file.flush()
+            return self.file[name][i0:i1]
 
     def finish(self, summary: dict[str, Any]) -> None:
         """Record the last chunks, store the summary, close the file and move it into place."""

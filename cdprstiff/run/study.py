@@ -906,6 +906,42 @@ def dominated_by(values: np.ndarray, front: np.ndarray) -> np.ndarray:
 # ---------------------------------------------------------------- the whole study
 
 
+def _converged_range(robots: tuple[Robot, ...], rtol: float, i0: int, i1: int, out=None) -> list[tuple[int, dict]]:
+    # the task of the executors: (i0, i1) a range of designs, integrated to rtol
+    from ..analysis import integrate_robot
+
+    results = []
+    for i in range(i0, i1):
+        res = integrate_robot(robots[i], rtol)
+        results.append((i, {k: (e.value, e.error) for k, e in res.stats.items()} | {"points": res.points}))
+    return results
+
+
+def converge_designs(
+    study: Study, designs: list[Design], rtol: float, *, workers: int = 1, progress=None
+) -> list[dict[str, Any]]:
+    """Every design's statistics converged to ``rtol`` (``analysis.integrate_robot``):
+    {statistic: (value, error bar)} and ``points`` (the evaluations it took), in the order of
+    ``designs``, spread over ``workers`` processes like ``evaluate_designs``."""
+    from .executors import run_local
+
+    robots = tuple(design_robot(study, d) for d in designs)
+    out: list[dict | None] = [None] * len(designs)
+    if progress:
+        progress(0, len(designs))
+    done = 0
+    task = partial(_converged_range, robots, rtol)
+    batches = run_local(task, _batches(len(robots), max(1, workers)), max(1, workers), what="designs")
+    with closing(batches):
+        for results in batches:
+            for i, stats in results:
+                out[i] = stats
+            done += len(results)
+            if progress:
+                progress(done, len(designs))
+    return out  # type: ignore[return-value]
+
+
 def run_study(
     study: Study,
     out: Path,
@@ -913,15 +949,29 @@ def run_study(
     workers: int = 1,
     progress: Callable[[int, int], None] | None = None,
     scheduler: str | None = None,
+    converged: float | None = None,
+    converged_progress: Callable[[int, int], None] | None = None,
 ) -> dict[str, Any]:
     """Enumerate, sweep, find the front and locate the reference cases; write ``out``.
 
+    With ``converged`` (a relative tolerance), also integrate every design to it and find
+    the front of the converged statistics (columns ``<objective>_converged`` and
+    ``<objective>_error``, ``pareto_converged``; attributes ``converged_rtol``,
+    ``n_front_converged``, ``n_front_changes``: the designs whose front membership differs).
+
     Returns the numbers the CLI prints: ``n_designs``, ``n_front`` and ``cases``
-    [(name, design number or None, on the front, dominating design number or None, why not)].
+    [(name, design number or None, on the front, dominating design number or None, why not)]
+    (and ``n_front_converged``, ``front_changes``: the designs that joined or left the front).
     """
     from .. import __version__
     from . import store
 
+    if converged is not None and not (0 < converged < 1):
+        raise CdprError(f"--rtol: the relative tolerance must lie in (0, 1), got {converged}")
+    if converged is not None and study.dim != 2:
+        raise CdprError(
+            f"{study.path}: study --converged: integrate supports planar point masses; this family is spatial"
+        )
     designs = enumerate_designs(study)
     summaries = evaluate_designs(study, designs, workers=workers, progress=progress, scheduler=scheduler)
     values = objective_matrix(summaries)
@@ -949,6 +999,22 @@ def run_study(
         "case": np.array(case_of, dtype=object),
         "congruent": congruent_designs(study, designs),
     }
+    extra: dict[str, Any] = {}
+    changes: list[int] = []
+    if converged is not None:
+        conv = converge_designs(study, designs, converged, workers=workers, progress=converged_progress)
+        cvalues = np.array([[c[k][0] for k in OBJECTIVES] for c in conv], dtype=float).reshape(-1, len(OBJECTIVES))
+        cfront = pareto_front(cvalues)
+        for k in OBJECTIVES:
+            columns[f"{k}_converged"] = np.array([c[k][0] for c in conv], dtype=float)
+            columns[f"{k}_error"] = np.array([c[k][1] for c in conv], dtype=float)
+        columns["pareto_converged"] = cfront.astype(np.uint8)
+        changes = [int(i) for i in np.flatnonzero(cfront != front)]
+        extra = {
+            "converged_rtol": float(converged),
+            "n_front_converged": int(cfront.sum()),
+            "n_front_changes": len(changes),
+        }
     order = np.flatnonzero(front)
     order = order[np.argsort(-np.nan_to_num(values[order, 0], nan=-np.inf), kind="stable")]
     attrs = {
@@ -971,6 +1037,7 @@ def run_study(
         **({"nz": study.grid.nz, "grid_z": list(study.grid.z)} if study.grid.z is not None else {}),
         "n_points": study.grid.n_points,
         "n_front": int(front.sum()),
+        **extra,
     }
     case_columns = {
         "name": np.array([c[0] for c in cases], dtype=object),
@@ -985,7 +1052,10 @@ def run_study(
         (name, found, found is not None and bool(front[found]), None if found is None else int(beaten_by[found]), why)
         for name, _, found, why in cases
     ]
-    return {"n_designs": len(designs), "n_front": int(front.sum()), "cases": placed}
+    result = {"n_designs": len(designs), "n_front": int(front.sum()), "cases": placed}
+    if converged is not None:
+        result.update(n_front_converged=extra["n_front_converged"], front_changes=changes, converged_rtol=converged)
+    return result
 
 
 # ---------------------------------------------------------------- the figure

@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import CdprError, SweepError
+from ..kernels.closure import wfw_tolerance
 from ..kernels.compiled import empty_fields as empty_class_fields
 from ..kernels.compiled import evaluate_rows as kernel_rows
 from ..kernels.compiled import warm_up
@@ -202,11 +203,37 @@ class OptionsTask:
         counts = {"n_mean": np.count_nonzero(mask, axis=1)}
         if options.wfw_method == "lp":
             counts["n_lp_unsolved"] = np.count_nonzero(unsolved & 1, axis=1)
-            counts["n_wfw_exact"] = np.count_nonzero(fields["wfw_margin"] >= 0.0, axis=1)
+            counts["n_wfw_exact"] = np.count_nonzero(fields["wfw_margin"] > wfw_tolerance(geom), axis=1)
         if options.model == "full":
             counts["n_qp_unsolved"] = np.count_nonzero(unsolved & 2, axis=1)
             counts["n_tension_feasible"] = np.count_nonzero(fields["tension_feasible"], axis=1)
         return _chunk(r0, r1, fields, mask, counts, stats=stat_fields(geom.robot_class))
+
+
+def region_areas(layout, read, attrs: dict) -> dict[str, float | int]:
+    """The boundary-accurate measures of the workspaces of a sweep (``layout.areas``) from
+    their margin fields, ``read(name, i0, i1)`` giving grid lines i0:i1 of a field along its
+    slowest axis: ``<w>_area`` and its bracket ``<w>_area_inner``, ``<w>_area_outer``
+    (fractions of the grid's box; ``analysis.fast_measure``), and ``n_<w>_boundary``, the
+    grid points within the decision tolerance (``attrs["<w>_tolerance"]``) of the boundary.
+    The same numbers from a file and from memory."""
+    from ..analysis.fast_measure import area_summary, measure_in_slabs
+
+    out: dict[str, float | int] = {}
+    for w in layout.areas:
+        name = f"{w}_margin"
+        tol = float(attrs.get(f"{w}_tolerance", 0.0))
+        seen = {"boundary": 0, "next": 0}  # the slabs overlap by a grid line: count each once
+
+        def lines(i0, i1, name=name, tol=tol, seen=seen):
+            block = read(name, i0, i1)
+            seen["boundary"] += int(np.count_nonzero(np.abs(block[seen["next"] - i0 :]) <= tol))
+            seen["next"] = i1
+            return block
+
+        out.update(area_summary(w, measure_in_slabs(lines, layout.axes, tol)))
+        out[f"n_{w}_boundary"] = seen["boundary"]
+    return out
 
 
 def count_keys(options: Options | None) -> tuple[str, ...]:
@@ -236,6 +263,7 @@ class Statistics:
         self.sums = {name: np.zeros(n_rows) for name in stats}
         self.counts = {name: np.zeros(n_rows, dtype=np.int64) for name in counts}
         self.extra: dict[str, int] = {}  # counts added at the end (the total-orientation workspaces)
+        self.areas: dict[str, float] = {}  # the boundary-accurate measures, added at the end (``region_areas``)
 
     def add(self, chunk: Chunk) -> None:
         sl = slice(chunk.r0, chunk.r1)
@@ -284,6 +312,7 @@ class Statistics:
         out.update(totals)
         if "n_wfw_exact" in totals:
             out["wfw_exact_coverage"] = totals["n_wfw_exact"] / n_points
+        out.update(self.areas)
         if self.extra:  # an orientation sweep: coverages of the (ny, nx) positions
             positions = n_points // self.n_phi
             out.update(self.extra)
@@ -547,6 +576,7 @@ def sweep_grid(
                     try:
                         if layout.totals:
                             statistics.extra, statistics.n_phi = writer.totals(), layout.leading[0]
+                        statistics.areas = region_areas(layout, writer.read_lines, attrs)
                     except OSError as exc:
                         raise _write_failed(tmp, None, None, exc) from None
                     summary = statistics.summary()
@@ -825,6 +855,8 @@ def sweep_memory(
                 np.uint8, "1", f"1 where the pose is in the {what} workspace for every sampled phi"
             )
         statistics.extra, statistics.n_phi = counts, layout.leading[0]
+    attrs = store.run_attrs(robot, model, extra)
+    statistics.areas = region_areas(layout, lambda name, i0, i1: fields[name][i0:i1], attrs)
     summary = statistics.summary()
     summary = {key: summary[key] for key in layout.summary_keys()}
-    return MemorySweep(tuple(axes), fields, out_specs, store.run_attrs(robot, model, extra), summary)
+    return MemorySweep(tuple(axes), fields, out_specs, attrs, summary)

@@ -249,3 +249,59 @@ def render_convergence(series: dict, ns: tuple[int, ...] = CONVERGE_NS) -> str:
         "'-' where the differences do not shrink steadily, so the last digits are grid noise."
     )
     return "\n\n".join([*blocks, note])
+
+
+CONVERGED_RTOL = 1e-3
+
+
+def converged(robots: dict[str, Robot], rtol: float = CONVERGED_RTOL, workers: int = 1) -> dict:
+    """Every case's statistics of Tables 3 and 4 converged to ``rtol`` with error bars
+    (``analysis.integrate_robot``): {case: Integration}."""
+    from ..analysis import integrate_robot
+
+    return {case: integrate_robot(robot, rtol, workers=workers) for case, robot in robots.items()}
+
+
+def _distance(pub: float, est) -> str:
+    """The published value's distance from the converged one, in error bars."""
+    if not (math.isfinite(est.value) and est.error > 0):
+        return "n/a"
+    return f"{(pub - est.value) / est.error:+.1f}"
+
+
+def render_converged(summaries: dict[str, dict], results: dict, n: int) -> str:
+    """Per case and statistic: the grid value (n x n), the converged value +- its error bar,
+    the paper's value, its distance from the converged one in error bars and the paper's own
+    rounding (half a unit of its last digit) in error bars."""
+    table = published()
+    rtol = next(iter(results.values())).rtol if results else CONVERGED_RTOL
+    header = ["case", "statistic", f"grid {n}", "converged", "paper", "bars", "rounding", "work"]
+    rows = []
+    for case, res in results.items():
+        for j, (key, _, _, factor) in enumerate(STATS):
+            est = res.stats[key]
+            scaled = type(est)(est.value * factor, est.error * factor)
+            digits = max(0, 1 - math.floor(math.log10(scaled.error))) if scaled.error > 0 else 6
+            pub = table[case][key]
+            rounding = f"{pub.half_unit / scaled.error:.1f}" if scaled.error > 0 else "n/a"
+            work = f"{res.points} points, {res.seconds:.1f} s" if j == 0 else ""
+            rows.append(
+                [
+                    case if j == 0 else "",
+                    LABELS[key],
+                    _fmt(key, float(summaries[case][key]) * factor),
+                    f"{scaled.value:.{digits}f} +- {scaled.error:.2g}",
+                    pub.text,
+                    _distance(pub.value, scaled),
+                    rounding,
+                    work,
+                ]
+            )
+    title = f"Converged statistics (cdprstiff integrate --rtol {rtol:g}) beside the grid's and the paper's"
+    note = (
+        "bars: (paper - converged) / error bar; rounding: half a unit of the paper's last printed digit in error\n"
+        "bars (a distance below it is within the paper's printing). The grid values are what the paper's tables\n"
+        "are (counts and averages over grid points); the converged values are the robot's (areas of the box and\n"
+        "means over the WCW's area), each error bar containing the value at a 10 times tighter tolerance."
+    )
+    return "\n".join([_table(title, header, rows), note])

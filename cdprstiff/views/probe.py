@@ -241,12 +241,40 @@ def point_report(
     l_i) [N/m], ``K`` (dof x dof), ``eigenvalues`` and ``eigenvectors`` (rows, unit vectors;
     of K for a point mass, of the translational stiffness for a rigid body, with
     ``rot_eigenvalues`` and ``rot_eigenvectors`` of the rotational stiffness), the scalar
-    fields, ``wcw``, ``wfw`` (bool), ``wfw_margin`` [N] and ``tension`` [N] (None for the
-    elastic model). Values without meaning at a singular point are nan.
+    fields, ``wcw``, ``wfw`` (bool), ``wfw_margin`` [N], ``wcw_margin`` [-], ``wcw_status`` and
+    ``wfw_status`` ("inside", "boundary" or "outside": a margin within the decision tolerance
+    is a boundary point, neither inside nor decided by rounding) and ``tension`` [N] (None for
+    the elastic model). Values without meaning at a singular point are nan.
     """
     _check_pose(robot, x, y, z, phi, orientation)
     if robot.robot_class != "planar_point":
-        return _pose_report(robot, x, y, model, z=z, phi=phi, orientation=orientation)
+        report = _pose_report(robot, x, y, model, z=z, phi=phi, orientation=orientation)
+    else:
+        report = _planar_report(robot, x, y, model)
+    return _with_status(report, robot)
+
+
+def _with_status(report: dict[str, Any], robot: Robot) -> dict[str, Any]:
+    """The report with ``wcw_status`` and ``wfw_status`` after its margins: "inside" (margin
+    above the decision tolerance, the sweep's ``wcw`` / ``wfw``), "boundary" (|margin| within
+    it: a tie, never decided by rounding) or "outside" (below, or a singular pose)."""
+    from ..kernels.closure import DECISION_RTOL, wfw_tolerance
+
+    tol = {"wcw": DECISION_RTOL, "wfw": wfw_tolerance(geometry_from_robot(robot))}
+    status = {}
+    for w in ("wcw", "wfw"):
+        m = report.get(f"{w}_margin", math.nan)
+        status[f"{w}_status"] = "inside" if m > tol[w] else ("boundary" if abs(m) <= tol[w] else "outside")
+    out: dict[str, Any] = {}
+    for key, value in report.items():
+        if key == "tension":
+            out.update(status)
+        out[key] = value
+    return out
+
+
+def _planar_report(robot: Robot, x: float, y: float, model: str) -> dict[str, Any]:
+    """``point_report`` of a planar point mass."""
     if model not in _MODELS:
         raise CdprError(f"--model: unknown model {model!r}; available: {', '.join(MODELS)}")
     geom = geometry_from_robot(robot)
@@ -286,6 +314,7 @@ def point_report(
         "wcw": bool(f["wcw"]),
         "wfw": bool(f["wfw"]),
         "wfw_margin": float(f["wfw_margin"]),
+        "wcw_margin": float(f["wcw_margin"]),
         "tension": tension,
     }
 
@@ -467,5 +496,7 @@ def format_point(report: dict[str, Any]) -> str:
     if r["tension"] is not None:
         out.append("tension [N]: " + _vec(r["tension"]))
     unit = "N, N m" if rigid else "N"
-    out.append(f"WCW: {yes[r['wcw']]}   WFW: {yes[r['wfw']]}   capacity margin {r['wfw_margin']:.6g} {unit}")
+    ws = {w: yes[r[w]] + (" (on the boundary)" if r.get(f"{w}_status") == "boundary" else "") for w in ("wcw", "wfw")}
+    out.append(f"WCW: {ws['wcw']}   WFW: {ws['wfw']}   capacity margin {r['wfw_margin']:.6g} {unit}")
+    out.append(f"WCW margin {r['wcw_margin']:.6g} (unit columns; > 1e-12 inside)")
     return "\n".join(out)

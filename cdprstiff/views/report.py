@@ -41,6 +41,10 @@ TABLE4 = (
     ("wfw_coverage", "WFW (%)"),
     ("wcw_total_coverage", "WCW all phi (%)"),
     ("wfw_total_coverage", "WFW all phi (%)"),
+    ("n_wcw_boundary", "WCW ties"),
+    ("n_wfw_boundary", "WFW ties"),
+    ("wcw_area", "WCW area (%)"),
+    ("wfw_area", "WFW area (%)"),
 )
 
 
@@ -54,6 +58,10 @@ def _cell(key: str, value: Any) -> str:
         return "n/a"
     if key.endswith("coverage"):
         return f"{100 * value:.2f}"
+    if key.endswith("_area"):  # boundary-accurate: to the grid's h^2, a digit more
+        return f"{100 * value:.3f}"
+    if key.startswith("n_"):
+        return str(int(value))
     return f"{value:.4g}"
 
 
@@ -93,6 +101,14 @@ def summary_line(summary: dict[str, Any]) -> str:
     for key, label in (("wcw_total_coverage", "WCW for every phi"), ("wfw_total_coverage", "WFW for every phi")):
         if key in summary:
             parts.append(f"{label} {_cell(key, summary[key])} %")
+    ties = [f"{summary[f'n_{w}_boundary']} {w.upper()}" for w in ("wcw", "wfw") if summary.get(f"n_{w}_boundary")]
+    if ties:
+        parts.append("on the boundary (ties, in neither): " + " and ".join(ties))
+    areas = [
+        f"{w.upper()} {_cell(f'{w}_area', summary[f'{w}_area'])} %" for w in ("wcw", "wfw") if f"{w}_area" in summary
+    ]
+    if areas:
+        parts.append("boundary-accurate areas " + ", ".join(areas))
     for key, label, unit in _LINE:
         if key in summary:
             value = _cell(key, summary[key])
