@@ -41,16 +41,43 @@ def test_constants_are_the_references():
         assert getattr(closure, name) == getattr(margins, name), name
 
 
-@pytest.mark.parametrize(("d", "n"), [(2, 3), (2, 5), (3, 4), (3, 8), (6, 7), (6, 9)])
-def test_batch_margin_equals_the_reference(d, n):
-    rng = np.random.default_rng(1000 * d + n)
-    W = rng.normal(size=(400, d, n))
-    W[::5, :, 1] = 2.5 * W[::5, :, 0]  # a repeated direction
-    W[::7, :, 2] = 0.0  # a zero column
-    W[::11, :, 0] = -W[::11, :, n - 1]  # antiparallel columns
-    got, want = closure.wcw_margin(W), margins.wcw_margin(W)
-    assert np.max(np.abs(got - want)) <= 1e-13
-    assert np.array_equal(got > closure.DECISION_RTOL, want > margins.DECISION_RTOL)
+@pytest.mark.parametrize("cls", CLASSES)
+def test_kernel_margin_with_repeated_and_cancelling_columns(cls):
+    # twin cables (one anchor and platform point, twice: one direction), a cable through a
+    # pulley at P back to its own anchor (its unit vectors cancel: a zero column) and the
+    # poses on the lines between anchors (antiparallel columns): the rule's special cases
+    geom, spec = random_robot(cls, 7, differential=False)
+    s = geom.ground.shape[0]
+    # segments: the robot's, the twin of segment 0, and G2 to segment 0's platform point
+    ground = np.vstack([geom.ground, geom.ground[:1], geom.ground[2:3]])
+    body = np.vstack([geom.body, geom.body[:1], geom.body[:1]])
+    mult = np.zeros((geom.n_cables + 3, s + 2), dtype=np.int64)
+    mult[: geom.n_cables, :s] = geom.mult
+    mult[geom.n_cables, s] = 1  # the twin of cable 0
+    mult[geom.n_cables + 1, 1] = 2  # there and back along segment 1: J = 2 u (the same direction)
+    mult[geom.n_cables + 2, [0, s + 1]] = 1  # [G0, b0, G2]: a zero column where p + R b0 is on G0 G2
+    rigid = cls.endswith("rigid")
+    g = make_geometry(ground, mult, body=body if rigid else None, orientation=geom.orientation, rigid=rigid)
+    rng = np.random.default_rng(5)
+    pts, _ = random_poses(g, rng, 60, half=0.8)
+    n = len(mult)
+    cables = [([(ground[k], body[k]) for k in range(s + 2) for _ in range(mult[i, k])], 0.0) for i in range(n)]
+    ref = rg.Spec(
+        cls, cables, np.ones(n), np.full(n, 0.1), np.ones(n), spec.fc * 0, 0.0, spec.mc * 0, 0.0, spec.orientation
+    )
+    rot = rg.rotation(ref)
+    a, b = g.ground[0], g.ground[2]
+    offset = rot @ g.body[0] if rigid else 0.0
+    line = np.array([a + t * (b - a) - offset for t in np.linspace(0.2, 0.8, 7)])  # the attachment on G0 G2
+    pts = np.vstack([pts, line])
+    poses = {k: pts[:, i] for i, k in enumerate(("x", "y", "z")[: g.dim])}
+    out = evaluate_points(g, poses)
+    W = np.array([-rg.jacobian(ref, p, rot).T for p in pts])
+    want = margins.wcw_margin(W)
+    assert np.max(np.abs(out["wcw_margin"] - want)) <= 1e-12
+    assert np.array_equal(out["wcw"].astype(bool), want > margins.DECISION_RTOL)
+    norms = np.linalg.norm(W, axis=1)
+    assert (norms[-7:, -1] < 1e-12 * norms[-7:].max(axis=1)).all()  # the zero column is there
 
 
 @pytest.mark.parametrize("cls", CLASSES)
