@@ -36,7 +36,7 @@ import numpy as np
 from numba import njit
 
 from ._common import PARALLEL_RTOL, SINGULAR_K_RTOL, ZERO_COLUMN2, eig_sym3, fmin
-from .closure import DECISION_RTOL, SAME_DIRECTION, ZERO_RTOL, wfw_tolerance
+from .closure import DECISION_RTOL, OUT, SAME_DIRECTION, ZERO_RTOL, wfw_tolerance
 
 jit = njit(cache=True, error_model="numpy")
 jit_inline = njit(cache=True, error_model="numpy", inline="always")
@@ -168,49 +168,71 @@ def _chunk(dd, rows, half, rinv, acc, T, first):
     k1 = s1 != 0.0
     k2 = s2 != 0.0
     uu = acc[0]
-    smax = acc[1]
-    smin = acc[2]
+    top = acc[1]
+    low = acc[2]
     zp = acc[len(acc) - 2]
     zs = acc[len(acc) - 1]
-    inf = np.inf
-    for t in range(T):
-        v0 = s0 * x0[t]
-        v1 = s1 * x1[t]
-        v2 = s2 * x2[t]
-        u = (h0 * abs(v0) + h1 * abs(v1)) + h2 * abs(v2)
-        q0 = r0[t]
-        q1 = r1[t]
-        q2 = r2[t]
-        z0 = v0 * q0
-        z1 = v1 * q1
-        z2 = v2 * q2
-        a0 = k0 & (q0 > 0.0)
-        a1 = k1 & (q1 > 0.0)
-        a2 = k2 & (q2 > 0.0)
-        mx = _max(_max(z0 if a0 else -inf, z1 if a1 else -inf), z2 if a2 else -inf)
-        mn = _min(_min(z0 if a0 else inf, z1 if a1 else inf), z2 if a2 else inf)
-        p = (_max(z0, 0.0) + _max(z1, 0.0)) + _max(z2, 0.0)
-        sm = (z0 + z1) + z2
-        uu[t] = u if first else uu[t] + u
-        smax[t] = mx if first else _max(mx, smax[t])
-        smin[t] = mn if first else _min(mn, smin[t])
-        zp[t] = p if first else zp[t] + p
-        zs[t] = sm if first else zs[t] + sm
+    # two loops, each over few arrays: LLVM vectorises a loop only while the runtime checks
+    # that its arrays do not overlap stay few
+    if first:
+        for t in range(T):
+            uu[t] = (h0 * abs(s0 * x0[t]) + h1 * abs(s1 * x1[t])) + h2 * abs(s2 * x2[t])
+    else:
+        for t in range(T):
+            uu[t] += (h0 * abs(s0 * x0[t]) + h1 * abs(s1 * x1[t])) + h2 * abs(s2 * x2[t])
+    # a column left out (rinv 0) or a pad (sign 0) is pushed out of the max and min by
+    # OUT (|z| <= 1: unit columns), with arithmetic only, so that the loop vectorises
+    f0 = abs(s0)
+    f1 = abs(s1)
+    f2 = abs(s2)
+    if first:
+        for t in range(T):
+            q0 = r0[t]
+            q1 = r1[t]
+            q2 = r2[t]
+            z0 = (s0 * x0[t]) * q0
+            z1 = (s1 * x1[t]) * q1
+            z2 = (s2 * x2[t]) * q2
+            o0 = OUT - OUT * (f0 * _step(q0))
+            o1 = OUT - OUT * (f1 * _step(q1))
+            o2 = OUT - OUT * (f2 * _step(q2))
+            top[t] = _max(_max(z0 - o0, z1 - o1), z2 - o2)
+            low[t] = _min(_min(z0 + o0, z1 + o1), z2 + o2)
+            zp[t] = (_max(z0, 0.0) + _max(z1, 0.0)) + _max(z2, 0.0)
+            zs[t] = (z0 + z1) + z2
+    else:
+        for t in range(T):
+            q0 = r0[t]
+            q1 = r1[t]
+            q2 = r2[t]
+            z0 = (s0 * x0[t]) * q0
+            z1 = (s1 * x1[t]) * q1
+            z2 = (s2 * x2[t]) * q2
+            o0 = OUT - OUT * (f0 * _step(q0))
+            o1 = OUT - OUT * (f1 * _step(q1))
+            o2 = OUT - OUT * (f2 * _step(q2))
+            top[t] = _max(_max(z0 - o0, z1 - o1), _max(z2 - o2, top[t]))
+            low[t] = _min(_min(z0 + o0, z1 + o1), _min(z2 + o2, low[t]))
+            zp[t] += (_max(z0, 0.0) + _max(z1, 0.0)) + _max(z2, 0.0)
+            zs[t] += (z0 + z1) + z2
 
 
 @jit_inline
-def _close_wcw(acc, sc, nn, wm, t):
-    """Fold the facet's WCW value into the running margin wm[t]: sc = the product of its
-    members' rinv (0 if one is left out), nn = |n|^2 of its normal (of J's columns)."""
-    top = acc[1][t]
-    low = acc[2][t]
-    zp = acc[len(acc) - 2][t]
-    zs = acc[len(acc) - 1][t]
+def _step(q):
+    """1.0 where q > 0 (a kept column's weight), else 0.0."""
+    return 1.0 if q > 0.0 else 0.0
+
+
+@jit_inline
+def _close_wcw(top, low, zp, zs, sc, nn, wm, t):
+    """Fold the facet's WCW value into the running margin wm[t]: top, low, zp, zs its
+    accumulators at t (``_chunk``), sc = the product of its members' rinv (0 if one is left
+    out), nn = |n|^2 of its normal (of J's columns)."""
     g_plus = zp if top > 0.0 else top
     g_minus = zp - zs if low < 0.0 else -low
     value = _min(g_plus, g_minus) * sc
     # the unit columns' normal is |n| sc: no hyperplane where it is at most PARALLEL_RTOL
-    valid = (sc > 0.0) & (top > -np.inf) & (nn * (sc * sc) > PARALLEL_RTOL * PARALLEL_RTOL)
+    valid = (sc > 0.0) & (top > -0.5 * OUT) & (nn * (sc * sc) > PARALLEL_RTOL * PARALLEL_RTOL)
     old = wm[t]
     wm[t] = value if valid & (value < old) else old
 
@@ -250,6 +272,10 @@ def _close3(dd, rows, half, rinv, ra, rb, n0, n1, n2, g, rf, rm, point, acc, ws,
     xb = ws[W_XB]
     nb = ws[W_NB]
     wm = ws[W_WM]
+    top = acc[1]
+    low = acc[2]
+    zp = acc[6]
+    zs = acc[7]
     rf_ = 0.0 if point else rf
     rm_ = 0.0 if point else rm
     for t in range(T):
@@ -266,7 +292,7 @@ def _close3(dd, rows, half, rinv, ra, rb, n0, n1, n2, g, rf, rm, point, acc, ws,
         take = _keep_best(x, nn, b0, b1, t)
         xb[t] = x if take else b0
         nb[t] = nn if take else b1
-        _close_wcw(acc, ra[t] * rb[t], nn, wm, t)
+        _close_wcw(top[t], low[t], zp[t], zs[t], ra[t] * rb[t], nn, wm, t)
 
 
 @jit
@@ -439,6 +465,10 @@ def _facet6(nrm, f, bj, T, tmid, half, c, prm, ws, dd, acc, inc, rinv, sc):
     xb = ws[W_XB]
     nb = ws[W_NB]
     wm = ws[W_WM]
+    top = acc[1]
+    low = acc[2]
+    zp = acc[9]
+    zs = acc[10]
     for t in range(T):
         w0 = n0[t]
         w1 = n1[t]
@@ -456,7 +486,7 @@ def _facet6(nrm, f, bj, T, tmid, half, c, prm, ws, dd, acc, inc, rinv, sc):
         take = _keep_best(x, nn, b0, b1, t)
         xb[t] = x if take else b0
         nb[t] = nn if take else b1
-        _close_wcw(acc, sc[t], nn, wm, t)
+        _close_wcw(top[t], low[t], zp[t], zs[t], sc[t], nn, wm, t)
 
 
 @jit
@@ -983,28 +1013,36 @@ def column_norms(bj, n, dof, T, bnorm, bnz, ws):
 
 
 @jit
-def wcw_weights(bj, n, dof, T, bnorm):
+def wcw_weights(bj, n, dof, T, bnorm, work):
     """Turn the column lengths bnorm (n, T) into the WCW margin's weights, in place: 1 / |J_i|
     for the columns it keeps, 0 for one shorter than ZERO_RTOL x the longest or the same
-    direction as an earlier kept one (within SAME_DIRECTION; see ``closure``)."""
+    direction as an earlier kept one (within SAME_DIRECTION; see ``closure``). work: (T,)
+    scratch. Loops over the points innermost, so that they vectorise."""
     for t in range(T):
-        big = 0.0
-        for i in range(n):
-            big = _max(big, bnorm[i, t])
-        for i in range(n):
-            r = bnorm[i, t]
-            bnorm[i, t] = 1.0 / r if r > ZERO_RTOL * big else 0.0
-        for i in range(1, n):
-            ri = bnorm[i, t]
-            if ri == 0.0:
-                continue
-            for j in range(i):
-                rj = bnorm[j, t]
-                if rj != 0.0:
-                    s = 0.0
-                    for q in range(dof):
-                        x = bj[i * dof + q, t] * ri - bj[j * dof + q, t] * rj
-                        s += x * x
-                    if s <= SAME_DIRECTION * SAME_DIRECTION:
-                        bnorm[i, t] = 0.0
-                        break
+        work[t] = 0.0
+    for i in range(n):
+        r = bnorm[i]
+        for t in range(T):
+            work[t] = _max(work[t], r[t])
+    for i in range(n):
+        r = bnorm[i]
+        for t in range(T):
+            x = r[t]
+            r[t] = 1.0 / x if x > ZERO_RTOL * work[t] else 0.0
+    tol2 = SAME_DIRECTION * SAME_DIRECTION
+    for i in range(1, n):
+        ri = bnorm[i]
+        for j in range(i):
+            rj = bnorm[j]
+            for t in range(T):
+                work[t] = 0.0
+            for q in range(dof):
+                a = bj[i * dof + q]
+                b = bj[j * dof + q]
+                for t in range(T):
+                    d = a[t] * ri[t] - b[t] * rj[t]
+                    work[t] += d * d
+            # a later twin of a kept column goes (an earlier one left out already is 0 here)
+            for t in range(T):
+                same = (ri[t] != 0.0) & (rj[t] != 0.0) & (work[t] <= tol2)
+                ri[t] = 0.0 if same else ri[t]

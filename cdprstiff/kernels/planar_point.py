@@ -26,7 +26,7 @@ import numpy as np
 from numba import njit
 
 from ._common import PARALLEL_RTOL, ZERO_COLUMN2, as_f8, fmin, tile_for
-from .closure import DECISION_RTOL, SAME_DIRECTION, ZERO_RTOL, wfw_tolerance
+from .closure import DECISION_RTOL, OUT, SAME_DIRECTION, ZERO_RTOL, wfw_tolerance
 
 FIELD_NAMES = ("lambda_min", "lambda_max", "ratio", "wcw", "wfw", "wfw_margin", "wcw_margin")
 
@@ -199,8 +199,8 @@ def _tile(
             v[t] = 0.0
             zp[t] = 0.0
             zs[t] = 0.0
-            top[t] = -np.inf
-            low[t] = np.inf
+            top[t] = -OUT
+            low[t] = OUT
         for i in range(n):
             if i == j:
                 continue
@@ -226,11 +226,11 @@ def _tile(
                     v[t] = v[t] - dv
             for t in range(T):
                 z = sgn * aa[t] * ri[t]
-                kept = ri[t] > 0.0
+                o = OUT - OUT * (1.0 if ri[t] > 0.0 else 0.0)  # a column left out: out of max and min
                 zp[t] = zp[t] + max(z, 0.0)
                 zs[t] = zs[t] + z
-                top[t] = max(top[t], z) if kept else top[t]
-                low[t] = min(low[t], z) if kept else low[t]
+                top[t] = max(top[t], z - o)
+                low[t] = min(low[t], z + o)
         jx = b_j[0][j]
         jy = b_j[1][j]
         nrm = b_s[0][j]
@@ -249,7 +249,7 @@ def _tile(
             g_plus = zp[t] if top[t] > 0.0 else top[t]
             g_minus = zp[t] - zs[t] if low[t] < 0.0 else -low[t]
             value = min(g_plus, g_minus) * rj[t]
-            valid = (rj[t] > 0.0) & (top[t] > -np.inf)
+            valid = (rj[t] > 0.0) & (top[t] > -0.5 * OUT)
             wm[t] = value if valid & (value < wm[t]) else wm[t]
     # rank 1 (every non-zero column parallel) or 0: the segment's ends bound Z too
     crosses = b_m[4]

@@ -165,7 +165,7 @@ def _tile(px, py, pz, rot, rb, fixed, t0, t1, g, b, mult, ea, passive, tmid, hal
     sh.elastic_k(bj, bla, ea, passive, n, DOF, T, bk, kj)
     stiffness_fields(bk, sing, T, scratch, o_f, o0, True)
     sh.column_norms(bj, n, DOF, T, bnorm, bnz, ws)
-    sh.wcw_weights(bj, n, DOF, T, bnorm)  # bnorm: now the WCW margin's 1 / |J_i|
+    sh.wcw_weights(bj, n, DOF, T, bnorm, ws[sh.W_SC])  # bnorm: now the WCW margin's 1 / |J_i|
     sh.facets6(bj, n, T, tmid, half, c, prm, ws, dd, acc, inc, wtabs, wb, bnorm, ws[sh.W_SC])
     sh.finish(bj, bnz, sing, n, DOF, DIM, T, ws, tmid, half, c, prm, o_f[6], o_f[7], o_b[0], o_b[1], o0)
 
