@@ -164,9 +164,6 @@ def _chunk(dd, rows, half, rinv, acc, T, first):
     r0 = rinv[rows[0, 2]]
     r1 = rinv[rows[1, 2]]
     r2 = rinv[rows[2, 2]]
-    k0 = s0 != 0.0
-    k1 = s1 != 0.0
-    k2 = s2 != 0.0
     uu = acc[0]
     top = acc[1]
     low = acc[2]
