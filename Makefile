@@ -6,7 +6,7 @@ STAMP  := $(VENV)/.installed-stamp
 N      ?=
 SHELL  := /bin/bash
 
-.PHONY: help install paper paper-check figures test lint bench clean
+.PHONY: help install paper paper-check figures test lint bench mutants clean
 
 help:  ## list the targets
 	@grep -E '^[a-z-]+:.*##' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  %-12s %s\n", $$1, $$2}'
@@ -38,6 +38,10 @@ lint: $(STAMP)  ## ruff check and format check
 
 bench: $(STAMP)  ## kernel and end-to-end benchmarks (prints a table; about 4 minutes, 3.4 GB at its peak)
 	$(BIN)/python scripts/bench.py
+
+mutants: $(STAMP)  ## mutation testing of the planar kernel with cosmic-ray (about 45 minutes, one worker; not part of test)
+	$(BIN)/python -c 'import cosmic_ray' 2>/dev/null || $(BIN)/python -m pip install -q -e '.[mutation]'
+	nice -n 10 $(BIN)/python scripts/mutants.py run
 
 clean:  ## remove results and caches (keeps .venv)
 	rm -rf results .pytest_cache .ruff_cache .hypothesis
