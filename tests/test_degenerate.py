@@ -19,8 +19,11 @@ Rules:
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
+import reference as ref
 import reference_numpy
 from helpers import robot_from
 
@@ -150,6 +153,175 @@ def test_an_anchor_is_singular_and_a_point_near_it_is_not(evaluate):
     assert got["wfw"][0] == 0
     mask = singular(g, np.array([-1.0, -1.0 + 1e-6]), np.array([0.0, 0.0]))
     assert mask.tolist() == [True, False]
+
+
+# ---------------------------------------------------------------- found by mutation testing (make mutants)
+
+
+@both
+@pytest.mark.parametrize("angle", [90.0, 30.0])
+@pytest.mark.parametrize("side", [5.0, -5.0])
+@pytest.mark.parametrize(("m", "tmax"), [(1, 1.0), (2, 1.5)])
+def test_segment_zonotope_ends_bound_it_along_any_direction(evaluate, angle, side, m, tmax):
+    # 2 with the segment turned off the x axis, its columns of length m ([A,P,A] is A-P twice) and
+    # tensions [0.1, tmax]: along u, Z = [-(tmax - 0.1) m, (tmax - 0.1) m] u and c0 = +/-5 u
+    u = [float(np.cos(np.radians(angle))), float(np.sin(np.radians(angle)))]
+    routes = [["A", "P"], ["B", "P"]] if m == 1 else [["A", "P", "A"], ["B", "P", "B"]]
+    g = planar(
+        {"A": (-u[0], -u[1]), "B": (u[0], u[1])},
+        routes,
+        center=(side * u[0], side * u[1]),
+        radius=0.0,
+        tension=(0.1, tmax),
+    )
+    got = at(evaluate, g, [0.3 * u[0], 0.0, -0.5 * u[0]], [0.3 * u[1], 0.0, -0.5 * u[1]])
+    np.testing.assert_allclose(got["wfw_margin"], (tmax - 0.1) * m - 5.0, rtol=1e-12)
+    assert not got["wfw"].any()
+
+
+@both
+@pytest.mark.parametrize("m", [1, 2])
+def test_the_rank_test_is_relative_to_the_column_lengths(evaluate, m):
+    # P = (0, d) off AB: the columns of [A,P] and [B,P] (length m) are at an angle of about 2d = 7e-13,
+    # below PARALLEL_RTOL = 1e-12 for either length: the flat zonotope's ends count, the margin is
+    # that of the segment [-0.9 m, 0.9 m] x {0} to c0 = (5, 0)
+    routes = [["A", "P"], ["B", "P"]] if m == 1 else [["A", "P", "A"], ["B", "P", "B"]]
+    g = planar({"A": (-1, 0), "B": (1, 0)}, routes, center=(5.0, 0.0), radius=0.0)
+    got = at(evaluate, g, 0.0, 3.5e-13)
+    np.testing.assert_allclose(got["wfw_margin"], 0.9 * m - 5.0, rtol=1e-9)
+    assert got["wfw"][0] == 0
+
+
+@both
+@pytest.mark.parametrize("k", [0, 1, 2])
+def test_a_cancelling_cable_is_a_zero_column_wherever_it_is_listed(evaluate, k):
+    # [B,P,E] with P on BE: its column is rounding noise of either sign, which must not count as a
+    # direction whichever of the three columns it is (n = 3: the sign test); U and D alone close nothing
+    cables = [["U", "P"], ["D", "P"]]
+    cables.insert(k, ["B", "P", "E"])
+    g = planar({"B": (-1, 0), "E": (1, 0), "U": (0, 1), "D": (0, -1)}, cables)
+    xs = np.concatenate([[0.0, 0.3, -0.7, 1 / 3], np.random.default_rng(9).uniform(-0.99, 0.99, 500)])
+    got = at(evaluate, g, xs, np.zeros_like(xs))
+    assert not got["wcw"].any(), np.flatnonzero(got["wcw"])[:10]
+    assert not got["wfw"].any()
+
+
+@both
+@pytest.mark.parametrize("k", [0, 3])
+def test_a_cancelling_cable_changes_no_workspace_field(evaluate, k):
+    # [C,P,D] with P on the diagonal CD: its column is rounding noise in any direction; the wrench
+    # set, and so WCW, WFW and the margin, are those of the triangle U, L, R alone (also where P is
+    # outside the triangle and the centre outside Z: no facet along the noise)
+    points = {"U": (0, 1), "L": (-1, -1), "R": (1, -1), "C": (-2, -2), "D": (2, 2)}
+    base = [["U", "P"], ["L", "P"], ["R", "P"]]
+    with_cable = [*base]
+    with_cable.insert(k, ["C", "P", "D"])
+    t = np.concatenate([[0.0], np.random.default_rng(11).uniform(-0.95, 0.95, 300)])  # at 0 exactly zero
+    got = at(evaluate, planar(points, with_cable, center=(0.4, 0.3), radius=0.05), t, t)
+    want = at(evaluate, planar(points, base, center=(0.4, 0.3), radius=0.05), t, t)
+    assert 0 < want["wcw"].sum() < t.size
+    assert (want["wfw_margin"] < 0).any()
+    np.testing.assert_array_equal(got["wcw"], want["wcw"])
+    np.testing.assert_array_equal(got["wfw"], want["wfw"])
+    np.testing.assert_allclose(got["wfw_margin"], want["wfw_margin"], rtol=1e-12, atol=1e-12)
+
+
+@both
+@pytest.mark.parametrize("center", [(0.3, 0.0), (0.0, -0.3), (0.3, -0.2)])
+@pytest.mark.parametrize("radius", [0.1, 0.0])
+def test_square_margin_with_a_centre_on_an_axis(evaluate, center, radius):
+    # four unit columns +/-x, +/-y, tensions [0.1, 1]: Z = [-0.9, 0.9]^2, so the margin of a disk
+    # is 0.9 - max(|cx|, |cy|) - r; the flags are exactly 1 inside (uint8 0/1)
+    g = planar(
+        {"A": (-1, 0), "B": (1, 0), "C": (0, -1), "D": (0, 1)},
+        [["A", "P"], ["B", "P"], ["C", "P"], ["D", "P"]],
+        center=center,
+        radius=radius,
+    )
+    got = at(evaluate, g, 0.0, 0.0)
+    np.testing.assert_allclose(got["wfw_margin"], 0.9 - max(abs(center[0]), abs(center[1])) - radius, rtol=1e-14)
+    assert got["wcw"][0] == 1
+    assert got["wfw"][0] == 1
+
+
+@both
+@pytest.mark.parametrize("order", list(itertools.permutations(range(3))))
+@pytest.mark.parametrize("third", [(0, 1), (0, -1)])
+def test_three_columns_with_an_exact_tie_do_not_close(evaluate, order, third):
+    # 1 for n = 3 (the sign test), every order: A and B antiparallel (P on AB, their cross exactly 0),
+    # the third column above or below: a closed half-plane holds all three
+    points = {"A": (-1, 0), "B": (1, 0), "C": third}
+    cables = [[("A", "B", "C")[i], "P"] for i in order]
+    got = at(evaluate, planar(points, cables), [0.0, 0.3, -0.4], [0.0, 0.0, 0.0])
+    assert not got["wcw"].any()
+
+
+@both
+@pytest.mark.parametrize("center", [(-5.0, 0.0), (0.0, 4.0), (3.0, -3.0)])
+def test_two_columns_at_an_angle_margin_is_the_facets(evaluate, center):
+    # two columns about 0.5 rad apart (full rank, |cross| < 1): Z is a parallelogram, and with the
+    # centre far outside it the margin is the facets' (tests/reference.py), with no segment ends
+    data = {
+        "name": "two",
+        "points": {"A": [-1.0, 0.0], "C": [-float(np.cos(0.5)), -float(np.sin(0.5))]},
+        "cables": [["A", "P"], ["C", "P"]],
+        "tension": {"min": 0.1, "max": 1.0},
+        "force": {"radius": 0.05, "center": list(center)},
+        "grid": {"n": 5},
+    }
+    robot = robot_from(data)
+    pts = [(0.0, 0.0), (0.1, -0.05), (-0.2, 0.1)]
+    got = at(evaluate, geometry_from_robot(robot), [p[0] for p in pts], [p[1] for p in pts])
+    want = [ref.point(robot, p)["wfw_margin"] for p in pts]
+    np.testing.assert_allclose(got["wfw_margin"], want, rtol=1e-12, atol=1e-12)
+    assert not got["wfw"].any()
+
+
+@both
+@pytest.mark.parametrize(
+    "limits", [[(0.25, 1.0), (0.5, 1.25)], [(0.25, 1.0), (0.375, 0.875)]], ids=["same half-range", "same mid-tension"]
+)
+def test_per_cable_limits_with_one_shared_half_range_or_mid(evaluate, limits):
+    # the kernel's shortcuts for tension ranges of one width or one centre must not mix them up:
+    # the margin against tests/reference.py, the other two cables at [0.25, 1] (binary fractions:
+    # the half-ranges or mid-tensions are equal exactly)
+    cables = [{"route": [a, "P"], "tension": {"min": lo, "max": hi}} for a, (lo, hi) in zip("AB", limits, strict=True)]
+    data = {
+        "name": "limits",
+        "points": {"A": [-1, 0], "B": [1, 0], "C": [0, -1], "D": [0, 1]},
+        "cables": [*cables, ["C", "P"], ["D", "P"]],
+        "tension": {"min": 0.25, "max": 1.0},
+        "force": {"radius": 0.05, "center": [0.1, -0.2]},
+        "grid": {"n": 5},
+    }
+    robot = robot_from(data)
+    pts = [(0.0, 0.0), (0.2, 0.1), (-0.3, 0.25)]
+    got = at(evaluate, geometry_from_robot(robot), [p[0] for p in pts], [p[1] for p in pts])
+    want = [ref.point(robot, p)["wfw_margin"] for p in pts]
+    np.testing.assert_allclose(got["wfw_margin"], want, rtol=1e-12, atol=1e-12)
+
+
+@both
+def test_every_column_rounding_noise_leaves_the_origin_alone(evaluate):
+    # 3 and 6 off the exact points: along AB the two columns of [A,P,B], [B,P,A] are rounding noise
+    g = planar({"A": (-1, 0), "B": (1, 0)}, [["A", "P", "B"], ["B", "P", "A"]], center=(0.3, 0.4), radius=0.1)
+    xs = np.random.default_rng(12).uniform(-0.99, 0.99, 300)
+    got = at(evaluate, g, xs, np.zeros_like(xs))
+    np.testing.assert_array_equal(got["wfw_margin"], -(0.1 + 0.5))
+    assert not got["wcw"].any()
+    assert not got["wfw"].any()
+
+
+@both
+def test_singular_means_strictly_within_singular_tol(evaluate):
+    # P exactly singular_tol from the anchor A = (0, 0) (d^2 = tol^2 bitwise) is not singular; half of it is
+    g = planar({"A": (0, 0), "B": (2, 0), "C": (1, 2)}, [["A", "P"], ["B", "P"], ["C", "P"]])
+    tol = g.singular_tol
+    got = at(evaluate, g, [tol, 0.5 * tol], [0.0, 0.0])
+    assert np.isfinite(got["lambda_max"][0])
+    assert np.isnan(got["lambda_max"][1])
+    mask = singular(g, np.array([tol, 0.5 * tol]), np.array([0.0, 0.0]))
+    assert mask.tolist() == [False, True]
 
 
 # ---------------------------------------------------------------- the same rules in 3-D and 6-D
