@@ -1,11 +1,13 @@
 """Mutation testing of the kernels with cosmic-ray (``make mutants``; issue 15).
 
     python scripts/mutants.py run [--resume]   # init, filters, baseline, exec, report
+    python scripts/mutants.py run --survivors  # test the survivors of the session again (new tests)
     python scripts/mutants.py report           # the summary of the session so far
 
 The configuration is cosmic-ray.toml (modules, test command, operators); the session, its
 report and the test output of every survivor go to .mutants/ (git-ignored). ``run`` starts a
-new session unless --resume is given (then it carries on with the pending mutants).
+new session unless --resume is given (then it carries on with the pending mutants) or
+--survivors (then it forgets the survivors' results and tests them again).
 Besides cosmic-ray's operator filter, functions named in
 ``[cosmic-ray.filters.definitions-filter] exclude`` ("path:function") are skipped.
 """
@@ -14,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sqlite3
 import subprocess
 import sys
 import time
@@ -96,12 +99,20 @@ def report(session: Path) -> dict:
     return dict(counts)
 
 
-def run(resume: bool) -> None:
+def forget_survivors(session: Path) -> int:
+    """Drop the results of the surviving mutants, so that ``exec`` tests them again."""
+    with sqlite3.connect(session) as db:
+        return db.execute("DELETE FROM work_results WHERE test_outcome = 'SURVIVED'").rowcount
+
+
+def run(resume: bool, survivors: bool) -> None:
     OUT.mkdir(exist_ok=True)
     cr = str(BIN / "cosmic-ray")
     cfg = str(CONFIG.relative_to(ROOT))
     session = str(SESSION.relative_to(ROOT))
-    if not (resume and SESSION.exists()):
+    if survivors and SESSION.exists():
+        print(f"survivors to test again: {forget_survivors(SESSION)}", flush=True)
+    elif not (resume and SESSION.exists()):
         SESSION.unlink(missing_ok=True)
         sh(cr, "init", cfg, session)
         sh(str(BIN / "cr-filter-operators"), session, cfg)
@@ -120,10 +131,11 @@ def main() -> None:
     sub = parser.add_subparsers(dest="command", required=True)
     p_run = sub.add_parser("run", help="a whole run: init, filters, baseline, exec, report")
     p_run.add_argument("--resume", action="store_true", help="carry on with the pending mutants of the session")
+    p_run.add_argument("--survivors", action="store_true", help="test the survivors of the session again")
     sub.add_parser("report", help="summarise the session")
     args = parser.parse_args()
     if args.command == "run":
-        run(args.resume)
+        run(args.resume, args.survivors)
     else:
         report(SESSION)
 
