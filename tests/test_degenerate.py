@@ -180,6 +180,26 @@ def test_segment_zonotope_ends_bound_it_along_any_direction(evaluate, angle, sid
 
 
 @both
+@pytest.mark.parametrize(("side", "margin"), [(5.0, 1.9 - 5.0), (-5.0, 0.9 - 5.0)])
+def test_an_uneven_segment_zonotope_has_two_different_ends(evaluate, side, margin):
+    # 2 with per-cable limits: t_A in [0.1, 1], t_B in [0.1, 2] on the antiparallel columns -x and +x,
+    # so Z = [0.1 - 1, 2 - 0.1] x {0} = [-0.9, 1.9] x {0}: the far end is 1.9 away on one side, 0.9 on the other
+    data = {
+        "name": "uneven",
+        "points": {"A": [-1, 0], "B": [1, 0]},
+        "cables": [
+            {"route": ["A", "P"], "tension": {"min": 0.1, "max": 1.0}},
+            {"route": ["B", "P"], "tension": {"min": 0.1, "max": 2.0}},
+        ],
+        "force": {"radius": 0.0, "center": [side, 0.0]},
+        "grid": {"n": 5},
+    }
+    got = at(evaluate, geometry_from_robot(robot_from(data)), [-0.5, 0.0, 0.5], [0.0, 0.0, 0.0])
+    np.testing.assert_allclose(got["wfw_margin"], margin, rtol=1e-12)
+    assert not got["wfw"].any()
+
+
+@both
 @pytest.mark.parametrize("m", [1, 2])
 def test_the_rank_test_is_relative_to_the_column_lengths(evaluate, m):
     # P = (0, d) off AB: the columns of [A,P] and [B,P] (length m) are at an angle of about 2d = 7e-13,
