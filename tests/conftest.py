@@ -2,11 +2,18 @@
 
 from __future__ import annotations
 
+import signal
 import sys
 from collections.abc import Callable
 from pathlib import Path
 
 import pytest
+
+# The suite sends SIGINT to the real CLI as a user's Ctrl-C would. A runner started with SIGINT
+# ignored (a background job of a shell without job control) would hand that on to every child
+# (an ignored signal stays ignored across exec): give the children the default again.
+if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # helpers.py and reference.py
 
