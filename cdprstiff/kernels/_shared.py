@@ -169,14 +169,6 @@ def _chunk(dd, rows, half, rinv, acc, T, first):
     low = acc[2]
     zp = acc[len(acc) - 2]
     zs = acc[len(acc) - 1]
-    # two loops, each over few arrays: LLVM vectorises a loop only while the runtime checks
-    # that its arrays do not overlap stay few
-    if first:
-        for t in range(T):
-            uu[t] = (h0 * abs(s0 * x0[t]) + h1 * abs(s1 * x1[t])) + h2 * abs(s2 * x2[t])
-    else:
-        for t in range(T):
-            uu[t] += (h0 * abs(s0 * x0[t]) + h1 * abs(s1 * x1[t])) + h2 * abs(s2 * x2[t])
     # a column left out (rinv 0) or a pad (sign 0) is pushed out of the max and min by
     # OUT (|z| <= 1: unit columns), with arithmetic only, so that the loop vectorises
     f0 = abs(s0)
@@ -184,12 +176,16 @@ def _chunk(dd, rows, half, rinv, acc, T, first):
     f2 = abs(s2)
     if first:
         for t in range(T):
+            v0 = s0 * x0[t]
+            v1 = s1 * x1[t]
+            v2 = s2 * x2[t]
+            uu[t] = (h0 * abs(v0) + h1 * abs(v1)) + h2 * abs(v2)
             q0 = r0[t]
             q1 = r1[t]
             q2 = r2[t]
-            z0 = (s0 * x0[t]) * q0
-            z1 = (s1 * x1[t]) * q1
-            z2 = (s2 * x2[t]) * q2
+            z0 = v0 * q0
+            z1 = v1 * q1
+            z2 = v2 * q2
             o0 = OUT - OUT * (f0 * _step(q0))
             o1 = OUT - OUT * (f1 * _step(q1))
             o2 = OUT - OUT * (f2 * _step(q2))
@@ -199,12 +195,16 @@ def _chunk(dd, rows, half, rinv, acc, T, first):
             zs[t] = (z0 + z1) + z2
     else:
         for t in range(T):
+            v0 = s0 * x0[t]
+            v1 = s1 * x1[t]
+            v2 = s2 * x2[t]
+            uu[t] += (h0 * abs(v0) + h1 * abs(v1)) + h2 * abs(v2)
             q0 = r0[t]
             q1 = r1[t]
             q2 = r2[t]
-            z0 = (s0 * x0[t]) * q0
-            z1 = (s1 * x1[t]) * q1
-            z2 = (s2 * x2[t]) * q2
+            z0 = v0 * q0
+            z1 = v1 * q1
+            z2 = v2 * q2
             o0 = OUT - OUT * (f0 * _step(q0))
             o1 = OUT - OUT * (f1 * _step(q1))
             o2 = OUT - OUT * (f2 * _step(q2))
