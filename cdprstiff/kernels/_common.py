@@ -13,8 +13,8 @@ Numerical rules (one place, so that a tolerance could be added here later; see i
 - PARALLEL_RTOL: W has lost rank when the sum over its d-subsets of columns of |det| is at
   most this times the sum of their Hadamard bounds (the products of their column lengths;
   in 2-D: every non-zero column parallel), or when no (d-1)-subset is independent.
-- Side tests are strict (``> 0``, ``< 0``), exact ties count on no side (issue 14 will add a
-  tolerance here: ``_side``).
+- Workspace decisions are margin > tolerance (``closure``: DECISION_RTOL for the WCW margin,
+  ``wfw_tolerance`` for the capacity margin); a pose within it is a boundary point.
 """
 
 from __future__ import annotations

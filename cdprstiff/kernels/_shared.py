@@ -47,9 +47,10 @@ N_PRM = 6
 
 # Members of ws, the workspace accumulators of a tile (a tuple of separate (T,) arrays: LLVM
 # vectorises a loop that writes several of them only when they are distinct allocations,
-# not rows of one 2-D array): the best facet so far (X, |n|^2), the wrench-closure flag, the
-# sum of |det| over the d-subsets and the elementary symmetric sums e_1 .. e_d of the
-# column lengths (e_d: the sum of the d-subsets' Hadamard bounds).
+# not rows of one 2-D array): the best facet so far (X, |n|^2), the running WCW margin (the
+# least facet value so far, ``_close_wcw``), the sum of |det| over the d-subsets, the
+# elementary symmetric sums e_1 .. e_d of the column lengths (e_d: the sum of the d-subsets'
+# Hadamard bounds) and a scratch row.
 W_XB, W_NB, W_WM, W_SDET, W_E = 0, 1, 2, 3, 4
 W_SC = W_E + 6  # scratch: a facet's product of rinv (6-D)
 N_WS = W_SC + 1

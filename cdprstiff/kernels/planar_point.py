@@ -10,8 +10,11 @@ over its whole block of points (which made a borderline point's margin depend on
 Rules (documented behaviour, tested in tests/test_degenerate.py):
 
 - a column of W with |w|^2 <= ZERO_COLUMN^2 is zero: on no side of any line, no facet;
-- WCW: some column non-zero, and for every non-zero column other non-zero columns strictly
-  on both sides of its line (n = 3: the three crosses strictly of one sign, no zero column);
+- WCW: ``wcw_margin`` (the rule of ``closure``: unit columns, each direction once, per column
+  j the least of sum max(0, +-perp(u_j).u_i), or the max where none is positive) above
+  DECISION_RTOL; within it a boundary point (issue 14: the fields other than the decisions
+  stay bitwise the numpy kernel's; the decisions differ only at ties);
+- WFW: the capacity margin above ``closure.wfw_tolerance``;
 - margin: min over the non-zero columns j of (h(+/-c_j) - c_j.c0) - r with
   c_j = perp(w_j)/|w_j|; where every non-zero column is parallel (rank 1) the two ends of
   the segment zonotope along the longest column count too; where every column is zero the
