@@ -34,6 +34,13 @@ DECISION_RTOL = 1e-12
 OUT = 1e300
 
 
+def tolerances(geom) -> dict[str, float]:
+    """The decision tolerances of a robot's two margins: {"wcw": DECISION_RTOL, "wfw":
+    ``wfw_tolerance``}; a pose is inside where its margin is above, on the boundary where
+    |margin| is at most it."""
+    return {"wcw": DECISION_RTOL, "wfw": wfw_tolerance(geom)}
+
+
 def wfw_tolerance(geom) -> float:
     """Decision tolerance of the WFW margin [N]: DECISION_RTOL x (sum_i tmax_i c_i + |f0| + r_f
     + |m0| + r_m), c_i = sum_k mult_ik sqrt(1 + |b_k|^2) >= |w_i| at every pose (unit force

@@ -241,10 +241,10 @@ def tolerances(robot) -> dict[str, float]:
     """The decision tolerances of the sweep's workspaces (root attributes): a point is inside
     where its margin is above, on the boundary where |margin| is at most ``wcw_tolerance``
     (unit columns: 1e-12) or ``wfw_tolerance`` [N] (``kernels.closure.wfw_tolerance``)."""
-    from ..kernels.closure import DECISION_RTOL, wfw_tolerance
+    from ..kernels.closure import tolerances as decision_tolerances
     from ..kernels.geometry import geometry_from_robot
 
-    return {"wcw_tolerance": DECISION_RTOL, "wfw_tolerance": wfw_tolerance(geometry_from_robot(robot))}
+    return {f"{w}_tolerance": tol for w, tol in decision_tolerances(geometry_from_robot(robot)).items()}
 
 
 def _filters(layout: Layout) -> dict[str, Any]:

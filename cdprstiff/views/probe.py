@@ -258,13 +258,14 @@ def _with_status(report: dict[str, Any], robot: Robot) -> dict[str, Any]:
     """The report with ``wcw_status`` and ``wfw_status`` after its margins: "inside" (margin
     above the decision tolerance, the sweep's ``wcw`` / ``wfw``), "boundary" (|margin| within
     it: a tie, never decided by rounding) or "outside" (below, or a singular pose)."""
-    from ..kernels.closure import DECISION_RTOL, wfw_tolerance
+    from ..analysis.margins import BOUNDARY, INSIDE, OUTSIDE, classify
+    from ..kernels.closure import tolerances
 
-    tol = {"wcw": DECISION_RTOL, "wfw": wfw_tolerance(geometry_from_robot(robot))}
-    status = {}
-    for w in ("wcw", "wfw"):
-        m = report.get(f"{w}_margin", math.nan)
-        status[f"{w}_status"] = "inside" if m > tol[w] else ("boundary" if abs(m) <= tol[w] else "outside")
+    names = {INSIDE: "inside", BOUNDARY: "boundary", OUTSIDE: "outside"}
+    status = {
+        f"{w}_status": names[int(classify(report.get(f"{w}_margin", math.nan), tol))]
+        for w, tol in tolerances(geometry_from_robot(robot)).items()
+    }
     out: dict[str, Any] = {}
     for key, value in report.items():
         if key == "tension":
