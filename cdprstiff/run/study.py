@@ -829,11 +829,6 @@ def evaluate_designs(
     """
     grid = study.grid
     geoms = [geometry_from_robot(design_robot(study, d)) for d in designs]
-    out: list[dict | None] = [None] * len(designs)
-    total = len(designs) * grid.n_points
-    done = 0
-    if progress:
-        progress(0, total)
     from .executors import run_dask, run_local
 
     task = partial(_design_range, tuple(geoms), grid)
@@ -842,18 +837,29 @@ def evaluate_designs(
 
         warm_up(geoms[0])  # load the compiled kernels before the pool forks
     plan = _batches(len(geoms), max(1, workers) if not scheduler else 8)  # a cluster's size is unknown here
+    if progress:
+        progress(0, len(designs) * grid.n_points)
     if scheduler:
         batches = run_dask(task, plan, max(1, workers), scheduler, what="designs")
     else:
         batches = run_local(task, plan, max(1, workers), what="designs")
-    with closing(batches):  # its workers stop when this block ends, however it ends
+    return _gather(batches, len(designs), progress, grid.n_points)
+
+
+def _gather(batches, count: int, progress, weight: int) -> list:
+    """The results of an executor's batches of designs [(design, result), ...], in design
+    order; ``progress(done, count x weight)`` after each batch. The executor's workers stop
+    when this returns, however it returns."""
+    out: list = [None] * count
+    done = 0
+    with closing(batches):
         for results in batches:
-            for i, summary in results:
-                out[i] = summary
-            done += len(results) * grid.n_points
+            for i, result in results:
+                out[i] = result
+            done += len(results) * weight
             if progress:
-                progress(done, total)
-    return out  # type: ignore[return-value]
+                progress(done, count * weight)
+    return out
 
 
 # ---------------------------------------------------------------- the Pareto front
@@ -926,20 +932,11 @@ def converge_designs(
     from .executors import run_local
 
     robots = tuple(design_robot(study, d) for d in designs)
-    out: list[dict | None] = [None] * len(designs)
     if progress:
         progress(0, len(designs))
-    done = 0
     task = partial(_converged_range, robots, rtol)
     batches = run_local(task, _batches(len(robots), max(1, workers)), max(1, workers), what="designs")
-    with closing(batches):
-        for results in batches:
-            for i, stats in results:
-                out[i] = stats
-            done += len(results)
-            if progress:
-                progress(done, len(designs))
-    return out  # type: ignore[return-value]
+    return _gather(batches, len(designs), progress, 1)
 
 
 def run_study(
