@@ -445,7 +445,7 @@ def main(argv=None) -> int:
         table.add("peak RSS, largest process of the tree (wait4)", mb(rss["tree"]))
 
         # 5. design study -------------------------------------------------------
-        study_e2e = study_section(table, cli, tmp, q, repeat)
+        study_e2e, study_eval = study_section(table, cli, tmp, q, repeat)
 
         # 6. LP wrench feasibility, full model ------------------------------------
         lp_rate = lp_section(table, q)
@@ -476,7 +476,7 @@ def main(argv=None) -> int:
     table.add(f"peak RSS, sweep --n {n_rss}, any process", mb(peak), "< 1 GB", peak < GB)
     table.add("baseline agrees with cdprstiff", "yes" if agrees else "no", "yes", agrees)
     table.add("heavy imports by `import cdprstiff` and the sweep path", ", ".join(heavy) or "none", "none", not heavy)
-    study_target(table, study_e2e, q)
+    study_target(table, study_e2e, study_eval, q)
     lp_target(table, lp_rate)
     limit_target(table, ratio, q)
 
@@ -515,8 +515,9 @@ def dask_section(table: Table, quick: bool) -> None:
 STUDY = ROOT / "configs" / "study_paper_family.yaml"
 
 
-def study_section(table: Table, cli: str, tmp: Path, quick: bool, repeat: int) -> float:
-    """The paper's design family at 201 x 201 (101 with --quick); returns the CLI's wall time."""
+def study_section(table: Table, cli: str, tmp: Path, quick: bool, repeat: int) -> tuple[float, float]:
+    """The paper's design family at 201 x 201 (101 with --quick); returns the CLI's wall time
+    and the best evaluate_designs time with 2 workers."""
     from cdprstiff.run.study import enumerate_designs, evaluate_designs, load_study
 
     n = 101 if quick else 201
@@ -546,12 +547,22 @@ def study_section(table: Table, cli: str, tmp: Path, quick: bool, repeat: int) -
     print(f"  cdprstiff study {STUDY.name} --n {n}", file=sys.stderr)
     wall, _ = timed(cmd, 3, tmp)
     table.add(f"`cdprstiff study {STUDY.name} --n {n}`, process start to exit", f"{wall:6.2f} s")
-    return wall
+    return wall, best[2]
 
 
-def study_target(table: Table, wall: float, quick: bool) -> None:
+# evaluate_designs of the paper family at 201 x 201 with 2 workers when issue 12 was filed
+STUDY_BEFORE = 1.18
+
+
+def study_target(table: Table, wall: float, evaluate: float, quick: bool) -> None:
     n = 101 if quick else 201
     table.add(f"design study, paper family at {n} x {n}, end to end", f"{wall:6.2f} s", "< 60 s", wall < 60)
+    table.add(
+        f"design study, evaluate_designs at {n} x {n}, 2 workers",
+        f"{evaluate:6.2f} s",
+        f"<= {STUDY_BEFORE / 2:.2f} s (2x {STUDY_BEFORE} s)",
+        evaluate <= STUDY_BEFORE / 2 if not quick else None,
+    )
 
 
 def study_main(args) -> int:
@@ -563,9 +574,9 @@ def study_main(args) -> int:
     table = Table()
     load_start = os.getloadavg()[0]
     with tempfile.TemporaryDirectory(prefix="cdprstiff-bench-") as tmpname:
-        wall = study_section(table, cli, Path(tmpname), args.quick, args.repeat or (2 if args.quick else 3))
+        wall, evaluate = study_section(table, cli, Path(tmpname), args.quick, args.repeat or (2 if args.quick else 3))
     table.section("targets")
-    study_target(table, wall, args.quick)
+    study_target(table, wall, evaluate, args.quick)
     print(table.render())
     print(f"note: load average (1 min): {load_start:.2f} at the start, {os.getloadavg()[0]:.2f} at the end")
     return 0

@@ -20,6 +20,10 @@ import math
 import numpy as np
 from numba import njit
 
+from ..kernels._cache import install as _install_cache
+
+_install_cache()  # before the first njit(cache=True): see _cache
+
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _ratio(num, den, fallback):

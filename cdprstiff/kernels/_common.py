@@ -24,6 +24,10 @@ import math
 import numpy as np
 from numba import njit
 
+from ._cache import install as _install_cache
+
+_install_cache()  # before the first njit(cache=True): see _cache
+
 ZERO_COLUMN = 1e-12
 ZERO_COLUMN2 = ZERO_COLUMN * ZERO_COLUMN
 PARALLEL_RTOL = 1e-12
@@ -38,6 +42,23 @@ TILE = 128  # points per tile: the work buffers of 24 cables stay within L2
 def fmin(a, b):
     """np.fmin: the smaller, ignoring a NaN (NaN only when both are); branch-free."""
     return b if (b <= a) | (a != a) else a
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def vmax(a, b):
+    """max(a, b) for a loop that vectorises: b if b > a, else a (+ 0.0, so -0.0 becomes 0.0).
+
+    Inlined at numba's IR level: the builtin max compiles to a call that keeps LLVM from
+    vectorising the loop around it. The + 0.0 keeps ``acc[t] = vmax(acc[t], x)`` one plain
+    store: with ``else a`` LLVM drops the store of the value just loaded and vectorises the
+    rest as a masked store (vmaskmovpd), microcoded and many times slower on AMD cores."""
+    return b if b > a else a + 0.0
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def vmin(a, b):
+    """min(a, b) for a loop that vectorises: b if b < a, else a + 0.0 (see ``vmax``)."""
+    return b if b < a else a + 0.0
 
 
 @njit(cache=True, error_model="numpy", inline="always")

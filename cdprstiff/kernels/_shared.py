@@ -147,12 +147,8 @@ def _min(a, b):
 
 
 @jit_inline
-def _chunk(dd, rows, half, rinv, acc, T, first):
-    """Fold CHUNK columns' s_i = sign * dd[q] into a facet's accumulators (separate arrays),
-    assigning when ``first``: acc[0] = sum half_i |s_i| (the WFW margin) and, over the
-    columns the WCW margin keeps (rinv_i = 1 / |J_i| > 0, a real row), of z_i = s_i rinv_i:
-    acc[1] = max z_i, acc[2] = min z_i, acc[-2] = sum max(0, z_i), acc[-1] = sum z_i.
-    rows (CHUNK, >= 3): (q, sign, i); a sign of 0 pads."""
+def _unpack(dd, rows, half, rinv):
+    """A chunk's columns: dd rows, signs (float; 0 pads), half ranges, rinv rows, |signs|."""
     x0 = dd[rows[0, 0]]
     x1 = dd[rows[1, 0]]
     x2 = dd[rows[2, 0]]
@@ -165,54 +161,61 @@ def _chunk(dd, rows, half, rinv, acc, T, first):
     r0 = rinv[rows[0, 2]]
     r1 = rinv[rows[1, 2]]
     r2 = rinv[rows[2, 2]]
+    return x0, x1, x2, s0, s1, s2, h0, h1, h2, r0, r1, r2
+
+
+@jit_inline
+def _terms(v0, v1, v2, h0, h1, h2, q0, q1, q2, s0, s1, s2):
+    """One point's share of a chunk, s_i = v_i: (sum half_i |s_i|, max z_i, min z_i,
+    sum max(0, z_i), sum z_i) over z_i = s_i q_i. A column left out (q = rinv 0) or a pad
+    (sign 0) is pushed out of the max and min by OUT (|z| <= 1: unit columns), with
+    arithmetic only, so that the loops vectorise."""
+    add = (h0 * abs(v0) + h1 * abs(v1)) + h2 * abs(v2)
+    z0 = v0 * q0
+    z1 = v1 * q1
+    z2 = v2 * q2
+    o0 = OUT - OUT * (abs(s0) * _step(q0))
+    o1 = OUT - OUT * (abs(s1) * _step(q1))
+    o2 = OUT - OUT * (abs(s2) * _step(q2))
+    hi = _max(_max(z0 - o0, z1 - o1), z2 - o2)
+    lo = _min(_min(z0 + o0, z1 + o1), z2 + o2)
+    zp = (_max(z0, 0.0) + _max(z1, 0.0)) + _max(z2, 0.0)
+    zs = (z0 + z1) + z2
+    return add, hi, lo, zp, zs
+
+
+@jit_inline
+def _chunk(dd, rows, half, rinv, acc, T, first):
+    """Fold CHUNK columns' s_i = sign * dd[q] into a facet's accumulators (separate arrays),
+    assigning when ``first``: acc[0] = sum half_i |s_i| (the WFW margin) and, over the
+    columns the WCW margin keeps (rinv_i = 1 / |J_i| > 0, a real row), of z_i = s_i rinv_i:
+    acc[1] = max z_i, acc[2] = min z_i, acc[-2] = sum max(0, z_i), acc[-1] = sum z_i.
+    rows (CHUNK, >= 3): (q, sign, i); a sign of 0 pads."""
+    x0, x1, x2, s0, s1, s2, h0, h1, h2, r0, r1, r2 = _unpack(dd, rows, half, rinv)
     uu = acc[0]
     top = acc[1]
     low = acc[2]
     zp = acc[len(acc) - 2]
     zs = acc[len(acc) - 1]
-    # a column left out (rinv 0) or a pad (sign 0) is pushed out of the max and min by
-    # OUT (|z| <= 1: unit columns), with arithmetic only, so that the loop vectorises
-    f0 = abs(s0)
-    f1 = abs(s1)
-    f2 = abs(s2)
+    # two copies of the loop: one with a select on ``first`` did not vectorise
     if first:
         for t in range(T):
-            v0 = s0 * x0[t]
-            v1 = s1 * x1[t]
-            v2 = s2 * x2[t]
-            uu[t] = (h0 * abs(v0) + h1 * abs(v1)) + h2 * abs(v2)
-            q0 = r0[t]
-            q1 = r1[t]
-            q2 = r2[t]
-            z0 = v0 * q0
-            z1 = v1 * q1
-            z2 = v2 * q2
-            o0 = OUT - OUT * (f0 * _step(q0))
-            o1 = OUT - OUT * (f1 * _step(q1))
-            o2 = OUT - OUT * (f2 * _step(q2))
-            top[t] = _max(_max(z0 - o0, z1 - o1), z2 - o2)
-            low[t] = _min(_min(z0 + o0, z1 + o1), z2 + o2)
-            zp[t] = (_max(z0, 0.0) + _max(z1, 0.0)) + _max(z2, 0.0)
-            zs[t] = (z0 + z1) + z2
+            v0, v1, v2 = s0 * x0[t], s1 * x1[t], s2 * x2[t]
+            add, hi, lo, zpa, zsa = _terms(v0, v1, v2, h0, h1, h2, r0[t], r1[t], r2[t], s0, s1, s2)
+            uu[t] = add
+            top[t] = hi
+            low[t] = lo
+            zp[t] = zpa
+            zs[t] = zsa
     else:
         for t in range(T):
-            v0 = s0 * x0[t]
-            v1 = s1 * x1[t]
-            v2 = s2 * x2[t]
-            uu[t] += (h0 * abs(v0) + h1 * abs(v1)) + h2 * abs(v2)
-            q0 = r0[t]
-            q1 = r1[t]
-            q2 = r2[t]
-            z0 = v0 * q0
-            z1 = v1 * q1
-            z2 = v2 * q2
-            o0 = OUT - OUT * (f0 * _step(q0))
-            o1 = OUT - OUT * (f1 * _step(q1))
-            o2 = OUT - OUT * (f2 * _step(q2))
-            top[t] = _max(_max(z0 - o0, z1 - o1), _max(z2 - o2, top[t]))
-            low[t] = _min(_min(z0 + o0, z1 + o1), _min(z2 + o2, low[t]))
-            zp[t] += (_max(z0, 0.0) + _max(z1, 0.0)) + _max(z2, 0.0)
-            zs[t] += (z0 + z1) + z2
+            v0, v1, v2 = s0 * x0[t], s1 * x1[t], s2 * x2[t]
+            add, hi, lo, zpa, zsa = _terms(v0, v1, v2, h0, h1, h2, r0[t], r1[t], r2[t], s0, s1, s2)
+            uu[t] += add
+            top[t] = _max(hi, top[t])
+            low[t] = _min(lo, low[t])
+            zp[t] += zpa
+            zs[t] += zsa
 
 
 @jit_inline
@@ -232,7 +235,7 @@ def _close_wcw(top, low, zp, zs, sc, nn, wm, t):
     # the unit columns' normal is |n| sc: no hyperplane where it is at most PARALLEL_RTOL
     valid = (sc > 0.0) & (top > -0.5 * OUT) & (nn * (sc * sc) > PARALLEL_RTOL * PARALLEL_RTOL)
     old = wm[t]
-    wm[t] = value if valid & (value < old) else old
+    wm[t] = value if valid & (value < old) else old + 0.0  # + 0.0: see _common.vmax
 
 
 @jit_inline
@@ -260,37 +263,46 @@ def _keep_best(x, nn, xb, nb, t):
 
 @jit_inline
 def _close3(dd, rows, half, rinv, ra, rb, n0, n1, n2, g, rf, rm, point, acc, ws, T, first):
-    """The facet's last CHUNK columns (as ``_chunk``), then its X folded into the best facet
-    and its WCW value into the WCW margin; ra, rb: rinv of the facet's two columns."""
-    _chunk(dd, rows, half, rinv, acc, T, first)
+    """The facet's last CHUNK columns (as ``_chunk``) and, in the same loop, its X folded
+    into the best facet and its WCW value into the WCW margin; ra, rb: rinv of the facet's
+    two columns."""
+    x0, x1, x2, s0, s1, s2, h0, h1, h2, r0, r1, r2 = _unpack(dd, rows, half, rinv)
     uu = acc[0]
+    top = acc[1]
+    low = acc[2]
+    zp = acc[6]
+    zs = acc[7]
     g0 = g[0]
     g1 = g[1]
     g2 = g[2]
     xb = ws[W_XB]
     nb = ws[W_NB]
     wm = ws[W_WM]
-    top = acc[1]
-    low = acc[2]
-    zp = acc[6]
-    zs = acc[7]
     rf_ = 0.0 if point else rf
     rm_ = 0.0 if point else rm
     for t in range(T):
+        v0, v1, v2 = s0 * x0[t], s1 * x1[t], s2 * x2[t]
+        add, hi, lo, zpa, zsa = _terms(v0, v1, v2, h0, h1, h2, r0[t], r1[t], r2[t], s0, s1, s2)
+        # ``first`` (no earlier chunk): the accumulators are not read (equal values either way)
+        u = add if first else uu[t] + add
+        tp = hi if first else _max(hi, top[t])
+        lw = lo if first else _min(lo, low[t])
+        zpv = zpa if first else zp[t] + zpa
+        zsv = zsa if first else zs[t] + zsa
         w0 = n0[t]
         w1 = n1[t]
         w2 = n2[t]
         nf = w0 * w0 + w1 * w1
         nn = nf + w2 * w2
-        x = uu[t] - abs(w0 * g0[t] + w1 * g1[t] + w2 * g2[t])
+        x = u - abs(w0 * g0[t] + w1 * g1[t] + w2 * g2[t])
         # rigid: the force disk (n_f = (w0, w1)) and the moment interval (n_m = w2)
         x = x if point else x - rf_ * math.sqrt(nf) - rm_ * abs(w2)
         b0 = xb[t]
         b1 = nb[t]
         take = _keep_best(x, nn, b0, b1, t)
-        xb[t] = x if take else b0
-        nb[t] = nn if take else b1
-        _close_wcw(top[t], low[t], zp[t], zs[t], ra[t] * rb[t], nn, wm, t)
+        xb[t] = x if take else b0 + 0.0  # + 0.0: see _common.vmax
+        nb[t] = nn if take else b1 + 0.0
+        _close_wcw(tp, lw, zpv, zsv, ra[t] * rb[t], nn, wm, t)
 
 
 @jit
@@ -482,8 +494,8 @@ def _facet6(nrm, f, bj, T, tmid, half, c, prm, ws, dd, acc, inc, rinv, sc):
         b0 = xb[t]
         b1 = nb[t]
         take = _keep_best(x, nn, b0, b1, t)
-        xb[t] = x if take else b0
-        nb[t] = nn if take else b1
+        xb[t] = x if take else b0 + 0.0  # + 0.0: see _common.vmax
+        nb[t] = nn if take else b1 + 0.0
         _close_wcw(top[t], low[t], zp[t], zs[t], sc[t], nn, wm, t)
 
 
@@ -685,7 +697,7 @@ def flat_margin(jpt, nz, tmid, half, c, ndf, prm):
 def mark_singular(ln, tol, sing, T):
     """sing = 1 where a segment's length ln is under the singular tolerance."""
     for t in range(T):
-        sing[t] = 1 if ln[t] < tol else sing[t]
+        sing[t] = sing[t] | (1 if ln[t] < tol else 0)  # no select on sing[t]: see _common.vmax
 
 
 @jit_inline
@@ -782,11 +794,11 @@ def _pivot_ok(a, k, bk, dof, T, bad, definite):
     if definite:
         for t in range(T):
             good = (p[t] > SINGULAR_K_RTOL * d[t]) & (d[t] > 0.0)
-            bad[t] = bad[t] if good else 1.0
+            bad[t] = bad[t] + 0.0 if good else 1.0  # + 0.0: see _common.vmax
     else:
         for t in range(T):
             good = (abs(p[t]) > SINGULAR_K_RTOL * abs(d[t])) & (d[t] != 0.0)
-            bad[t] = bad[t] if good else 1.0
+            bad[t] = bad[t] + 0.0 if good else 1.0
 
 
 @jit
@@ -999,7 +1011,7 @@ def column_norms(bj, n, dof, T, bnorm, bnz, ws):
         for q in range(dof):
             r = bj[i * dof + q]
             for t in range(T):
-                r[t] = r[t] if nz[t] != 0.0 else 0.0
+                r[t] = r[t] + 0.0 if nz[t] != 0.0 else 0.0  # + 0.0: see _common.vmax
         for k in range(dof - 1, 0, -1):  # e_k += e_(k-1) x, highest first
             e = ws[W_E + k]
             lo = ws[W_E + k - 1]
@@ -1043,4 +1055,4 @@ def wcw_weights(bj, n, dof, T, bnorm, work):
             # a later twin of a kept column goes (an earlier one left out already is 0 here)
             for t in range(T):
                 same = (ri[t] != 0.0) & (rj[t] != 0.0) & (work[t] <= tol2)
-                ri[t] = 0.0 if same else ri[t]
+                ri[t] = 0.0 if same else ri[t] + 0.0  # + 0.0: see _common.vmax

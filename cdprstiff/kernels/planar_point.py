@@ -28,7 +28,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ._common import PARALLEL_RTOL, ZERO_COLUMN2, as_f8, fmin, tile_for
+from ._common import PARALLEL_RTOL, ZERO_COLUMN2, as_f8, fmin, tile_for, vmax, vmin
 from .closure import DECISION_RTOL, OUT, SAME_DIRECTION, ZERO_RTOL, wfw_tolerance
 
 FIELD_NAMES = ("lambda_min", "lambda_max", "ratio", "wcw", "wfw", "wfw_margin", "wcw_margin")
@@ -59,6 +59,17 @@ def _tile(
     sing = b_i[0]
     for t in range(T):
         sing[t] = 0
+    # views from 0: an index t0 + t is not provably >= 0, and numba's wraparound on it
+    # turns the loads into scalar gathers
+    pxt = px[t0:t1]
+    pyt = py[t0:t1]
+    of_lmin = o_f[0][o0 : o0 + T]
+    of_lmax = o_f[1][o0 : o0 + T]
+    of_ratio = o_f[2][o0 : o0 + T]
+    of_margin = o_f[3][o0 : o0 + T]
+    of_wcm = o_f[4][o0 : o0 + T]
+    ob_wcw = o_b[0][o0 : o0 + T]
+    ob_wfw = o_b[1][o0 : o0 + T]
     # unit vectors and lengths of the distinct segments
     for k in range(s):
         ux = b_u[0][k]
@@ -67,8 +78,8 @@ def _tile(
         g0 = gx[k]
         g1 = gy[k]
         for t in range(T):
-            dx = px[t0 + t] - g0
-            dy = py[t0 + t] - g1
+            dx = pxt[t] - g0
+            dy = pyt[t] - g1
             d2 = dx * dx + dy * dy
             lng = np.sqrt(d2)
             inv = 1.0 / lng
@@ -121,8 +132,6 @@ def _tile(
             kxx[t] = kxx[t] + kax * jx[t]
             kxy[t] = kxy[t] + kax * jy[t]
             kyy[t] = kyy[t] + ki * jy[t] * jy[t]
-    of_lmin, of_lmax, of_ratio, of_margin, of_wcm = o_f
-    ob_wcw, ob_wfw = o_b
     for t in range(T):
         a = kxx[t]
         b = kxy[t]
@@ -132,9 +141,9 @@ def _tile(
         d = np.sqrt(h * h + b * b)
         lmin = mm - d
         lmax = mm + d
-        of_lmin[o0 + t] = lmin
-        of_lmax[o0 + t] = lmax
-        of_ratio[o0 + t] = lmin / lmax
+        of_lmin[t] = lmin
+        of_lmax[t] = lmax
+        of_ratio[t] = lmin / lmax
     # crosses a_ji = J_j x J_i (j < i), column norms
     p = 0
     for j in range(n):
@@ -165,7 +174,7 @@ def _tile(
     for j in range(n):
         nrm = b_s[0][j]
         for t in range(T):
-            big[t] = max(big[t], nrm[t])
+            big[t] = vmax(big[t], nrm[t])
     for j in range(n):
         nrm = b_s[0][j]
         rj = rinv[j]
@@ -183,7 +192,7 @@ def _tile(
                 dx = jxi[t] * ri[t] - jxj[t] * rj[t]
                 dy = jyi[t] * ri[t] - jyj[t] * rj[t]
                 same = (ri[t] != 0.0) & (rj[t] != 0.0) & (dx * dx + dy * dy <= SAME_DIRECTION * SAME_DIRECTION)
-                ri[t] = 0.0 if same else ri[t]
+                ri[t] = 0.0 if same else ri[t] + 0.0  # + 0.0: see _common.vmax
     # the capacity margin (hyperplane shifting over the columns' normals) and the WCW
     # margin (the same facets, unit columns), in one pass over the pairs of columns
     margin = b_m[6]
@@ -211,8 +220,9 @@ def _tile(
             mi = tmid[i]
             ri = rinv[i]
             # a_ji = J_j x J_i: stored for j < i, and a_ij = -a_ji
-            sgn = 1.0 if j < i else -1.0
             aa = b_a[_pair(j, i, n)] if j < i else b_a[_pair(i, j, n)]
+            # one loop for both margins' sums (one pass over aa): z = a_ji / |J_i|, and a
+            # column left out (ri = 0) is pushed out of the max and the min by o
             if j < i:
                 for t in range(T):
                     x = aa[t]
@@ -220,6 +230,12 @@ def _tile(
                     dv = x if same_mid else mi * x
                     u[t] = u[t] + du
                     v[t] = v[t] + dv
+                    z = x * ri[t]
+                    o = OUT - OUT * (1.0 if ri[t] > 0.0 else 0.0)
+                    zp[t] = zp[t] + vmax(z, 0.0)
+                    zs[t] = zs[t] + z
+                    top[t] = vmax(top[t], z - o)
+                    low[t] = vmin(low[t], z + o)
             else:
                 for t in range(T):
                     x = aa[t]
@@ -227,13 +243,12 @@ def _tile(
                     dv = x if same_mid else mi * x
                     u[t] = u[t] + du
                     v[t] = v[t] - dv
-            for t in range(T):
-                z = sgn * aa[t] * ri[t]
-                o = OUT - OUT * (1.0 if ri[t] > 0.0 else 0.0)  # a column left out: out of max and min
-                zp[t] = zp[t] + max(z, 0.0)
-                zs[t] = zs[t] + z
-                top[t] = max(top[t], z - o)
-                low[t] = min(low[t], z + o)
+                    z = -x * ri[t]
+                    o = OUT - OUT * (1.0 if ri[t] > 0.0 else 0.0)
+                    zp[t] = zp[t] + vmax(z, 0.0)
+                    zs[t] = zs[t] + z
+                    top[t] = vmax(top[t], z - o)
+                    low[t] = vmin(low[t], z + o)
         jx = b_j[0][j]
         jy = b_j[1][j]
         nrm = b_s[0][j]
@@ -251,9 +266,9 @@ def _tile(
         for t in range(T):
             g_plus = zp[t] if top[t] > 0.0 else top[t]
             g_minus = zp[t] - zs[t] if low[t] < 0.0 else -low[t]
-            value = min(g_plus, g_minus) * rj[t]
+            value = vmin(g_plus, g_minus) * rj[t]
             valid = (rj[t] > 0.0) & (top[t] > -0.5 * OUT)
-            wm[t] = value if valid & (value < wm[t]) else wm[t]
+            wm[t] = value if valid & (value < wm[t]) else wm[t] + 0.0  # + 0.0: see vmax
     # rank 1 (every non-zero column parallel) or 0: the segment's ends bound Z too
     crosses = b_m[4]
     bound = b_m[5]
@@ -270,27 +285,35 @@ def _tile(
                 crosses[t] = crosses[t] + abs(aa[t])
                 bound[t] = bound[t] + nj[t] * ni[t]
             p += 1
+    nflat = 0
     for t in range(T):
-        if crosses[t] <= PARALLEL_RTOL * bound[t]:
-            margin[t] = fmin(margin[t], _segment_ends(b_j, b_s, n, t, tmin, tmax, cx, cy))
+        nflat += 1 if crosses[t] <= PARALLEL_RTOL * bound[t] else 0
+    if nflat > 0:
+        # vectorised over the tile (a degenerate design is flat at every point), taken
+        # only where the point is flat
+        _segment_ends_tile(b_j, b_s, n, T, tmin, tmax, cx, cy, b_m)
+        ends = b_m[0]
+        for t in range(T):
+            flat = crosses[t] <= PARALLEL_RTOL * bound[t]
+            margin[t] = fmin(margin[t], ends[t]) if flat else margin[t] + 0.0  # + 0.0: see vmax
     for t in range(T):
         mg = margin[t] - radius
         if mg != mg:
             mg = zero_margin
         wcm = 0.0 if wm[t] == np.inf else wm[t]  # no facet: rank loss, a boundary point
         if sing[t] != 0:
-            of_lmin[o0 + t] = np.nan
-            of_lmax[o0 + t] = np.nan
-            of_ratio[o0 + t] = np.nan
-            of_margin[o0 + t] = np.nan
-            of_wcm[o0 + t] = np.nan
-            ob_wcw[o0 + t] = 0
-            ob_wfw[o0 + t] = 0
+            of_lmin[t] = np.nan
+            of_lmax[t] = np.nan
+            of_ratio[t] = np.nan
+            of_margin[t] = np.nan
+            of_wcm[t] = np.nan
+            ob_wcw[t] = 0
+            ob_wfw[t] = 0
         else:
-            of_margin[o0 + t] = mg
-            of_wcm[o0 + t] = wcm
-            ob_wcw[o0 + t] = 1 if wcm > DECISION_RTOL else 0
-            ob_wfw[o0 + t] = 1 if mg > wfw_tol else 0
+            of_margin[t] = mg
+            of_wcm[t] = wcm
+            ob_wcw[t] = 1 if wcm > DECISION_RTOL else 0
+            ob_wfw[t] = 1 if mg > wfw_tol else 0
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -300,28 +323,45 @@ def _pair(j, i, n):
 
 
 @njit(cache=True, error_model="numpy")
-def _segment_ends(b_j, b_s, n, t, tmin, tmax, cx, cy):
-    """h(+/-d) -/+ d.c0 along the longest column's direction d, the smaller of the two
-    (before subtracting r); NaN where every column is zero."""
-    best = 0.0
-    dx = 0.0
-    dy = 0.0
+def _segment_ends_tile(b_j, b_s, n, T, tmin, tmax, cx, cy, b_m):
+    """Every point of the tile, into b_m[0]: h(+/-d) -/+ d.c0 along the longest column's
+    direction d, the smaller of the two (before subtracting r); NaN where every column is
+    zero. b_m[1, 2, 7, 8]: scratch."""
+    ends = b_m[0]
+    dx = b_m[1]
+    dy = b_m[2]
+    best = b_m[7]
+    hm = b_m[8]
+    for t in range(T):
+        best[t] = 0.0
+        dx[t] = 0.0
+        dy[t] = 0.0
     for j in range(n):
-        nj = b_s[0][j, t]
-        if b_s[1][j, t] != 0.0 and nj > best:
-            dx = -b_j[0][j, t] / nj
-            dy = -b_j[1][j, t] / nj
-            best = nj
-    hp = 0.0
-    hm = 0.0
+        jx = b_j[0][j]
+        jy = b_j[1][j]
+        nrm = b_s[0][j]
+        nz = b_s[1][j]
+        for t in range(T):
+            nj = nrm[t]
+            take = (nz[t] != 0.0) & (nj > best[t])
+            dx[t] = -jx[t] / nj if take else dx[t] + 0.0  # + 0.0: see _common.vmax
+            dy[t] = -jy[t] / nj if take else dy[t] + 0.0
+            best[t] = nj if take else best[t] + 0.0
+    for t in range(T):
+        ends[t] = 0.0  # h(+d) so far
+        hm[t] = 0.0
     for i in range(n):
-        sv = -(b_j[0][i, t] * dx + b_j[1][i, t] * dy)
-        hp = hp + _npmax(sv * tmin[i], sv * tmax[i])
-        hm = hm + _npmax(-sv * tmin[i], -sv * tmax[i])
-    along = dx * cx + dy * cy
-    if best > 0:
-        return _npmin(hp - along, hm + along)
-    return np.nan
+        jx = b_j[0][i]
+        jy = b_j[1][i]
+        lo = tmin[i]
+        hi = tmax[i]
+        for t in range(T):
+            sv = -(jx[t] * dx[t] + jy[t] * dy[t])
+            ends[t] = ends[t] + _npmax(sv * lo, sv * hi)
+            hm[t] = hm[t] + _npmax(-sv * lo, -sv * hi)
+    for t in range(T):
+        along = dx[t] * cx + dy[t] * cy
+        ends[t] = _npmin(ends[t] - along, hm[t] + along) if best[t] > 0 else np.nan
 
 
 @njit(cache=True, error_model="numpy", inline="always")
