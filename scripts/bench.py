@@ -18,7 +18,8 @@ importable there). Prints one table of measured figures and the project's target
    grid), with the heavy packages that ``import cdprstiff`` and the sweep path load (none
    expected). ``--imports-only`` runs these import rows alone (seconds);
 4. peak RSS of ``cdprstiff sweep case1 --n 4001``: the main process and the largest worker
-   (VmHWM from /proc, polled), and the whole tree (wait4's ru_maxrss);
+   (VmHWM from /proc, polled: wait4's ru_maxrss is not used, on Linux it also counts the
+   pages of the forking bench process itself, before the exec);
 5. the design study of the paper's family (configs/study_paper_family.yaml, 234 designs) at
    201 x 201: enumeration, ``cdprstiff.run.study.evaluate_designs`` with 1 and 2 workers (best of
    R) and ``cdprstiff study ... --n 201`` from process start to exit (best of 3).
@@ -202,7 +203,7 @@ def peak_rss(cmd: list[str], cwd: Path) -> dict:
     thread = threading.Thread(target=poll, daemon=True)
     thread.start()
     stderr = proc.stderr.read()
-    _, status, usage = os.wait4(proc.pid, 0)
+    _, status, _usage = os.wait4(proc.pid, 0)
     wall = time.perf_counter() - t0
     done.set()
     thread.join()
@@ -214,7 +215,9 @@ def peak_rss(cmd: list[str], cwd: Path) -> dict:
         "main": main_peak * 1024,
         "worker": max(workers.values(), default=0) * 1024,
         "n_workers": len(workers),
-        "tree": usage.ru_maxrss * 1024,  # kB on Linux: the largest process of the tree
+        # not wait4's ru_maxrss: it keeps the high-water mark of the forked copy of this (large)
+        # bench process from before the exec (/bin/true reads 900 MB after a full bench)
+        "tree": max(main_peak, *workers.values()) * 1024,
         "wall": wall,
     }
 
@@ -442,7 +445,7 @@ def main(argv=None) -> int:
         table.section(f"memory: `cdprstiff sweep case1 --n {n_rss}` ({rss['wall']:.1f} s, {rss['n_workers']} workers)")
         table.add("peak RSS, main process", mb(rss["main"]))
         table.add("peak RSS, largest worker", mb(rss["worker"]))
-        table.add("peak RSS, largest process of the tree (wait4)", mb(rss["tree"]))
+        table.add("peak RSS, largest process of the tree (VmHWM)", mb(rss["tree"]))
 
         # 5. design study -------------------------------------------------------
         study_e2e, study_eval = study_section(table, cli, tmp, q, repeat)
@@ -484,7 +487,7 @@ def main(argv=None) -> int:
     if q:
         notes.append("--quick: small grids; the targets are meant for 2001 x 2001 (kernel, speed-up) and 4001 x 4001")
     notes.append(
-        "RSS of forked workers counts pages shared with the main process; tree = largest single process (wait4)"
+        "RSS of forked workers counts pages shared with the main process; tree = largest single process (VmHWM)"
     )
     load_end = os.getloadavg()[0]
     notes.append(f"load average (1 min): {load_start:.2f} at the start, {load_end:.2f} at the end")

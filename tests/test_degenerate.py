@@ -456,3 +456,22 @@ def test_an_attachment_on_a_grid_point_is_singular_and_one_near_it_is_not(cls):
             assert np.isnan(values[0]), name
             assert np.isfinite(values[1]) or name.startswith(("lambda", "ratio", "rot")), name
     assert np.isfinite(got["wfw_margin"][1])
+
+
+@pytest.mark.parametrize(("delta", "singular_k"), [(1e-9, True), (1e-3, False)])
+def test_a_nearly_singular_rigid_body_stiffness_is_nan(delta, singular_k):
+    """K is singular where a pivot of its elimination is at most SINGULAR_K_RTOL (1e-12)
+    times its diagonal entry: four cables on one platform point (0, 0.1) except the first,
+    delta off it, make the moment column -0.1 x the force-x column plus delta u_0y, so
+    the pivot after phi is about (delta / 0.1)^2 of its diagonal (1e-16 for delta = 1e-9,
+    1e-4 for 1e-3). Only the stiffness fields follow K; the workspace fields stay finite."""
+    body = [(delta, 0.1), (0.0, 0.1), (0.0, 0.1), (0.0, 0.1)]
+    g = make_geometry([(-2, -1), (2, -1), (2, 1), (-2, 1)], np.eye(4, dtype=int), body=body)
+    poses = {"x": np.array([0.3]), "y": np.array([0.2])}
+    got = evaluate_points(g, poses)
+    for name in ("lambda_min", "lambda_max", "ratio", "rot"):
+        assert np.isnan(got[name][0]) == singular_k, name
+    assert np.isfinite(got["wfw_margin"][0])
+    assert np.isfinite(got["wcw_margin"][0])
+    if not singular_k:
+        assert 0.0 < got["lambda_min"][0] <= got["lambda_max"][0]
