@@ -27,6 +27,7 @@ import reference as ref
 import reference_numpy
 from helpers import robot_from
 
+from cdprstiff.analysis import margins
 from cdprstiff.kernels import fields
 from cdprstiff.kernels.closure import wfw_tolerance
 from cdprstiff.kernels.compiled import evaluate_points
@@ -475,3 +476,104 @@ def test_a_nearly_singular_rigid_body_stiffness_is_nan(delta, singular_k):
     assert np.isfinite(got["wcw_margin"][0])
     if not singular_k:
         assert 0.0 < got["lambda_min"][0] <= got["lambda_max"][0]
+
+
+# ---------------------------------------------------------------- the WCW margin's special columns
+
+
+TRI = {"A": (-1.0, -1.0), "B": (1.0, -1.0), "C": (0.0, 1.0)}
+TRI_CABLES = [["A", "P"], ["B", "P"], ["C", "P"]]
+
+
+def _columns(points, cables, p):
+    """W (1, 2, n) of single-segment cables [X, P]: the unit vectors from P to their anchors."""
+    d = np.array([np.subtract(points[c[0]], p) for c in cables], float)
+    return (d / np.linalg.norm(d, axis=1)[:, None]).T[None]
+
+
+@pytest.mark.parametrize("p", [(0.0, -0.2), (0.1, 0.3), (0.9, 0.9), (-2.0, 0.5), (0.0, -3.0), (0.3, 2.0)])
+def test_a_twin_column_counts_once_in_the_wcw_margin(p):
+    """Each direction counts once: a fourth cable from A (the twin of the first, or there and
+    back through a pulley at P: a column of length 2), or every cable twice, leaves the WCW
+    margin of the triangle as it is, inside and outside (a twin kept would count twice in
+    every sum; one left out must stay out of a facet's max and min);
+    ``analysis.margins.wcw_margin`` is the rule."""
+    want = margins.wcw_margin(_columns(TRI, TRI_CABLES, p))[0]
+    twins = (
+        [*TRI_CABLES, ["A", "P"]],
+        [["A", "P"], *TRI_CABLES],
+        [*TRI_CABLES, *TRI_CABLES],
+        [c for c in TRI_CABLES for _ in (0, 1)],
+        [*TRI_CABLES, ["A", "P", "A"]],  # J = 2 u_A: a twin of length 2, after or before
+        [[x, "P", x] for x in "ABC"] + TRI_CABLES,  # every cable with a twin of length 2 first
+        TRI_CABLES + [[x, "P", x] for x in "ABC"],  # and after
+    )
+    for cables in (TRI_CABLES, *twins):  # the twin after or before the others, every cable twice
+        got = at(fields.evaluate, planar(TRI, cables), *p)["wcw_margin"][0]
+        assert abs(got - want) <= 1e-12, cables
+    assert (want > margins.DECISION_RTOL) == (p in [(0.0, -0.2), (0.1, 0.3)])
+
+
+def test_one_direction_only_has_no_facet_and_a_zero_wcw_margin():
+    """Twin cables only (one direction at P): no facet, a rank-loss boundary point, margin 0."""
+    got = at(fields.evaluate, planar(TRI, [["A", "P"], ["A", "P"]]), 0.2, 0.3)
+    assert got["wcw_margin"][0] == 0.0
+    assert margins.wcw_margin(_columns(TRI, [["A", "P"], ["A", "P"]], (0.2, 0.3)))[0] == 0.0
+    assert got["wcw"][0] == 0
+
+
+SQUARE = {"A": (-1.0, -1.0), "B": (1.0, -1.0), "C": (1.0, 1.0), "D": (-1.0, 1.0)}
+SQUARE_CABLES = [["A", "P"], ["B", "P"], ["C", "P"], ["D", "P"]]
+
+
+@pytest.mark.parametrize("p", [(0.2, 0.1), (-0.5, 0.7), (0.9, -0.3), (1.5, 0.2), (0.0, -2.5)])
+def test_a_facet_with_two_columns_on_one_side_sums_them(p):
+    """Four columns: a facet's side holding two of them counts the sum of both (the rule's
+    sum of positive parts), not the larger one alone."""
+    got = at(fields.evaluate, planar(SQUARE, SQUARE_CABLES), *p)["wcw_margin"][0]
+    want = margins.wcw_margin(_columns(SQUARE, SQUARE_CABLES, p))[0]
+    assert abs(got - want) <= 1e-12
+
+
+@both
+def test_a_flat_point_among_regular_ones_gets_the_same_margin_as_alone(evaluate):
+    """Two cables: rank 1 on the line AB only. One point on it among nine off it in one call
+    has the margin it has alone, and the nine theirs (the segment's ends are taken for the
+    flat points of a tile, and only for them)."""
+    g = planar({"A": (-1.0, 0.0), "B": (1.0, 0.0)}, [["A", "P"], ["B", "P"]], center=(3.0, 0.0), radius=0.1)
+    xs = np.array([0.3, 0.1, 0.2, -0.4, 0.5, 0.6, -0.7, 0.8, -0.2, 0.05])
+    ys = np.array([0.0, 0.2, -0.3, 0.4, 0.1, -0.5, 0.6, -0.7, 0.8, 0.9])
+    batch = at(evaluate, g, xs, ys)["wfw_margin"]
+    alone = at(evaluate, g, xs[:1], ys[:1])["wfw_margin"]
+    assert batch[0] == alone[0]
+    np.testing.assert_array_equal(batch[1:], at(evaluate, g, xs[1:], ys[1:])["wfw_margin"])  # and the others theirs
+    assert batch[0] < -0.1 - 1.0  # the ends: c is 3 - 0.3 from the point, beyond both segments
+
+
+@both
+@pytest.mark.parametrize("cx", [3.0, -1.0])
+def test_segment_ends_with_a_zero_minimum_tension(evaluate, cx):
+    """Two cables along +x from P = (0, 0) (anchors (1, 0), (2, 0)), tensions [0, 1]: Z is the
+    segment from 0 to 2 on the x axis, so a required force centred at (3, 0) or (-1, 0) is
+    1 beyond an end: margin -1 - r (the perpendicular facets alone would give -r)."""
+    g = planar(
+        {"A": (1.0, 0.0), "B": (2.0, 0.0)}, [["A", "P"], ["B", "P"]], center=(cx, 0.0), radius=0.1, tension=(0.0, 1.0)
+    )
+    got = at(evaluate, g, 0.0, 0.0)
+    np.testing.assert_allclose(got["wfw_margin"], -1.0 - 0.1, rtol=1e-12)
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_the_wcw_margin_is_the_rule_for_four_to_six_cables(seed):
+    """Four to six cables from random anchors on a circle, 20 random points each: the
+    kernel's WCW margin is ``analysis.margins.wcw_margin`` (sides of two or more columns sum)."""
+    rng = np.random.default_rng(seed)
+    for _ in range(3):
+        n = int(rng.integers(4, 7))
+        ang = np.sort(rng.uniform(0, 2 * np.pi, n))
+        pts = {f"G{i}": (float(2 * np.cos(a)), float(2 * np.sin(a))) for i, a in enumerate(ang)}
+        cables = [[f"G{i}", "P"] for i in range(n)]
+        p = rng.uniform(-1, 1, (20, 2))
+        got = at(fields.evaluate, planar(pts, cables), p[:, 0], p[:, 1])["wcw_margin"]
+        want = np.array([margins.wcw_margin(_columns(pts, cables, q))[0] for q in p])
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-12)
