@@ -35,7 +35,7 @@ import math
 import numpy as np
 from numba import njit
 
-from ._common import PARALLEL_RTOL, SINGULAR_K_RTOL, ZERO_COLUMN2, eig_sym3, fmin
+from ._common import PARALLEL_RTOL, SINGULAR_K_RTOL, ZERO_COLUMN2, eig_sym3, fmin, vmax, vmin
 from .closure import DECISION_RTOL, OUT, SAME_DIRECTION, ZERO_RTOL, wfw_tolerance
 
 jit = njit(cache=True, error_model="numpy")
@@ -137,16 +137,6 @@ def tables6(n: int):
 
 
 @jit_inline
-def _max(a, b):
-    return a if a > b else b
-
-
-@jit_inline
-def _min(a, b):
-    return a if a < b else b
-
-
-@jit_inline
 def _unpack(dd, rows, half, rinv):
     """A chunk's columns: dd rows, signs (float; 0 pads), half ranges, rinv rows, |signs|."""
     x0 = dd[rows[0, 0]]
@@ -177,9 +167,9 @@ def _terms(v0, v1, v2, h0, h1, h2, q0, q1, q2, s0, s1, s2):
     o0 = OUT - OUT * (abs(s0) * _step(q0))
     o1 = OUT - OUT * (abs(s1) * _step(q1))
     o2 = OUT - OUT * (abs(s2) * _step(q2))
-    hi = _max(_max(z0 - o0, z1 - o1), z2 - o2)
-    lo = _min(_min(z0 + o0, z1 + o1), z2 + o2)
-    zp = (_max(z0, 0.0) + _max(z1, 0.0)) + _max(z2, 0.0)
+    hi = vmax(vmax(z0 - o0, z1 - o1), z2 - o2)
+    lo = vmin(vmin(z0 + o0, z1 + o1), z2 + o2)
+    zp = (vmax(z0, 0.0) + vmax(z1, 0.0)) + vmax(z2, 0.0)
     zs = (z0 + z1) + z2
     return add, hi, lo, zp, zs
 
@@ -212,8 +202,8 @@ def _chunk(dd, rows, half, rinv, acc, T, first):
             v0, v1, v2 = s0 * x0[t], s1 * x1[t], s2 * x2[t]
             add, hi, lo, zpa, zsa = _terms(v0, v1, v2, h0, h1, h2, r0[t], r1[t], r2[t], s0, s1, s2)
             uu[t] += add
-            top[t] = _max(hi, top[t])
-            low[t] = _min(lo, low[t])
+            top[t] = vmax(top[t], hi)  # the accumulator first: see _common.vmax
+            low[t] = vmin(low[t], lo)
             zp[t] += zpa
             zs[t] += zsa
 
@@ -231,7 +221,7 @@ def _close_wcw(top, low, zp, zs, sc, nn, wm, t):
     out), nn = |n|^2 of its normal (of J's columns)."""
     g_plus = zp if top > 0.0 else top
     g_minus = zp - zs if low < 0.0 else -low
-    value = _min(g_plus, g_minus) * sc
+    value = vmin(g_plus, g_minus) * sc
     # the unit columns' normal is |n| sc: no hyperplane where it is at most PARALLEL_RTOL
     valid = (sc > 0.0) & (top > -0.5 * OUT) & (nn * (sc * sc) > PARALLEL_RTOL * PARALLEL_RTOL)
     old = wm[t]
@@ -285,8 +275,8 @@ def _close3(dd, rows, half, rinv, ra, rb, n0, n1, n2, g, rf, rm, point, acc, ws,
         add, hi, lo, zpa, zsa = _terms(v0, v1, v2, h0, h1, h2, r0[t], r1[t], r2[t], s0, s1, s2)
         # ``first`` (no earlier chunk): the accumulators are not read (equal values either way)
         u = add if first else uu[t] + add
-        tp = hi if first else _max(hi, top[t])
-        lw = lo if first else _min(lo, low[t])
+        tp = hi if first else vmax(top[t], hi)
+        lw = lo if first else vmin(low[t], lo)
         zpv = zpa if first else zp[t] + zpa
         zsv = zsa if first else zs[t] + zsa
         w0 = n0[t]
@@ -1033,7 +1023,7 @@ def wcw_weights(bj, n, dof, T, bnorm, work):
     for i in range(n):
         r = bnorm[i]
         for t in range(T):
-            work[t] = _max(work[t], r[t])
+            work[t] = vmax(work[t], r[t])
     for i in range(n):
         r = bnorm[i]
         for t in range(T):
