@@ -35,6 +35,7 @@ PARALLEL_RTOL = 1e-12
 # entry, is at most this (see ``stiffness_tolerance`` in the class modules' docstrings).
 SINGULAR_K_RTOL = 1e-12
 
+SQRT3 = math.sqrt(3.0)
 TILE = 128  # points per tile: the work buffers of 24 cables stay within L2
 
 
@@ -59,6 +60,19 @@ def vmax(a, b):
 def vmin(a, b):
     """min(a, b) for a loop that vectorises: b if b < a, else a + 0.0 (see ``vmax``)."""
     return b if b < a else a + 0.0
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def pmax(a, b):
+    """b if b > a else a: one maxpd (x86's own semantics), for a value that is not stored
+    back to where ``a`` was loaded (there, ``vmax``). A NaN b is ignored, a NaN a kept."""
+    return b if b > a else a
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def pmin(a, b):
+    """b if b < a else a: one minpd (see ``pmax``)."""
+    return b if b < a else a
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -98,8 +112,12 @@ def eig_sym3(a00, a01, a02, a11, a12, a22):
     r = 0.5 * det
     r = min(max(r, -1.0), 1.0)
     phi = math.acos(r) / 3.0
-    e2 = q + 2.0 * p * math.cos(phi)
-    e0 = q + 2.0 * p * math.cos(phi + 2.0 * math.pi / 3.0)
+    # 2 p cos(phi + 2 pi / 3) = -p (cos phi + sqrt(3) sin phi), sin phi >= 0 (phi in [0, pi/3]):
+    # one libm call fewer, and as accurate (measured against eigvalsh)
+    cs = math.cos(phi)
+    sn = math.sqrt((1.0 - cs) * (1.0 + cs))
+    e2 = q + 2.0 * p * cs
+    e0 = q - p * (cs + SQRT3 * sn)
     e1 = 3.0 * q - e0 - e2
     # order (rounding can swap the middle one with a neighbour)
     lo = min(e0, e1, e2)

@@ -35,8 +35,8 @@ import math
 import numpy as np
 from numba import njit
 
-from ._common import PARALLEL_RTOL, SINGULAR_K_RTOL, ZERO_COLUMN2, eig_sym3, fmin, vmax, vmin
-from .closure import DECISION_RTOL, OUT, SAME_DIRECTION, ZERO_RTOL, wfw_tolerance
+from ._common import PARALLEL_RTOL, SINGULAR_K_RTOL, ZERO_COLUMN2, eig_sym3, fmin, pmax, pmin, vmax, vmin
+from .closure import DECISION_RTOL, SAME_DIRECTION, ZERO_RTOL, wfw_tolerance
 
 jit = njit(cache=True, error_model="numpy")
 jit_inline = njit(cache=True, error_model="numpy", inline="always")
@@ -60,10 +60,18 @@ CHUNK = 3  # columns folded into a facet's accumulators per pass
 # ---------------------------------------------------------------- index tables
 
 
-def _chunked(rows: list, width: int) -> np.ndarray:
-    """Rows of one facet's incidences, padded with zero-sign entries to whole chunks of CHUNK."""
+def _signed_row(sign: int, i: int, n: int) -> int:
+    """The row of ``weight_rows``'s table for column i with the sign of s_i: i or n + i."""
+    return i if sign > 0 else n + i
+
+
+def _chunked(rows: list, width: int, n: int) -> np.ndarray:
+    """Rows of one facet's incidences, padded to whole chunks of CHUNK with entries that add
+    nothing: determinant row 0, weight row 2 n (NaN), half range n (0), flag 0."""
     nch = max(1, -(-len(rows) // CHUNK))
     out = np.zeros((nch, CHUNK, width), dtype=np.int64)
+    out[:, :, 1] = 2 * n
+    out[:, :, 2] = n
     for r, row in enumerate(rows):
         out[r // CHUNK, r % CHUNK] = row
     return out
@@ -74,8 +82,8 @@ def tables3(n: int):
 
     pairs (npairs, 2): the facets (a < b), lexicographic; trips (ntrips, 2): per 3-subset
     a < b < c, (index of the pair (a, b), c); inc (npairs, nchunks, CHUNK, 3): per facet and
-    column i not in it, (3-subset of {a, b, i}, sign of s_i relative to its determinant, i),
-    padded with sign 0.
+    column i not in it, (3-subset of {a, b, i}, row of ``weight_rows`` (i, or n + i where s_i
+    is minus its determinant), i), padded (``_chunked``).
     """
     pairs = list(itertools.combinations(range(n), 2))
     pidx = {p: k for k, p in enumerate(pairs)}
@@ -84,8 +92,12 @@ def tables3(n: int):
     inc = []
     for a, b in pairs:
         # det(J_a, J_b, J_i) against det of the sorted triple: one transposition when a < i < b
-        rows = [(tidx[tuple(sorted((a, b, i)))], -1 if a < i < b else 1, i) for i in range(n) if i not in (a, b)]
-        inc.append(_chunked(rows, 3))
+        rows = [
+            (tidx[tuple(sorted((a, b, i)))], _signed_row(-1 if a < i < b else 1, i, n), i)
+            for i in range(n)
+            if i not in (a, b)
+        ]
+        inc.append(_chunked(rows, 3, n))
     return (
         np.array(pairs, dtype=np.int64).reshape(-1, 2),
         np.array([(pidx[(a, b)], c) for a, b, c in trips], dtype=np.int64).reshape(-1, 2),
@@ -117,9 +129,9 @@ WEDGE6 = _wedge_tables(6)
 
 def tables6(n: int):
     """Per 5-subset S (lexicographic), in chunks of CHUNK, per column i not in S: (6-subset
-    S + i, sign of s_i relative to its determinant, i, 1 if i is the largest of S + i (the
-    determinant is computed at this facet, n_S . J_i), else 0 (at an earlier facet)),
-    padded with sign 0. Shape (C(n, 5), nchunks, CHUNK, 4)."""
+    S + i, row of ``weight_rows`` (i, or n + i where s_i is minus its determinant), i, 1 if
+    i is the largest of S + i (the determinant is computed at this facet, n_S . J_i), else 0
+    (at an earlier facet)), padded (``_chunked``). Shape (C(n, 5), nchunks, CHUNK, 4)."""
     subs = list(itertools.combinations(range(n), 5))
     six = {u: k for k, u in enumerate(itertools.combinations(range(n), 6))}
     inc = []
@@ -128,8 +140,9 @@ def tables6(n: int):
         for i in (i for i in range(n) if i not in s):
             # det(J_S, J_i) = (-1)^(number of members above i) det(J_(S + i), sorted)
             above = sum(1 for x in s if x > i)
-            rows.append((six[tuple(sorted((*s, i)))], -1 if above % 2 else 1, i, 1 if i > s[-1] else 0))
-        inc.append(_chunked(rows, 4))
+            sign = -1 if above % 2 else 1
+            rows.append((six[tuple(sorted((*s, i)))], _signed_row(sign, i, n), i, 1 if i > s[-1] else 0))
+        inc.append(_chunked(rows, 4, n))
     return np.array(inc, dtype=np.int64).reshape(len(subs), -1, CHUNK, 4)
 
 
@@ -137,93 +150,101 @@ def tables6(n: int):
 
 
 @jit_inline
-def _unpack(dd, rows, half, rinv):
-    """A chunk's columns: dd rows, signs (float; 0 pads), half ranges, rinv rows, |signs|."""
+def weight_rows(rinv, half, n, T, qs, hp):
+    """The WCW weights as the chunks read them: qs (2 n + 1, T) rows i = rinv_i, n + i =
+    -rinv_i, NaN for a column the WCW margin leaves out (rinv 0) and in the pads' row 2 n;
+    hp (n + 1,) the half ranges, 0 for the pads."""
+    for i in range(n):
+        r = rinv[i]
+        plus = qs[i]
+        minus = qs[n + i]
+        for t in range(T):
+            q = r[t]
+            q = q if q > 0.0 else np.nan
+            plus[t] = q
+            minus[t] = -q
+        hp[i] = half[i]
+    pad = qs[2 * n]
+    for t in range(T):
+        pad[t] = np.nan
+    hp[n] = 0.0
+
+
+@jit_inline
+def _unpack(dd, rows, hp, qs):
+    """A chunk's columns: dd rows, half ranges, signed WCW weight rows."""
     x0 = dd[rows[0, 0]]
     x1 = dd[rows[1, 0]]
     x2 = dd[rows[2, 0]]
-    s0 = float(rows[0, 1])
-    s1 = float(rows[1, 1])
-    s2 = float(rows[2, 1])
-    h0 = half[rows[0, 2]]
-    h1 = half[rows[1, 2]]
-    h2 = half[rows[2, 2]]
-    r0 = rinv[rows[0, 2]]
-    r1 = rinv[rows[1, 2]]
-    r2 = rinv[rows[2, 2]]
-    return x0, x1, x2, s0, s1, s2, h0, h1, h2, r0, r1, r2
+    h0 = hp[rows[0, 2]]
+    h1 = hp[rows[1, 2]]
+    h2 = hp[rows[2, 2]]
+    q0 = qs[rows[0, 1]]
+    q1 = qs[rows[1, 1]]
+    q2 = qs[rows[2, 1]]
+    return x0, x1, x2, h0, h1, h2, q0, q1, q2
 
 
 @jit_inline
-def _terms(v0, v1, v2, h0, h1, h2, q0, q1, q2, s0, s1, s2):
-    """One point's share of a chunk, s_i = v_i: (sum half_i |s_i|, max z_i, min z_i,
-    sum max(0, z_i), sum z_i) over z_i = s_i q_i. A column left out (q = rinv 0) or a pad
-    (sign 0) is pushed out of the max and min by OUT (|z| <= 1: unit columns), with
-    arithmetic only, so that the loops vectorise."""
-    add = (h0 * abs(v0) + h1 * abs(v1)) + h2 * abs(v2)
-    z0 = v0 * q0
-    z1 = v1 * q1
-    z2 = v2 * q2
-    o0 = OUT - OUT * (abs(s0) * _step(q0))
-    o1 = OUT - OUT * (abs(s1) * _step(q1))
-    o2 = OUT - OUT * (abs(s2) * _step(q2))
-    hi = vmax(vmax(z0 - o0, z1 - o1), z2 - o2)
-    lo = vmin(vmin(z0 + o0, z1 + o1), z2 + o2)
-    zp = (vmax(z0, 0.0) + vmax(z1, 0.0)) + vmax(z2, 0.0)
-    zs = (z0 + z1) + z2
-    return add, hi, lo, zp, zs
+def _terms(a0, a1, a2, h0, h1, h2, q0, q1, q2, top, low):
+    """One point's share of a chunk, a_i its columns' determinants, q_i their signed WCW
+    weights: (sum half_i |a_i|, max(top, z_i), min(low, z_i), sum max(0, z_i),
+    sum min(0, z_i)) over z_i = a_i q_i = s_i rinv_i. A left-out column or a pad has
+    q = NaN: pmax/pmin with the NaN second ignore it, with no branch or select."""
+    add = (h0 * abs(a0) + h1 * abs(a1)) + h2 * abs(a2)
+    z0 = a0 * q0
+    z1 = a1 * q1
+    z2 = a2 * q2
+    hi = pmax(pmax(pmax(top, z0), z1), z2)
+    lo = pmin(pmin(pmin(low, z0), z1), z2)
+    zp = (pmax(0.0, z0) + pmax(0.0, z1)) + pmax(0.0, z2)
+    zn = (pmin(0.0, z0) + pmin(0.0, z1)) + pmin(0.0, z2)
+    return add, hi, lo, zp, zn
 
 
 @jit_inline
-def _chunk(dd, rows, half, rinv, acc, T, first):
-    """Fold CHUNK columns' s_i = sign * dd[q] into a facet's accumulators (separate arrays),
-    assigning when ``first``: acc[0] = sum half_i |s_i| (the WFW margin) and, over the
-    columns the WCW margin keeps (rinv_i = 1 / |J_i| > 0, a real row), of z_i = s_i rinv_i:
-    acc[1] = max z_i, acc[2] = min z_i, acc[-2] = sum max(0, z_i), acc[-1] = sum z_i.
-    rows (CHUNK, >= 3): (q, sign, i); a sign of 0 pads."""
-    x0, x1, x2, s0, s1, s2, h0, h1, h2, r0, r1, r2 = _unpack(dd, rows, half, rinv)
+def _chunk(dd, rows, hp, qs, acc, T, first):
+    """Fold CHUNK columns into a facet's accumulators (separate arrays), assigning when
+    ``first``: acc[0] = sum half_i |s_i| (the WFW margin) and, over the columns the WCW
+    margin keeps, of z_i = s_i rinv_i: acc[1] = max z_i (-inf if none), acc[2] = min z_i
+    (inf), acc[-2] = sum max(0, z_i), acc[-1] = sum min(0, z_i). rows (CHUNK, >= 3): (dd
+    row, qs row, hp index) (``_unpack``)."""
+    x0, x1, x2, h0, h1, h2, q0, q1, q2 = _unpack(dd, rows, hp, qs)
     uu = acc[0]
     top = acc[1]
     low = acc[2]
     zp = acc[len(acc) - 2]
-    zs = acc[len(acc) - 1]
+    zn = acc[len(acc) - 1]
     # two copies of the loop: one with a select on ``first`` did not vectorise
     if first:
         for t in range(T):
-            v0, v1, v2 = s0 * x0[t], s1 * x1[t], s2 * x2[t]
-            add, hi, lo, zpa, zsa = _terms(v0, v1, v2, h0, h1, h2, r0[t], r1[t], r2[t], s0, s1, s2)
+            add, hi, lo, zpa, zna = _terms(x0[t], x1[t], x2[t], h0, h1, h2, q0[t], q1[t], q2[t], -np.inf, np.inf)
             uu[t] = add
             top[t] = hi
             low[t] = lo
             zp[t] = zpa
-            zs[t] = zsa
+            zn[t] = zna
     else:
         for t in range(T):
-            v0, v1, v2 = s0 * x0[t], s1 * x1[t], s2 * x2[t]
-            add, hi, lo, zpa, zsa = _terms(v0, v1, v2, h0, h1, h2, r0[t], r1[t], r2[t], s0, s1, s2)
+            add, hi, lo, zpa, zna = _terms(x0[t], x1[t], x2[t], h0, h1, h2, q0[t], q1[t], q2[t], top[t], low[t])
             uu[t] += add
-            top[t] = vmax(top[t], hi)  # the accumulator first: see _common.vmax
-            low[t] = vmin(low[t], lo)
+            top[t] = hi
+            low[t] = lo
             zp[t] += zpa
-            zs[t] += zsa
+            zn[t] += zna
 
 
 @jit_inline
-def _step(q):
-    """1.0 where q > 0 (a kept column's weight), else 0.0."""
-    return 1.0 if q > 0.0 else 0.0
-
-
-@jit_inline
-def _close_wcw(top, low, zp, zs, sc, nn, wm, t):
-    """Fold the facet's WCW value into the running margin wm[t]: top, low, zp, zs its
+def _close_wcw(top, low, zp, zn, sc, nn, wm, t):
+    """Fold the facet's WCW value into the running margin wm[t]: top, low, zp, zn its
     accumulators at t (``_chunk``), sc = the product of its members' rinv (0 if one is left
     out), nn = |n|^2 of its normal (of J's columns)."""
     g_plus = zp if top > 0.0 else top
-    g_minus = zp - zs if low < 0.0 else -low
+    g_minus = -zn if low < 0.0 else -low
     value = vmin(g_plus, g_minus) * sc
-    # the unit columns' normal is |n| sc: no hyperplane where it is at most PARALLEL_RTOL
-    valid = (sc > 0.0) & (top > -0.5 * OUT) & (nn * (sc * sc) > PARALLEL_RTOL * PARALLEL_RTOL)
+    # the unit columns' normal is |n| sc: no hyperplane where it is at most PARALLEL_RTOL;
+    # top is -inf where the WCW margin keeps no column outside the facet
+    valid = (sc > 0.0) & (top > -np.inf) & (nn * (sc * sc) > PARALLEL_RTOL * PARALLEL_RTOL)
     old = wm[t]
     wm[t] = value if valid & (value < old) else old + 0.0  # + 0.0: see _common.vmax
 
@@ -252,16 +273,16 @@ def _keep_best(x, nn, xb, nb, t):
 
 
 @jit_inline
-def _close3(dd, rows, half, rinv, ra, rb, n0, n1, n2, g, rf, rm, point, acc, ws, T, first):
-    """The facet's last CHUNK columns (as ``_chunk``) and, in the same loop, its X folded
-    into the best facet and its WCW value into the WCW margin; ra, rb: rinv of the facet's
-    two columns."""
-    x0, x1, x2, s0, s1, s2, h0, h1, h2, r0, r1, r2 = _unpack(dd, rows, half, rinv)
+def _close3(dd, rows, hp, qs, ra, rb, n0, n1, n2, g, rf, rm, point, acc, ws, T):
+    """The facet's last CHUNK columns (as ``_chunk``, onto the accumulators of the earlier
+    ones, or of none: ``facets3``) and, in the same loop, its X folded into the best facet
+    and its WCW value into the WCW margin; ra, rb: rinv of the facet's two columns."""
+    x0, x1, x2, h0, h1, h2, q0, q1, q2 = _unpack(dd, rows, hp, qs)
     uu = acc[0]
     top = acc[1]
     low = acc[2]
     zp = acc[6]
-    zs = acc[7]
+    zn = acc[7]
     g0 = g[0]
     g1 = g[1]
     g2 = g[2]
@@ -271,14 +292,10 @@ def _close3(dd, rows, half, rinv, ra, rb, n0, n1, n2, g, rf, rm, point, acc, ws,
     rf_ = 0.0 if point else rf
     rm_ = 0.0 if point else rm
     for t in range(T):
-        v0, v1, v2 = s0 * x0[t], s1 * x1[t], s2 * x2[t]
-        add, hi, lo, zpa, zsa = _terms(v0, v1, v2, h0, h1, h2, r0[t], r1[t], r2[t], s0, s1, s2)
-        # ``first`` (no earlier chunk): the accumulators are not read (equal values either way)
-        u = add if first else uu[t] + add
-        tp = hi if first else vmax(top[t], hi)
-        lw = lo if first else vmin(low[t], lo)
-        zpv = zpa if first else zp[t] + zpa
-        zsv = zsa if first else zs[t] + zsa
+        add, tp, lw, zpa, zna = _terms(x0[t], x1[t], x2[t], h0, h1, h2, q0[t], q1[t], q2[t], top[t], low[t])
+        u = uu[t] + add
+        zpv = zp[t] + zpa
+        znv = zn[t] + zna
         w0 = n0[t]
         w1 = n1[t]
         w2 = n2[t]
@@ -292,7 +309,7 @@ def _close3(dd, rows, half, rinv, ra, rb, n0, n1, n2, g, rf, rm, point, acc, ws,
         take = _keep_best(x, nn, b0, b1, t)
         xb[t] = x if take else b0 + 0.0  # + 0.0: see _common.vmax
         nb[t] = nn if take else b1 + 0.0
-        _close_wcw(tp, lw, zpv, zsv, ra[t] * rb[t], nn, wm, t)
+        _close_wcw(tp, lw, zpv, znv, ra[t] * rb[t], nn, wm, t)
 
 
 @jit
@@ -309,6 +326,8 @@ def facets3(bj, n, T, tmid, half, c, prm, ws, cr, dd, acc, pairs, trips, inc, ri
     rf = prm[P_RF]
     rm = prm[P_RM]
     npairs = pairs.shape[0]
+    sdet = ws[W_SDET]
+    q = 0
     for p in range(npairs):
         a = pairs[p, 0]
         b = pairs[p, 1]
@@ -325,30 +344,48 @@ def facets3(bj, n, T, tmid, half, c, prm, ws, cr, dd, acc, pairs, trips, inc, ri
             n0[t] = ay[t] * bz[t] - az[t] * by[t]
             n1[t] = az[t] * bx[t] - ax[t] * bz[t]
             n2[t] = ax[t] * by[t] - ay[t] * bx[t]
-    sdet = ws[W_SDET]
-    for q in range(trips.shape[0]):
-        p = trips[q, 0]
-        k = trips[q, 1]
-        n0 = cr[0][p]
-        n1 = cr[1][p]
-        n2 = cr[2][p]
-        j0 = bj[3 * k]
-        j1 = bj[3 * k + 1]
-        j2 = bj[3 * k + 2]
-        dq = dd[q]
-        for t in range(T):
-            v = n0[t] * j0[t] + n1[t] * j1[t] + n2[t] * j2[t]
-            dq[t] = v
-            sdet[t] += abs(v)
+        # the 3-subsets (a, b, k), k > b, next (trips is in this order): the normal still in L1
+        while q < trips.shape[0] and trips[q, 0] == p:
+            k = trips[q, 1]
+            j0 = bj[3 * k]
+            j1 = bj[3 * k + 1]
+            j2 = bj[3 * k + 2]
+            dq = dd[q]
+            for t in range(T):
+                v = n0[t] * j0[t] + n1[t] * j1[t] + n2[t] * j2[t]
+                dq[t] = v
+                sdet[t] += abs(v)
+            q += 1
+    qs = np.empty((2 * n + 1, T))
+    hp = np.empty(n + 1)
+    weight_rows(rinv, half, n, T, qs, hp)
     last = inc.shape[1] - 1
-    for p in range(npairs):
+    if last == 0:
+        # one chunk a facet: _close3 starts from empty accumulators, the values of none
+        # (rather than a select on a loop-invariant flag, which LLVM turns into masked loads)
+        for t in range(T):
+            acc[0][t] = 0.0
+            acc[1][t] = -np.inf
+            acc[2][t] = np.inf
+            acc[6][t] = 0.0
+            acc[7][t] = 0.0
+    # ``point`` a constant in each inlined copy: the point masses' has no square root
+    if point:
+        _fold3(dd, inc, hp, qs, rinv, pairs, cr, g, rf, rm, True, acc, ws, T)
+    else:
+        _fold3(dd, inc, hp, qs, rinv, pairs, cr, g, rf, rm, False, acc, ws, T)
+
+
+@jit_inline
+def _fold3(dd, inc, hp, qs, rinv, pairs, cr, g, rf, rm, point, acc, ws, T):
+    """Every facet's chunks and close (``_chunk``, ``_close3``) in turn."""
+    last = inc.shape[1] - 1
+    for p in range(pairs.shape[0]):
         for h in range(last):
-            _chunk(dd, inc[p, h], half, rinv, acc, T, h == 0)
+            _chunk(dd, inc[p, h], hp, qs, acc, T, h == 0)
         ra = rinv[pairs[p, 0]]
         rb = rinv[pairs[p, 1]]
-        _close3(
-            dd, inc[p, last], half, rinv, ra, rb, cr[0][p], cr[1][p], cr[2][p], g, rf, rm, point, acc, ws, T, last == 0
-        )
+        _close3(dd, inc[p, last], hp, qs, ra, rb, cr[0][p], cr[1][p], cr[2][p], g, rf, rm, point, acc, ws, T)
 
 
 @jit_inline
@@ -424,7 +461,7 @@ def _normal6(src, tab, tn, x, dst, T):
 
 
 @jit_inline
-def _facet6(nrm, f, bj, T, tmid, half, c, prm, ws, dd, acc, inc, rinv, sc):
+def _facet6(nrm, f, bj, T, c, prm, ws, dd, acc, inc, hp, qs, sc):
     """Fold the facet f (normal nrm (6, T)) into ws; sc (T,): the product of its members' rinv."""
     n0 = nrm[0]
     n1 = nrm[1]
@@ -435,7 +472,7 @@ def _facet6(nrm, f, bj, T, tmid, half, c, prm, ws, dd, acc, inc, rinv, sc):
     sdet = ws[W_SDET]
     for h in range(inc.shape[1]):
         for r in range(CHUNK):
-            if inc[f, h, r, 1] != 0 and inc[f, h, r, 3] != 0:  # det(S + i) computed here: n . J_i
+            if inc[f, h, r, 3] != 0:  # det(S + i) computed here: n . J_i (a pad: 0)
                 i = inc[f, h, r, 2]
                 dq = dd[inc[f, h, r, 0]]
                 j = bj[6 * i : 6 * i + 6]
@@ -451,7 +488,7 @@ def _facet6(nrm, f, bj, T, tmid, half, c, prm, ws, dd, acc, inc, rinv, sc):
                     )
                     dq[t] = v
                     sdet[t] += abs(v)
-        _chunk(dd, inc[f, h], half, rinv, acc, T, h == 0)
+        _chunk(dd, inc[f, h], hp, qs, acc, T, h == 0)
     rf = prm[P_RF]
     rm = prm[P_RM]
     g = acc[3:9]
@@ -468,7 +505,7 @@ def _facet6(nrm, f, bj, T, tmid, half, c, prm, ws, dd, acc, inc, rinv, sc):
     top = acc[1]
     low = acc[2]
     zp = acc[9]
-    zs = acc[10]
+    zn = acc[10]
     for t in range(T):
         w0 = n0[t]
         w1 = n1[t]
@@ -486,7 +523,7 @@ def _facet6(nrm, f, bj, T, tmid, half, c, prm, ws, dd, acc, inc, rinv, sc):
         take = _keep_best(x, nn, b0, b1, t)
         xb[t] = x if take else b0 + 0.0  # + 0.0: see _common.vmax
         nb[t] = nn if take else b1 + 0.0
-        _close_wcw(top[t], low[t], zp[t], zs[t], sc[t], nn, wm, t)
+        _close_wcw(top[t], low[t], zp[t], zn[t], sc[t], nn, wm, t)
 
 
 @jit
@@ -497,6 +534,9 @@ def facets6(bj, n, T, tmid, half, c, prm, ws, dd, acc, inc, tabs, wb, rinv, sc):
     t12, t23, t34, t45, tn = tabs
     w2, w3, w4, nrm = wb
     centre_rows(bj, n, 6, T, tmid, c, acc[3:9])
+    qs = np.empty((2 * n + 1, T))
+    hp = np.empty(n + 1)
+    weight_rows(rinv, half, n, T, qs, hp)
     f = 0
     for a in range(n - 4):
         ja = bj[6 * a : 6 * a + 6]
@@ -515,7 +555,7 @@ def facets6(bj, n, T, tmid, half, c, prm, ws, dd, acc, inc, tabs, wb, rinv, sc):
                         re = rinv[e]
                         for t in range(T):
                             sc[t] = ((ra[t] * rb[t]) * (rc[t] * rd[t])) * re[t]
-                        _facet6(nrm, f, bj, T, tmid, half, c, prm, ws, dd, acc, inc, rinv, sc)
+                        _facet6(nrm, f, bj, T, c, prm, ws, dd, acc, inc, hp, qs, sc)
                         f += 1
 
 
@@ -938,42 +978,42 @@ def finish(bj, bnz, sing, n, dof, ndf, T, ws, tmid, half, c, prm, o_margin, o_wc
     wfw_tol = prm[P_WFW_TOL]
     sdet = ws[W_SDET]
     bound = ws[W_E + dof - 1]
-    point = prm[P_POINT] != 0.0
+    e1 = ws[W_E]  # the sum of the non-zero columns' lengths: 0 where every column is zero
+    rf = prm[P_RF] if prm[P_POINT] != 0.0 else 0.0  # point masses: r_f subtracted here
+    zero_margin = prm[P_ZERO_MARGIN]
+    o_margin, o_wcm, o_wcw, o_wfw = o_margin[o0:], o_wcm[o0:], o_wcw[o0:], o_wfw[o0:]
+    # every point, vectorised; then the flat ones (rare) again with the rank-loss fallback
+    nflat = 0
+    for t in range(T):
+        mg = xb[t] / math.sqrt(nb[t])
+        anynz = e1[t] > 0.0
+        ok = sing[t] == 0
+        flat = (nb[t] != nb[t]) | (sdet[t] <= PARALLEL_RTOL * bound[t])
+        nflat += 1 if flat & anynz & ok else 0
+        mg = mg - rf if anynz else zero_margin
+        w = wm[t]
+        wcm = 0.0 if w == np.inf else w  # no facet: rank loss, a boundary point
+        o_margin[t] = mg if ok else np.nan
+        o_wcm[t] = wcm if ok else np.nan
+        o_wcw[t] = (1 if wcm > DECISION_RTOL else 0) if ok else 0
+        o_wfw[t] = (1 if mg > wfw_tol else 0) if ok else 0
+    if nflat == 0:
+        return
     jpt = np.empty((n, dof))
     nzp = np.empty(n, dtype=np.bool_)
     for t in range(T):
-        anynz = False
-        for i in range(n):
-            if bnz[i, t] != 0.0:
-                anynz = True
-        mg = xb[t] / math.sqrt(nb[t])
-        anyind = nb[t] == nb[t]
-        flat = not anyind or sdet[t] <= PARALLEL_RTOL * bound[t]
-        if not anynz:
-            mg = prm[P_ZERO_MARGIN]
-        else:
-            if flat and sing[t] == 0:
-                for i in range(n):
-                    nzp[i] = bnz[i, t] != 0.0
-                    for q in range(dof):
-                        jpt[i, q] = bj[i * dof + q, t]
-                mg = fmin(mg, flat_margin(jpt, nzp, tmid, half, c, ndf, prm))
-            if point:
-                mg = mg - prm[P_RF]
-        wcm = 0.0 if wm[t] == np.inf else wm[t]  # no facet: rank loss, a boundary point
-        if sing[t] != 0:
-            o_margin[o0 + t] = np.nan
-            o_wcm[o0 + t] = np.nan
-            o_wcw[o0 + t] = 0
-            o_wfw[o0 + t] = 0
-        else:
-            o_margin[o0 + t] = mg
-            o_wcm[o0 + t] = wcm
-            o_wcw[o0 + t] = 1 if wcm > DECISION_RTOL else 0
-            o_wfw[o0 + t] = 1 if mg > wfw_tol else 0
+        flat = (nb[t] != nb[t]) | (sdet[t] <= PARALLEL_RTOL * bound[t])
+        if flat and e1[t] > 0.0 and sing[t] == 0:
+            for i in range(n):
+                nzp[i] = bnz[i, t] != 0.0
+                for q in range(dof):
+                    jpt[i, q] = bj[i * dof + q, t]
+            mg = fmin(xb[t] / math.sqrt(nb[t]), flat_margin(jpt, nzp, tmid, half, c, ndf, prm)) - rf
+            o_margin[t] = mg
+            o_wfw[t] = 1 if mg > wfw_tol else 0
 
 
-@jit
+@jit_inline
 def column_norms(bj, n, dof, T, bnorm, bnz, ws):
     """|J_i| and the non-zero flags, zero columns set to exactly 0; ws (a tuple of N_WS
     (T,) arrays) initialised, with e_1 .. e_dof the elementary symmetric sums of the column
@@ -990,18 +1030,21 @@ def column_norms(bj, n, dof, T, bnorm, bnz, ws):
     for i in range(n):
         nr = bnorm[i]
         nz = bnz[i]
+        nzero = 0
         for t in range(T):
             s = 0.0
-            for q in range(dof):
+            for q in range(dof):  # inlined: dof a constant, this loop unrolled
                 x = bj[i * dof + q, t]
                 s += x * x
             keep = s > ZERO_COLUMN2
             nz[t] = 1.0 if keep else 0.0
             nr[t] = math.sqrt(s) if keep else 0.0
-        for q in range(dof):
-            r = bj[i * dof + q]
-            for t in range(T):
-                r[t] = r[t] + 0.0 if nz[t] != 0.0 else 0.0  # + 0.0: see _common.vmax
+            nzero += 0 if keep else 1
+        if nzero > 0:  # rare: the select below is a masked load
+            for q in range(dof):
+                r = bj[i * dof + q]
+                for t in range(T):
+                    r[t] = r[t] + 0.0 if nz[t] != 0.0 else 0.0  # + 0.0: see _common.vmax
         for k in range(dof - 1, 0, -1):  # e_k += e_(k-1) x, highest first
             e = ws[W_E + k]
             lo = ws[W_E + k - 1]
@@ -1012,12 +1055,13 @@ def column_norms(bj, n, dof, T, bnorm, bnz, ws):
             e[t] += nr[t]
 
 
-@jit
+@jit_inline
 def wcw_weights(bj, n, dof, T, bnorm, work):
     """Turn the column lengths bnorm (n, T) into the WCW margin's weights, in place: 1 / |J_i|
     for the columns it keeps, 0 for one shorter than ZERO_RTOL x the longest or the same
     direction as an earlier kept one (within SAME_DIRECTION; see ``closure``). work: (T,)
-    scratch. Loops over the points innermost, so that they vectorise."""
+    scratch. Inlined: dof is then a constant, so that the loops over the points vectorise
+    around the loops over it."""
     for t in range(T):
         work[t] = 0.0
     for i in range(n):
@@ -1035,14 +1079,10 @@ def wcw_weights(bj, n, dof, T, bnorm, work):
         for j in range(i):
             rj = bnorm[j]
             for t in range(T):
-                work[t] = 0.0
-            for q in range(dof):
-                a = bj[i * dof + q]
-                b = bj[j * dof + q]
-                for t in range(T):
-                    d = a[t] * ri[t] - b[t] * rj[t]
-                    work[t] += d * d
-            # a later twin of a kept column goes (an earlier one left out already is 0 here)
-            for t in range(T):
-                same = (ri[t] != 0.0) & (rj[t] != 0.0) & (work[t] <= tol2)
+                w = 0.0
+                for q in range(dof):
+                    d = bj[i * dof + q, t] * ri[t] - bj[j * dof + q, t] * rj[t]
+                    w += d * d
+                # a later twin of a kept column goes (an earlier one left out already is 0 here)
+                same = (ri[t] != 0.0) & (rj[t] != 0.0) & (w <= tol2)
                 ri[t] = 0.0 if same else ri[t] + 0.0  # + 0.0: see _common.vmax

@@ -39,7 +39,7 @@ def _tile(
     px, py, t0, t1, gx, gy, mult, ea, passive, tmin, tmax, tmid, half, prm, b_u, b_j, b_a, b_s, b_m, b_i, o_f, o_b, o0
 ):
     """Fields of points t0:t1 of px, py into the 1-D outputs o_f = (lmin, lmax, ratio, margin)
-    and o_b = (wcw, wfw) at o0 + 0 .. o0 + (t1 - t0). prm = (same_mid, same_half, cx, cy, has_c, radius,
+    and o_b = (wcw, wfw) at o0 + 0 .. o0 + (t1 - t0). prm = (same_mid, same_half, cx, cy, has_c (unused here), radius,
     zero_margin, tol2, wfw_tol). Buffers (tuples of separate arrays, so that LLVM vectorises the loops
     that write several of them; see _shared.W_XB): b_u = (ux, uy, l) (s, T) unit vectors and
     lengths, b_j = (jx, jy, l) (n, T) J rows and active lengths, b_a (npairs, T) crosses,
@@ -51,7 +51,6 @@ def _tile(
     same_half = prm[1] != 0.0
     cx = prm[2]
     cy = prm[3]
-    has_c = prm[4] != 0.0
     radius = prm[5]
     zero_margin = prm[6]
     tol2 = prm[7]
@@ -86,8 +85,7 @@ def _tile(
             ux[t] = dx * inv
             uy[t] = dy * inv
             ln[t] = lng
-            if d2 < tol2:
-                sing[t] = 1
+            sing[t] = sing[t] | (1 if d2 < tol2 else 0)  # not a conditional store: see _common.vmax
     # rows of J and active lengths, in the numpy kernel's order (first term, then +=)
     for i in range(n):
         jx = b_j[0][i]
@@ -141,9 +139,10 @@ def _tile(
         d = np.sqrt(h * h + b * b)
         lmin = mm - d
         lmax = mm + d
-        of_lmin[t] = lmin
-        of_lmax[t] = lmax
-        of_ratio[t] = lmin / lmax
+        s = sing[t] != 0  # NaN here, not in a conditional store below
+        of_lmin[t] = np.nan if s else lmin
+        of_lmax[t] = np.nan if s else lmax
+        of_ratio[t] = np.nan if s else lmin / lmax
     # crosses a_ji = J_j x J_i (j < i), column norms
     p = 0
     for j in range(n):
@@ -205,6 +204,7 @@ def _tile(
     wm = b_m[3]
     for t in range(T):
         wm[t] = np.inf
+        margin[t] = np.nan  # fmin(NaN, m) = m: no select on j == 0 (a masked load)
     for j in range(n):
         for t in range(T):
             u[t] = 0.0
@@ -255,17 +255,22 @@ def _tile(
         nz = b_s[1][j]
         h0 = half[0]
         m0 = tmid[0]
+        # no load under a select (LLVM sinks it there and makes it a masked load): the
+        # centre term is added with c = 0 too (a zero under abs), the NaN of a zero column
+        # is added, and g_plus, g_minus are sums (zp = 0 where top <= 0, zp = zs where
+        # low >= 0: the same values)
         for t in range(T):
             uu = h0 * u[t] if same_half else u[t]
             vv = m0 * v[t] if same_mid else v[t]
-            vv = vv + (jx[t] * cy - jy[t] * cx) if has_c else vv
+            vv = vv + (jx[t] * cy - jy[t] * cx)
             mj = (uu - abs(vv)) / nrm[t]
-            mj = np.nan if nz[t] == 0.0 else mj
-            margin[t] = mj if j == 0 else fmin(margin[t], mj)
+            mj = mj + (np.nan if nz[t] == 0.0 else 0.0)
+            old = margin[t]
+            margin[t] = mj if (mj <= old) | (old != old) else old + 0.0  # fmin; + 0.0: see vmax
         rj = rinv[j]
         for t in range(T):
-            g_plus = zp[t] if top[t] > 0.0 else top[t]
-            g_minus = zp[t] - zs[t] if low[t] < 0.0 else -low[t]
+            g_plus = zp[t] + vmin(top[t], 0.0)
+            g_minus = (zp[t] - zs[t]) - vmax(low[t], 0.0)
             value = vmin(g_plus, g_minus) * rj[t]
             valid = (rj[t] > 0.0) & (top[t] > -0.5 * OUT)
             wm[t] = value if valid & (value < wm[t]) else wm[t] + 0.0  # + 0.0: see vmax
@@ -298,22 +303,14 @@ def _tile(
             margin[t] = fmin(margin[t], ends[t]) if flat else margin[t] + 0.0  # + 0.0: see vmax
     for t in range(T):
         mg = margin[t] - radius
-        if mg != mg:
-            mg = zero_margin
-        wcm = 0.0 if wm[t] == np.inf else wm[t]  # no facet: rank loss, a boundary point
-        if sing[t] != 0:
-            of_lmin[t] = np.nan
-            of_lmax[t] = np.nan
-            of_ratio[t] = np.nan
-            of_margin[t] = np.nan
-            of_wcm[t] = np.nan
-            ob_wcw[t] = 0
-            ob_wfw[t] = 0
-        else:
-            of_margin[t] = mg
-            of_wcm[t] = wcm
-            ob_wcw[t] = 1 if wcm > DECISION_RTOL else 0
-            ob_wfw[t] = 1 if mg > wfw_tol else 0
+        mg = zero_margin if mg != mg else mg
+        w = wm[t]
+        wcm = 0.0 if w == np.inf else w  # no facet: rank loss, a boundary point
+        ok = sing[t] == 0  # singular: NaN and 0 (selects, not conditional stores)
+        of_margin[t] = mg if ok else np.nan
+        of_wcm[t] = wcm if ok else np.nan
+        ob_wcw[t] = (1 if wcm > DECISION_RTOL else 0) if ok else 0
+        ob_wfw[t] = (1 if mg > wfw_tol else 0) if ok else 0
 
 
 @njit(cache=True, error_model="numpy", inline="always")

@@ -33,6 +33,7 @@ def stiffness_fields(bk, sing, T, l0, l1, l2, l3, o0, definite):
     for the full model's K, which may be indefinite, |pivot| at most SINGULAR_K_RTOL |K_kk|
     (of either elimination order). Shared by the tile and the full model (``fields``)."""
     rtol = SINGULAR_K_RTOL
+    l0, l1, l2, l3 = l0[o0:], l1[o0:], l2[o0:], l3[o0:]  # views from 0: see planar_point._tile
     for t in range(T):
         # K = [[ka, kb, kc], [kb, kd, ke], [kc, ke, kf]] in (x, y, phi); eliminate phi, then x, y
         ka = bk[0, t]
@@ -58,10 +59,10 @@ def stiffness_fields(bk, sing, T, l0, l1, l2, l3, o0, definite):
         lmax = m + dd
         rot = kf - (kc * kc * kd - 2.0 * kb * kc * ke + ke * ke * ka) / dt
         nan = np.nan
-        l0[o0 + t] = lmin if ok else nan
-        l1[o0 + t] = lmax if ok else nan
-        l2[o0 + t] = lmin / lmax if ok else nan
-        l3[o0 + t] = rot if ok else nan
+        l0[t] = lmin if ok else nan
+        l1[t] = lmax if ok else nan
+        l2[t] = lmin / lmax if ok else nan
+        l3[t] = rot if ok else nan
 
 
 @sh.jit_inline
@@ -69,6 +70,7 @@ def _units(px, py, cphi, sphi, t0, T, gx, gy, bx, by, tol, bu, sing, rb, fixed):
     """Per distinct segment: unit vector u, moment arm (R b) x u and length. R b from each
     pose's cos, sin of phi, or, where phi is ``fixed`` (grid rows of one orientation), the
     rows of ``rb`` (s, 2), computed once by the same expression."""
+    px, py, cphi, sphi = px[t0:], py[t0:], cphi[t0:], sphi[t0:]  # views from 0: see planar_point._tile
     for t in range(T):
         sing[t] = 0
     for k in range(gx.size):
@@ -84,14 +86,14 @@ def _units(px, py, cphi, sphi, t0, T, gx, gy, bx, by, tol, bu, sing, rb, fixed):
         f1 = rb[k, 1]
         if fixed:
             for t in range(T):
-                _segment(px[t0 + t] + f0 - g0, py[t0 + t] + f1 - g1, f0, f1, ux, uy, um, ln, t)
+                _segment(px[t] + f0 - g0, py[t] + f1 - g1, f0, f1, ux, uy, um, ln, t)
         else:
             for t in range(T):
-                co = cphi[t0 + t]
-                si = sphi[t0 + t]
+                co = cphi[t]
+                si = sphi[t]
                 rx = co * b0 - si * b1
                 ry = si * b0 + co * b1
-                _segment(px[t0 + t] + rx - g0, py[t0 + t] + ry - g1, rx, ry, ux, uy, um, ln, t)
+                _segment(px[t] + rx - g0, py[t] + ry - g1, rx, ry, ux, uy, um, ln, t)
         sh.mark_singular(ln, tol, sing, T)
 
 

@@ -26,21 +26,25 @@ DOF, DIM = 3, 3
 def stiffness_fields(bk, sing, T, lmin, lmid, lmax, ratio, o0):
     """The stiffness fields from K (packed rows bk (6, T)) into the outputs at o0 + t; NaN
     where ``sing``. Shared by the tile and the full model (``options``)."""
-    sh.eig3_rows(bk[0], bk[1], bk[2], bk[3], bk[4], bk[5], lmin[o0:], lmid[o0:], lmax[o0:], T)
+    # views from 0 and loads outside the selects: see _common.vmax
+    l0, l1, l2, rt = lmin[o0:], lmid[o0:], lmax[o0:], ratio[o0:]
+    sh.eig3_rows(bk[0], bk[1], bk[2], bk[3], bk[4], bk[5], l0, l1, l2, T)
     for t in range(T):
         s = sing[t] != 0
-        lo = np.nan if s else lmin[o0 + t]
-        mi = np.nan if s else lmid[o0 + t]
-        hi = np.nan if s else lmax[o0 + t]
-        lmin[o0 + t] = lo
-        lmid[o0 + t] = mi
-        lmax[o0 + t] = hi
-        ratio[o0 + t] = lo / hi
+        lo, mi, hi = l0[t], l1[t], l2[t]
+        lo = np.nan if s else lo
+        mi = np.nan if s else mi
+        hi = np.nan if s else hi
+        l0[t] = lo
+        l1[t] = mi
+        l2[t] = hi
+        rt[t] = lo / hi
 
 
 @sh.jit_inline
 def _units(px, py, pz, t0, T, gx, gy, gz, tol, bu, sing):
     """Unit vectors (from the ground points to P) and lengths of the distinct segments."""
+    px, py, pz = px[t0:], py[t0:], pz[t0:]  # views from 0: see planar_point._tile
     for t in range(T):
         sing[t] = 0
     for k in range(gx.size):
@@ -52,9 +56,9 @@ def _units(px, py, pz, t0, T, gx, gy, gz, tol, bu, sing):
         g1 = gy[k]
         g2 = gz[k]
         for t in range(T):
-            dx = px[t0 + t] - g0
-            dy = py[t0 + t] - g1
-            dz = pz[t0 + t] - g2
+            dx = px[t] - g0
+            dy = py[t] - g1
+            dz = pz[t] - g2
             lng = math.sqrt(dx * dx + dy * dy + dz * dz)
             inv = 1.0 / lng
             ux[t] = dx * inv

@@ -70,19 +70,21 @@ def stiffness_fields(bk, sing, T, scratch, o_f, o0, definite):
     sh.schur_soa(bk, DOF, DIM, T, work, inv, bad, definite)
     st = work[:21]
     sr = work[21:]
-    lmin, lmid, lmax, ratio, rmin, rmax = o_f[0], o_f[1], o_f[2], o_f[3], o_f[4], o_f[5]
-    sh.eig3_rows(st[0], st[1], st[2], st[6], st[7], st[11], lmin[o0:], lmid[o0:], lmax[o0:], T)
-    sh.eig3_rows(sr[15], sr[16], sr[17], sr[18], sr[19], sr[20], rmin[o0:], inv, rmax[o0:], T)
+    # views from 0, | not or, loads outside the selects: see _common.vmax
+    lmin, lmid, lmax, ratio, rmin, rmax = o_f[0][o0:], o_f[1][o0:], o_f[2][o0:], o_f[3][o0:], o_f[4][o0:], o_f[5][o0:]
+    sh.eig3_rows(st[0], st[1], st[2], st[6], st[7], st[11], lmin, lmid, lmax, T)
+    sh.eig3_rows(sr[15], sr[16], sr[17], sr[18], sr[19], sr[20], rmin, inv, rmax, T)
     for t in range(T):
-        no = sing[t] != 0 or bad[t] != 0.0
-        lo = np.nan if no else lmin[o0 + t]
-        hi = np.nan if no else lmax[o0 + t]
-        lmin[o0 + t] = lo
-        lmid[o0 + t] = np.nan if no else lmid[o0 + t]
-        lmax[o0 + t] = hi
-        ratio[o0 + t] = lo / hi
-        rmin[o0 + t] = np.nan if no else rmin[o0 + t]
-        rmax[o0 + t] = np.nan if no else rmax[o0 + t]
+        no = (sing[t] != 0) | (bad[t] != 0.0)
+        lo, mi, hi, r0, r1 = lmin[t], lmid[t], lmax[t], rmin[t], rmax[t]
+        lo = np.nan if no else lo
+        hi = np.nan if no else hi
+        lmin[t] = lo
+        lmid[t] = np.nan if no else mi
+        lmax[t] = hi
+        ratio[t] = lo / hi
+        rmin[t] = np.nan if no else r0
+        rmax[t] = np.nan if no else r1
 
 
 @sh.jit_inline
@@ -90,6 +92,7 @@ def _units(px, py, pz, rot, t0, T, g, b, tol, bu, sing, rb, fixed):
     """Per distinct segment: unit vector u, moment arm (R b) x u and length. R b: from the
     rotations ``rot`` (9, N) of each pose, or, where the orientation is ``fixed`` (grid rows),
     the rows of ``rb`` (s, 3), computed once by the same expression."""
+    px, py, pz = px[t0:], py[t0:], pz[t0:]  # views from 0: see planar_point._tile
     for t in range(T):
         sing[t] = 0
     for k in range(g.shape[0]):
@@ -111,15 +114,14 @@ def _units(px, py, pz, rot, t0, T, g, b, tol, bu, sing, rb, fixed):
         f2 = rb[k, 2]
         if fixed:
             for t in range(T):
-                q = t0 + t
-                _segment(px[q] + f0 - g0, py[q] + f1 - g1, pz[q] + f2 - g2, f0, f1, f2, u0, u1, u2, m0, m1, m2, ln, t)
+                _segment(px[t] + f0 - g0, py[t] + f1 - g1, pz[t] + f2 - g2, f0, f1, f2, u0, u1, u2, m0, m1, m2, ln, t)
         else:
             for t in range(T):
-                q = t0 + t
+                q = t0 + t  # rot's columns (only for arbitrary poses)
                 rx = rot[0, q] * b0 + rot[1, q] * b1 + rot[2, q] * b2
                 ry = rot[3, q] * b0 + rot[4, q] * b1 + rot[5, q] * b2
                 rz = rot[6, q] * b0 + rot[7, q] * b1 + rot[8, q] * b2
-                _segment(px[q] + rx - g0, py[q] + ry - g1, pz[q] + rz - g2, rx, ry, rz, u0, u1, u2, m0, m1, m2, ln, t)
+                _segment(px[t] + rx - g0, py[t] + ry - g1, pz[t] + rz - g2, rx, ry, rz, u0, u1, u2, m0, m1, m2, ln, t)
         sh.mark_singular(ln, tol, sing, T)
 
 
