@@ -28,22 +28,46 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ._common import PARALLEL_RTOL, ZERO_COLUMN2, as_f8, fmin, tile_for, vmax, vmin
-from .closure import DECISION_RTOL, OUT, SAME_DIRECTION, ZERO_RTOL, wfw_tolerance
+from ._common import PARALLEL_RTOL, ZERO_COLUMN2, as_f8, fmin, pmax, pmin, tile_for, vmax, vmin
+from .closure import DECISION_RTOL, SAME_DIRECTION, ZERO_RTOL, wfw_tolerance
 
 FIELD_NAMES = ("lambda_min", "lambda_max", "ratio", "wcw", "wfw", "wfw_margin", "wcw_margin")
 
 
 @njit(cache=True, error_model="numpy")
 def _tile(
-    px, py, t0, t1, gx, gy, mult, ea, passive, tmin, tmax, tmid, half, prm, b_u, b_j, b_a, b_s, b_m, b_i, o_f, o_b, o0
+    px,
+    py,
+    t0,
+    t1,
+    gx,
+    gy,
+    mult,
+    ea,
+    passive,
+    tmin,
+    tmax,
+    tmid,
+    half,
+    prm,
+    b_u,
+    b_j,
+    b_a,
+    b_s,
+    b_m,
+    b_i,
+    b_w,
+    o_f,
+    o_b,
+    o0,
 ):
     """Fields of points t0:t1 of px, py into the 1-D outputs o_f = (lmin, lmax, ratio, margin)
     and o_b = (wcw, wfw) at o0 + 0 .. o0 + (t1 - t0). prm = (same_mid, same_half, cx, cy, has_c (unused here), radius,
     zero_margin, tol2, wfw_tol). Buffers (tuples of separate arrays, so that LLVM vectorises the loops
     that write several of them; see _shared.W_XB): b_u = (ux, uy, l) (s, T) unit vectors and
     lengths, b_j = (jx, jy, l) (n, T) J rows and active lengths, b_a (npairs, T) crosses,
-    b_s = (norm, non-zero) (n, T), b_m 8 (T,) scalars, b_i 2 (T,) flags."""
+    b_s = (norm, non-zero) (n, T), b_m 15 (T,) rows, b_i 2 (T,) flags, b_w the facet pass's
+    tables (``_chunks``)."""
     s = gx.size
     n = ea.size
     T = t1 - t0
@@ -143,18 +167,8 @@ def _tile(
         of_lmin[t] = np.nan if s else lmin
         of_lmax[t] = np.nan if s else lmax
         of_ratio[t] = np.nan if s else lmin / lmax
-    # crosses a_ji = J_j x J_i (j < i), column norms
-    p = 0
-    for j in range(n):
-        jxj = b_j[0][j]
-        jyj = b_j[1][j]
-        for i in range(j + 1, n):
-            jxi = b_j[0][i]
-            jyi = b_j[1][i]
-            aa = b_a[p]
-            for t in range(T):
-                aa[t] = jxj[t] * jyi[t] - jyj[t] * jxi[t]
-            p += 1
+    # column norms; crosses a_ji = J_j x J_i (j < i) and, in the same loop, the rank-1
+    # test's sums over the pairs: of |a_ji| and of their Hadamard bounds |J_j| |J_i|
     for j in range(n):
         jx = b_j[0][j]
         jy = b_j[1][j]
@@ -164,6 +178,27 @@ def _tile(
             n2 = jx[t] * jx[t] + jy[t] * jy[t]
             nz[t] = 1.0 if n2 > ZERO_COLUMN2 else 0.0
             nrm[t] = np.sqrt(n2)
+    crosses = b_m[13]
+    bound = b_m[14]
+    for t in range(T):
+        crosses[t] = 0.0
+        bound[t] = 0.0
+    p = 0
+    for j in range(n):
+        jxj = b_j[0][j]
+        jyj = b_j[1][j]
+        nj = b_s[0][j]
+        for i in range(j + 1, n):
+            jxi = b_j[0][i]
+            jyi = b_j[1][i]
+            ni = b_s[0][i]
+            aa = b_a[p]
+            for t in range(T):
+                x = jxj[t] * jyi[t] - jyj[t] * jxi[t]
+                aa[t] = x
+                crosses[t] = crosses[t] + abs(x)
+                bound[t] = bound[t] + nj[t] * ni[t]
+            p += 1
     # the WCW margin's weights: 1 / |J_i|, or 0 for a column shorter than ZERO_RTOL x the
     # longest or the same direction as an earlier kept one (see ``closure``)
     rinv = b_s[2]
@@ -179,7 +214,21 @@ def _tile(
         rj = rinv[j]
         for t in range(T):
             rj[t] = 1.0 / nrm[t] if nrm[t] > ZERO_RTOL * big[t] else 0.0
-    for i in range(1, n):
+    # twins are rare: |u_i - u_j| >= sin of their angle = |a_ij| / (|J_i| |J_j|), so a pair
+    # is one only where that is within 2 SAME_DIRECTION (rounding is far smaller), and the
+    # exact test runs only in a tile holding such a pair
+    near = 0
+    p = 0
+    for j in range(n):
+        rj = rinv[j]
+        for i in range(j + 1, n):
+            ri = rinv[i]
+            aa = b_a[p]
+            for t in range(T):
+                sn = aa[t] * ri[t] * rj[t]
+                near += 1 if (sn * sn <= 4.0 * SAME_DIRECTION * SAME_DIRECTION) & (ri[t] * rj[t] != 0.0) else 0
+            p += 1
+    for i in range(1, n if near > 0 else 0):
         jxi = b_j[0][i]
         jyi = b_j[1][i]
         ri = rinv[i]
@@ -202,6 +251,16 @@ def _tile(
     top = b_m[11]
     low = b_m[12]
     wm = b_m[3]
+    tab, qs, hp, mp = b_w
+    for i in range(n):  # the signed WCW weights: NaN for a column left out (pmax ignores it)
+        r = rinv[i]
+        plus = qs[i]
+        minus = qs[n + i]
+        for t in range(T):
+            q = r[t]
+            q = q if q > 0.0 else np.nan
+            plus[t] = q
+            minus[t] = -q
     for t in range(T):
         wm[t] = np.inf
         margin[t] = np.nan  # fmin(NaN, m) = m: no select on j == 0 (a masked load)
@@ -210,58 +269,52 @@ def _tile(
             u[t] = 0.0
             v[t] = 0.0
             zp[t] = 0.0
-            zs[t] = 0.0
-            top[t] = -OUT
-            low[t] = OUT
-        for i in range(n):
-            if i == j:
-                continue
-            hi = half[i]
-            mi = tmid[i]
-            ri = rinv[i]
-            # a_ji = J_j x J_i: stored for j < i, and a_ij = -a_ji
-            aa = b_a[_pair(j, i, n)] if j < i else b_a[_pair(i, j, n)]
-            # one loop for both margins' sums (one pass over aa): z = a_ji / |J_i|, and a
-            # column left out (ri = 0) is pushed out of the max and the min by o
-            if j < i:
-                for t in range(T):
-                    x = aa[t]
-                    du = abs(x) if same_half else hi * abs(x)
-                    dv = x if same_mid else mi * x
-                    u[t] = u[t] + du
-                    v[t] = v[t] + dv
-                    z = x * ri[t]
-                    o = OUT - OUT * (1.0 if ri[t] > 0.0 else 0.0)
-                    zp[t] = zp[t] + vmax(z, 0.0)
-                    zs[t] = zs[t] + z
-                    top[t] = vmax(top[t], z - o)
-                    low[t] = vmin(low[t], z + o)
-            else:
-                for t in range(T):
-                    x = aa[t]
-                    du = abs(x) if same_half else hi * abs(x)
-                    dv = x if same_mid else mi * x
-                    u[t] = u[t] + du
-                    v[t] = v[t] - dv
-                    z = -x * ri[t]
-                    o = OUT - OUT * (1.0 if ri[t] > 0.0 else 0.0)
-                    zp[t] = zp[t] + vmax(z, 0.0)
-                    zs[t] = zs[t] + z
-                    top[t] = vmax(top[t], z - o)
-                    low[t] = vmin(low[t], z + o)
+            zs[t] = 0.0  # here: the sum of min(0, z)
+            top[t] = -np.inf
+            low[t] = np.inf
+        for h in range(tab.shape[1]):
+            # three columns i a pass, in the numpy kernel's order; a_ji = +-(row), the sign
+            # in the weight's row
+            rows = tab[j, h]
+            x0 = b_a[rows[0, 0]]
+            x1 = b_a[rows[1, 0]]
+            x2 = b_a[rows[2, 0]]
+            q0 = qs[rows[0, 1]]
+            q1 = qs[rows[1, 1]]
+            q2 = qs[rows[2, 1]]
+            # multipliers, not selects in the loop (LLVM made those branches): 1 * x = x and
+            # (-m) x = -(m x) exactly, so u and v get the numpy kernel's terms
+            w0 = 1.0 if same_half else hp[rows[0, 2]]
+            w1 = 1.0 if same_half else hp[rows[1, 2]]
+            w2 = 1.0 if same_half else hp[rows[2, 2]]
+            c0 = (1.0 if rows[0, 1] < n else -1.0) * (1.0 if same_mid else mp[rows[0, 2]])
+            c1 = (1.0 if rows[1, 1] < n else -1.0) * (1.0 if same_mid else mp[rows[1, 2]])
+            c2 = (1.0 if rows[2, 1] < n else -1.0) * (1.0 if same_mid else mp[rows[2, 2]])
+            for t in range(T):
+                a0 = x0[t]
+                a1 = x1[t]
+                a2 = x2[t]
+                u[t] = ((u[t] + w0 * abs(a0)) + w1 * abs(a1)) + w2 * abs(a2)
+                v[t] = ((v[t] + c0 * a0) + c1 * a1) + c2 * a2
+                z0 = a0 * q0[t]
+                z1 = a1 * q1[t]
+                z2 = a2 * q2[t]
+                top[t] = pmax(pmax(pmax(top[t], z0), z1), z2)
+                low[t] = pmin(pmin(pmin(low[t], z0), z1), z2)
+                zp[t] += (pmax(0.0, z0) + pmax(0.0, z1)) + pmax(0.0, z2)
+                zs[t] += (pmin(0.0, z0) + pmin(0.0, z1)) + pmin(0.0, z2)
         jx = b_j[0][j]
         jy = b_j[1][j]
         nrm = b_s[0][j]
         nz = b_s[1][j]
-        h0 = half[0]
-        m0 = tmid[0]
+        h0 = half[0] if same_half else 1.0  # multipliers, not selects: see the pass above
+        m0 = tmid[0] if same_mid else 1.0
         # no load under a select (LLVM sinks it there and makes it a masked load): the
         # centre term is added with c = 0 too (a zero under abs), the NaN of a zero column
-        # is added, and g_plus, g_minus are sums (zp = 0 where top <= 0, zp = zs where
-        # low >= 0: the same values)
+        # is added, and g_plus, g_minus are sums (the same values)
         for t in range(T):
-            uu = h0 * u[t] if same_half else u[t]
-            vv = m0 * v[t] if same_mid else v[t]
+            uu = h0 * u[t]
+            vv = m0 * v[t]
             vv = vv + (jx[t] * cy - jy[t] * cx)
             mj = (uu - abs(vv)) / nrm[t]
             mj = mj + (np.nan if nz[t] == 0.0 else 0.0)
@@ -269,27 +322,12 @@ def _tile(
             margin[t] = mj if (mj <= old) | (old != old) else old + 0.0  # fmin; + 0.0: see vmax
         rj = rinv[j]
         for t in range(T):
-            g_plus = zp[t] + vmin(top[t], 0.0)
-            g_minus = (zp[t] - zs[t]) - vmax(low[t], 0.0)
+            g_plus = zp[t] + vmin(top[t], 0.0)  # zp if top > 0 (zp = 0 where top <= 0)
+            g_minus = -(zs[t] + vmax(low[t], 0.0))  # -zs if low < 0 (zs = 0 where low >= 0)
             value = vmin(g_plus, g_minus) * rj[t]
-            valid = (rj[t] > 0.0) & (top[t] > -0.5 * OUT)
+            valid = (rj[t] > 0.0) & (top[t] > -np.inf)  # -inf: no column kept
             wm[t] = value if valid & (value < wm[t]) else wm[t] + 0.0  # + 0.0: see vmax
     # rank 1 (every non-zero column parallel) or 0: the segment's ends bound Z too
-    crosses = b_m[4]
-    bound = b_m[5]
-    for t in range(T):
-        crosses[t] = 0.0
-        bound[t] = 0.0
-    p = 0
-    for j in range(n):
-        nj = b_s[0][j]
-        for i in range(j + 1, n):
-            ni = b_s[0][i]
-            aa = b_a[p]
-            for t in range(T):
-                crosses[t] = crosses[t] + abs(aa[t])
-                bound[t] = bound[t] + nj[t] * ni[t]
-            p += 1
     nflat = 0
     for t in range(T):
         nflat += 1 if crosses[t] <= PARALLEL_RTOL * bound[t] else 0
@@ -380,7 +418,7 @@ def _npmin(a, b):
 def _rows(xs, ys, gx, gy, mult, ea, passive, tmin, tmax, tmid, half, prm, T, lmin, lmax, ratio, margin, wcm, wcw, wfw):
     """Grid rows: y = ys[r] across xs, into the (rows, nx) outputs."""
     nx = xs.size
-    b_u, b_j, b_a, b_s, b_m, b_i = _buffers(gx.size, ea.size, T)
+    b_u, b_j, b_a, b_s, b_m, b_i, b_w = _buffers(gx.size, ea.size, T, half, tmid)
     py = np.empty(nx)
     for r in range(ys.size):
         py[:] = ys[r]
@@ -409,6 +447,7 @@ def _rows(xs, ys, gx, gy, mult, ea, passive, tmin, tmax, tmid, half, prm, T, lmi
                 b_s,
                 b_m,
                 b_i,
+                b_w,
                 o_f,
                 o_b,
                 x0,
@@ -421,7 +460,7 @@ def _points(
 ):
     """Arbitrary points px, py (N,) into the (N,) outputs."""
     N = px.size
-    b_u, b_j, b_a, b_s, b_m, b_i = _buffers(gx.size, ea.size, T)
+    b_u, b_j, b_a, b_s, b_m, b_i, b_w = _buffers(gx.size, ea.size, T, half, tmid)
     o_f = (lmin, lmax, ratio, margin, wcm)
     o_b = (wcw, wfw)
     for x0 in range(0, N, T):
@@ -447,6 +486,7 @@ def _points(
             b_s,
             b_m,
             b_i,
+            b_w,
             o_f,
             o_b,
             x0,
@@ -454,17 +494,52 @@ def _points(
 
 
 @njit(cache=True, error_model="numpy")
-def _buffers(s, n, T):
+def _buffers(s, n, T, half, tmid):
     npairs = n * (n - 1) // 2
     e = np.empty
+    b_a = e((npairs + 1, T))
+    b_a[npairs] = 0.0  # the pads' row (``_chunks``)
     return (
         (e((s, T)), e((s, T)), e((s, T))),
         (e((n, T)), e((n, T)), e((n, T))),
-        e((max(npairs, 1), T)),
+        b_a,
         (e((n, T)), e((n, T)), e((n, T))),
-        (e(T), e(T), e(T), e(T), e(T), e(T), e(T), e(T), e(T), e(T), e(T), e(T), e(T)),
+        (e(T), e(T), e(T), e(T), e(T), e(T), e(T), e(T), e(T), e(T), e(T), e(T), e(T), e(T), e(T)),
         (e(T, dtype=np.uint8), e(T, dtype=np.uint8)),
+        _chunks(n, T, half, tmid),
     )
+
+
+@njit(cache=True, error_model="numpy")
+def _chunks(n, T, half, tmid):
+    """The facet pass's tables: tab (n, nch, 3, 3) per facet j, its columns i != j in order
+    (the numpy kernel's order of the sums), in chunks of 3: (row of b_a holding a_ji up to
+    sign, row of qs: i where a_ji is that row, n + i where it is minus it, column i), padded
+    with (the zero row npairs, the NaN row 2 n, n); qs (2 n + 1, T) the signed WCW weights
+    (filled per tile); hp, mp (n + 1,) the half ranges and middles, 0 for the pads."""
+    npairs = n * (n - 1) // 2
+    nch = max(1, (n - 1 + 2) // 3)
+    tab = np.empty((n, nch, 3, 3), dtype=np.int64)
+    for j in range(n):
+        for k in range(nch * 3):
+            tab[j, k // 3, k % 3, 0] = npairs
+            tab[j, k // 3, k % 3, 1] = 2 * n
+            tab[j, k // 3, k % 3, 2] = n
+        k = 0
+        for i in range(n):
+            if i == j:
+                continue
+            tab[j, k // 3, k % 3, 0] = _pair(j, i, n) if j < i else _pair(i, j, n)
+            tab[j, k // 3, k % 3, 1] = i if j < i else n + i
+            tab[j, k // 3, k % 3, 2] = i
+            k += 1
+    qs = np.empty((2 * n + 1, T))
+    qs[2 * n] = np.nan
+    hp = np.zeros(n + 1)
+    mp = np.zeros(n + 1)
+    hp[:n] = half
+    mp[:n] = tmid
+    return tab, qs, hp, mp
 
 
 def kernel_args(geom) -> tuple:
