@@ -127,10 +127,12 @@ def eig_sym3(a00, a01, a02, a11, a12, a22):
     return lo, mid, hi
 
 
-def tile_for(n_cables: int, n_facets: int) -> int:
-    """Points per tile: smaller for many cables, so that the work buffers stay in cache."""
+def tile_for(n_cables: int, n_facets: int, cap: int = 2 * TILE) -> int:
+    """Points per tile: smaller for many cables, so that the work buffers stay in cache; at
+    most ``cap`` (the planar point mass, whose buffers are the smallest, takes more: a
+    longer loop pays its alias checks over more points)."""
     rows = 8 * n_cables + n_facets
-    return int(max(16, min(TILE * 2, 2 ** int(math.log2(max(1, 32768 // rows))))))
+    return int(max(16, min(cap, 2 ** int(math.log2(max(1, 32768 // rows))))))
 
 
 def as_f8(values) -> np.ndarray:

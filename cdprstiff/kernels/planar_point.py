@@ -28,7 +28,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ._common import PARALLEL_RTOL, ZERO_COLUMN2, as_f8, fmin, pmax, pmin, tile_for, vmax, vmin
+from ._common import PARALLEL_RTOL, TILE, ZERO_COLUMN2, as_f8, fmin, pmax, pmin, tile_for, vmax, vmin
 from .closure import DECISION_RTOL, SAME_DIRECTION, ZERO_RTOL, wfw_tolerance
 
 FIELD_NAMES = ("lambda_min", "lambda_max", "ratio", "wcw", "wfw", "wfw_margin", "wcw_margin")
@@ -565,7 +565,7 @@ def kernel_args(geom) -> tuple:
     )
     ground = as_f8(geom.ground)
     n = geom.n_cables
-    T = tile_for(n, n * (n - 1) // 2)
+    T = tile_for(n, n * (n - 1) // 2, cap=8 * TILE)  # measured: Case 1 about 15 % faster than at 2 TILE
     return (
         as_f8(ground[:, 0]),
         as_f8(ground[:, 1]),
