@@ -217,7 +217,7 @@ def peak_rss(cmd: list[str], cwd: Path) -> dict:
         "n_workers": len(workers),
         # not wait4's ru_maxrss: it keeps the high-water mark of the forked copy of this (large)
         # bench process from before the exec (/bin/true reads 900 MB after a full bench)
-        "tree": max(main_peak, *workers.values()) * 1024,
+        "tree": max([main_peak, *workers.values()]) * 1024,  # a list: a run may have no workers
         "wall": wall,
     }
 

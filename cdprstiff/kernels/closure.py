@@ -29,9 +29,6 @@ ZERO_RTOL = 1e-12
 PARALLEL_RTOL = 1e-12
 SAME_DIRECTION = 1e-12
 DECISION_RTOL = 1e-12
-# beyond any c_S.u_i (|c_S.u_i| <= 1: unit columns): how the kernels push a column left out of
-# a facet's max and min with arithmetic only (a select there keeps LLVM from vectorising)
-OUT = 1e300
 
 
 def tolerances(geom) -> dict[str, float]:
