@@ -127,6 +127,47 @@ def eig_sym3(a00, a01, a02, a11, a12, a22):
     return lo, mid, hi
 
 
+# ---------------------------------------------------------------- chunks of three columns
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def weight_rows(rinv, half, n, T, qs, hp):
+    """The WCW weights as the chunks read them: qs (2 n + 1, T) rows i = rinv_i, n + i =
+    -rinv_i, NaN for a column the WCW margin leaves out (rinv 0) and in the pads' row 2 n;
+    hp (n + 1,) the half ranges, 0 for the pads."""
+    for i in range(n):
+        r = rinv[i]
+        plus = qs[i]
+        minus = qs[n + i]
+        for t in range(T):
+            q = r[t]
+            q = q if q > 0.0 else np.nan
+            plus[t] = q
+            minus[t] = -q
+        hp[i] = half[i]
+    pad = qs[2 * n]
+    for t in range(T):
+        pad[t] = np.nan
+    hp[n] = 0.0
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def unpack3(dd, rows, hp, qs):
+    """A chunk of three columns: their rows of dd (determinants, or the planar crosses),
+    half ranges and signed WCW weight rows (``weight_rows``); rows (3, >= 3): (dd row, qs
+    row, hp index)."""
+    x0 = dd[rows[0, 0]]
+    x1 = dd[rows[1, 0]]
+    x2 = dd[rows[2, 0]]
+    h0 = hp[rows[0, 2]]
+    h1 = hp[rows[1, 2]]
+    h2 = hp[rows[2, 2]]
+    q0 = qs[rows[0, 1]]
+    q1 = qs[rows[1, 1]]
+    q2 = qs[rows[2, 1]]
+    return x0, x1, x2, h0, h1, h2, q0, q1, q2
+
+
 def tile_for(n_cables: int, n_facets: int, cap: int = 2 * TILE) -> int:
     """Points per tile: smaller for many cables, so that the work buffers stay in cache; at
     most ``cap`` (the planar point mass, whose buffers are the smallest, takes more: a

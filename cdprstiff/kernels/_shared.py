@@ -35,7 +35,19 @@ import math
 import numpy as np
 from numba import njit
 
-from ._common import PARALLEL_RTOL, SINGULAR_K_RTOL, ZERO_COLUMN2, eig_sym3, fmin, pmax, pmin, vmax, vmin
+from ._common import (
+    PARALLEL_RTOL,
+    SINGULAR_K_RTOL,
+    ZERO_COLUMN2,
+    eig_sym3,
+    fmin,
+    pmax,
+    pmin,
+    unpack3,
+    vmax,
+    vmin,
+    weight_rows,
+)
 from .closure import DECISION_RTOL, SAME_DIRECTION, ZERO_RTOL, wfw_tolerance
 
 jit = njit(cache=True, error_model="numpy")
@@ -150,42 +162,6 @@ def tables6(n: int):
 
 
 @jit_inline
-def weight_rows(rinv, half, n, T, qs, hp):
-    """The WCW weights as the chunks read them: qs (2 n + 1, T) rows i = rinv_i, n + i =
-    -rinv_i, NaN for a column the WCW margin leaves out (rinv 0) and in the pads' row 2 n;
-    hp (n + 1,) the half ranges, 0 for the pads."""
-    for i in range(n):
-        r = rinv[i]
-        plus = qs[i]
-        minus = qs[n + i]
-        for t in range(T):
-            q = r[t]
-            q = q if q > 0.0 else np.nan
-            plus[t] = q
-            minus[t] = -q
-        hp[i] = half[i]
-    pad = qs[2 * n]
-    for t in range(T):
-        pad[t] = np.nan
-    hp[n] = 0.0
-
-
-@jit_inline
-def _unpack(dd, rows, hp, qs):
-    """A chunk's columns: dd rows, half ranges, signed WCW weight rows."""
-    x0 = dd[rows[0, 0]]
-    x1 = dd[rows[1, 0]]
-    x2 = dd[rows[2, 0]]
-    h0 = hp[rows[0, 2]]
-    h1 = hp[rows[1, 2]]
-    h2 = hp[rows[2, 2]]
-    q0 = qs[rows[0, 1]]
-    q1 = qs[rows[1, 1]]
-    q2 = qs[rows[2, 1]]
-    return x0, x1, x2, h0, h1, h2, q0, q1, q2
-
-
-@jit_inline
 def _terms(a0, a1, a2, h0, h1, h2, q0, q1, q2, top, low):
     """One point's share of a chunk, a_i its columns' determinants, q_i their signed WCW
     weights: (sum half_i |a_i|, max(top, z_i), min(low, z_i), sum max(0, z_i),
@@ -208,8 +184,8 @@ def _chunk(dd, rows, hp, qs, acc, T, first):
     ``first``: acc[0] = sum half_i |s_i| (the WFW margin) and, over the columns the WCW
     margin keeps, of z_i = s_i rinv_i: acc[1] = max z_i (-inf if none), acc[2] = min z_i
     (inf), acc[-2] = sum max(0, z_i), acc[-1] = sum min(0, z_i). rows (CHUNK, >= 3): (dd
-    row, qs row, hp index) (``_unpack``)."""
-    x0, x1, x2, h0, h1, h2, q0, q1, q2 = _unpack(dd, rows, hp, qs)
+    row, qs row, hp index) (``_common.unpack3``)."""
+    x0, x1, x2, h0, h1, h2, q0, q1, q2 = unpack3(dd, rows, hp, qs)
     uu = acc[0]
     top = acc[1]
     low = acc[2]
@@ -277,7 +253,7 @@ def _close3(dd, rows, hp, qs, ra, rb, n0, n1, n2, g, rf, rm, point, acc, ws, T):
     """The facet's last CHUNK columns (as ``_chunk``, onto the accumulators of the earlier
     ones, or of none: ``facets3``) and, in the same loop, its X folded into the best facet
     and its WCW value into the WCW margin; ra, rb: rinv of the facet's two columns."""
-    x0, x1, x2, h0, h1, h2, q0, q1, q2 = _unpack(dd, rows, hp, qs)
+    x0, x1, x2, h0, h1, h2, q0, q1, q2 = unpack3(dd, rows, hp, qs)
     uu = acc[0]
     top = acc[1]
     low = acc[2]

@@ -28,7 +28,20 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ._common import PARALLEL_RTOL, TILE, ZERO_COLUMN2, as_f8, fmin, pmax, pmin, tile_for, vmax, vmin
+from ._common import (
+    PARALLEL_RTOL,
+    TILE,
+    ZERO_COLUMN2,
+    as_f8,
+    fmin,
+    pmax,
+    pmin,
+    tile_for,
+    unpack3,
+    vmax,
+    vmin,
+    weight_rows,
+)
 from .closure import DECISION_RTOL, SAME_DIRECTION, ZERO_RTOL, wfw_tolerance
 
 FIELD_NAMES = ("lambda_min", "lambda_max", "ratio", "wcw", "wfw", "wfw_margin", "wcw_margin")
@@ -252,15 +265,7 @@ def _tile(
     low = b_m[12]
     wm = b_m[3]
     tab, qs, hp, mp = b_w
-    for i in range(n):  # the signed WCW weights: NaN for a column left out (pmax ignores it)
-        r = rinv[i]
-        plus = qs[i]
-        minus = qs[n + i]
-        for t in range(T):
-            q = r[t]
-            q = q if q > 0.0 else np.nan
-            plus[t] = q
-            minus[t] = -q
+    weight_rows(rinv, half, n, T, qs, hp)  # NaN for a column left out: pmax ignores it
     for t in range(T):
         wm[t] = np.inf
         margin[t] = np.nan  # fmin(NaN, m) = m: no select on j == 0 (a masked load)
@@ -276,17 +281,12 @@ def _tile(
             # three columns i a pass, in the numpy kernel's order; a_ji = +-(row), the sign
             # in the weight's row
             rows = tab[j, h]
-            x0 = b_a[rows[0, 0]]
-            x1 = b_a[rows[1, 0]]
-            x2 = b_a[rows[2, 0]]
-            q0 = qs[rows[0, 1]]
-            q1 = qs[rows[1, 1]]
-            q2 = qs[rows[2, 1]]
+            x0, x1, x2, h0, h1, h2, q0, q1, q2 = unpack3(b_a, rows, hp, qs)
             # multipliers, not selects in the loop (LLVM made those branches): 1 * x = x and
             # (-m) x = -(m x) exactly, so u and v get the numpy kernel's terms
-            w0 = 1.0 if same_half else hp[rows[0, 2]]
-            w1 = 1.0 if same_half else hp[rows[1, 2]]
-            w2 = 1.0 if same_half else hp[rows[2, 2]]
+            w0 = 1.0 if same_half else h0
+            w1 = 1.0 if same_half else h1
+            w2 = 1.0 if same_half else h2
             c0 = (1.0 if rows[0, 1] < n else -1.0) * (1.0 if same_mid else mp[rows[0, 2]])
             c1 = (1.0 if rows[1, 1] < n else -1.0) * (1.0 if same_mid else mp[rows[1, 2]])
             c2 = (1.0 if rows[2, 1] < n else -1.0) * (1.0 if same_mid else mp[rows[2, 2]])
@@ -515,8 +515,9 @@ def _chunks(n, T, half, tmid):
     """The facet pass's tables: tab (n, nch, 3, 3) per facet j, its columns i != j in order
     (the numpy kernel's order of the sums), in chunks of 3: (row of b_a holding a_ji up to
     sign, row of qs: i where a_ji is that row, n + i where it is minus it, column i), padded
-    with (the zero row npairs, the NaN row 2 n, n); qs (2 n + 1, T) the signed WCW weights
-    (filled per tile); hp, mp (n + 1,) the half ranges and middles, 0 for the pads."""
+    with (the zero row npairs, the NaN row 2 n, n); qs (2 n + 1, T), hp (n + 1,) the signed
+    WCW weights and the half ranges (``_common.weight_rows``, per tile); mp (n + 1,) the
+    middles, 0 for the pads."""
     npairs = n * (n - 1) // 2
     nch = max(1, (n - 1 + 2) // 3)
     tab = np.empty((n, nch, 3, 3), dtype=np.int64)
@@ -534,10 +535,8 @@ def _chunks(n, T, half, tmid):
             tab[j, k // 3, k % 3, 2] = i
             k += 1
     qs = np.empty((2 * n + 1, T))
-    qs[2 * n] = np.nan
-    hp = np.zeros(n + 1)
+    hp = np.empty(n + 1)  # qs and hp: filled per tile (``_common.weight_rows``)
     mp = np.zeros(n + 1)
-    hp[:n] = half
     mp[:n] = tmid
     return tab, qs, hp, mp
 
