@@ -84,13 +84,71 @@ def eig_sym2(a, b, c):
     return m - d, m + d
 
 
+# c(s) = cos(2/3 acos(s)) on s in [0, 1] as a polynomial of x = 2 s - 1, lowest power first:
+# its Chebyshev interpolant at 19 nodes in 80-bit arithmetic, in the monomial basis, rounded
+# to doubles (c is analytic on [0, 1]: its nearest singularity is at s = -1). Horner's rule
+# with these gives c within 1.8e-16 (1.5 ulp) over 400,001 points against 80-bit values;
+# ``tests/test_kernels_classes.py`` checks it against math.cos(2 / 3 math.acos(s)).
+TRISECT = (
+    0.766044443118978,
+    0.2474090663228534,
+    -0.015509188436485962,
+    0.0024663528150656896,
+    -0.000504124691137688,
+    0.00011642545331830437,
+    -2.8919936307856712e-05,
+    7.541075560751441e-06,
+    -2.0358696620026026e-06,
+    5.641643453339895e-07,
+    -1.5954334970526505e-07,
+    4.5826295604725184e-08,
+    -1.3348670033365794e-08,
+    3.982065627531515e-09,
+    -1.1845448569393712e-09,
+    3.093447486472649e-10,
+    -9.314848307888879e-11,
+    5.1150522414158524e-11,
+    -1.5671440753282552e-11,
+)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def cos_third(r):
+    """cos(acos(r) / 3) for r in [-1, 1] (in [1/2, 1]), with no libm call, so that a loop
+    around it vectorises: cos(theta / 3) = c(cos(theta / 2)) with c = ``TRISECT`` and
+    cos(theta / 2) = sqrt((1 + cos theta) / 2) for theta = acos(r) in [0, pi]."""
+    x = 2.0 * math.sqrt(0.5 + 0.5 * r) - 1.0
+    # Horner's rule written out: a loop over the tuple kept the loop around it scalar
+    h = TRISECT[18]
+    h = h * x + TRISECT[17]
+    h = h * x + TRISECT[16]
+    h = h * x + TRISECT[15]
+    h = h * x + TRISECT[14]
+    h = h * x + TRISECT[13]
+    h = h * x + TRISECT[12]
+    h = h * x + TRISECT[11]
+    h = h * x + TRISECT[10]
+    h = h * x + TRISECT[9]
+    h = h * x + TRISECT[8]
+    h = h * x + TRISECT[7]
+    h = h * x + TRISECT[6]
+    h = h * x + TRISECT[5]
+    h = h * x + TRISECT[4]
+    h = h * x + TRISECT[3]
+    h = h * x + TRISECT[2]
+    h = h * x + TRISECT[1]
+    h = h * x + TRISECT[0]
+    return h
+
+
 @njit(cache=True, error_model="numpy", inline="always")
 def eig_sym3(a00, a01, a02, a11, a12, a22):
-    """Eigenvalues of a symmetric 3 x 3, ascending, closed form (trigonometric; Smith 1961).
+    """Eigenvalues of a symmetric 3 x 3, ascending, closed form (trigonometric; Smith 1961),
+    branch-free and with no libm call (``cos_third``), so that a loop over it vectorises.
 
     Absolute error about eps times the largest |eigenvalue| where the eigenvalues are apart;
-    where two coincide the acos of r = +/-1 loses half the digits (about 1e-8 relative,
-    measured); NaN in, NaN out.
+    where two coincide r = +/-1 loses half the digits (about 1e-8 relative, measured); NaN
+    in, NaN out.
     """
     p1 = a01 * a01 + a02 * a02 + a12 * a12
     q = (a00 + a11 + a22) / 3.0
@@ -99,9 +157,7 @@ def eig_sym3(a00, a01, a02, a11, a12, a22):
     b22 = a22 - q
     p2 = b00 * b00 + b11 * b11 + b22 * b22 + 2.0 * p1
     p = math.sqrt(p2 / 6.0)
-    if p == 0.0:
-        return q, q, q
-    inv = 1.0 / p
+    inv = 1.0 / p if p > 0.0 else 0.0  # p = 0: a multiple of I, every eigenvalue q
     c00 = b00 * inv
     c11 = b11 * inv
     c22 = b22 * inv
@@ -109,21 +165,17 @@ def eig_sym3(a00, a01, a02, a11, a12, a22):
     c02 = a02 * inv
     c12 = a12 * inv
     det = c00 * (c11 * c22 - c12 * c12) - c01 * (c01 * c22 - c12 * c02) + c02 * (c01 * c12 - c11 * c02)
-    r = 0.5 * det
-    r = min(max(r, -1.0), 1.0)
-    phi = math.acos(r) / 3.0
-    # 2 p cos(phi + 2 pi / 3) = -p (cos phi + sqrt(3) sin phi), sin phi >= 0 (phi in [0, pi/3]):
-    # one libm call fewer, and as accurate (measured against eigvalsh)
-    cs = math.cos(phi)
+    r = pmin(pmax(0.5 * det, -1.0), 1.0)
+    # phi = acos(r) / 3 in [0, pi / 3]; 2 p cos(phi + 2 pi / 3) = -p (cos phi + sqrt(3) sin phi)
+    cs = cos_third(r)
     sn = math.sqrt((1.0 - cs) * (1.0 + cs))
     e2 = q + 2.0 * p * cs
     e0 = q - p * (cs + SQRT3 * sn)
     e1 = 3.0 * q - e0 - e2
     # order (rounding can swap the middle one with a neighbour)
-    lo = min(e0, e1, e2)
-    hi = max(e0, e1, e2)
-    mid = 3.0 * q - lo - hi
-    mid = min(max(mid, lo), hi)
+    lo = pmin(pmin(e0, e1), e2)
+    hi = pmax(pmax(e0, e1), e2)
+    mid = pmin(pmax(3.0 * q - lo - hi, lo), hi)
     return lo, mid, hi
 
 
