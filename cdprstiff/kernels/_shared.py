@@ -67,6 +67,10 @@ W_XB, W_NB, W_WM, W_SDET, W_E = 0, 1, 2, 3, 4
 W_SC = W_E + 6  # scratch: a facet's product of rinv (6-D)
 N_WS = W_SC + 1
 CHUNK = 3  # columns folded into a facet's accumulators per pass
+# twins are rare: |u_a - u_b| >= sin of their angle = |J_a x J_b| / (|J_a| |J_b|), so the exact
+# twin test (``drop_twins``) runs only in a tile where some pair's sine is within 2
+# SAME_DIRECTION (rounding is far smaller), counted in the facets' close (``facets3``)
+NEAR2 = 4.0 * SAME_DIRECTION * SAME_DIRECTION
 
 
 # ---------------------------------------------------------------- index tables
@@ -249,11 +253,16 @@ def _keep_best(x, nn, xb, nb, t):
 
 
 @jit_inline
-def _close3(dd, rows, hp, qs, ra, rb, n0, n1, n2, g, rf, rm, point, acc, ws, T):
-    """The facet's last CHUNK columns (as ``_chunk``, onto the accumulators of the earlier
-    ones, or of none: ``facets3``) and, in the same loop, its X folded into the best facet
-    and its WCW value into the WCW margin; ra, rb: rinv of the facet's two columns."""
-    x0, x1, x2, h0, h1, h2, q0, q1, q2 = unpack3(dd, rows, hp, qs)
+def _close3(dd, rows0, rows1, two, hp, qs, ra, rb, n0, n1, n2, g, rf, rm, point, acc, ws, T):
+    """The facet's last CHUNK columns (rows1), and before them rows0's if ``two`` (as
+    ``_chunk``, onto the accumulators of the earlier ones, or of none: ``facets3``) and, in
+    the same loop, its X folded into the best facet and its WCW value into the WCW margin;
+    ra, rb: rinv of the facet's two columns. Two chunks in one loop save the accumulators'
+    stores and loads between them (8 cables: a facet's 6 other columns, no ``_chunk``).
+    Returns the count of points where the facet's unit columns are within NEAR2 of parallel
+    (their sine squared: |n|^2 ra^2 rb^2)."""
+    y0, y1, y2, k0, k1, k2, r0, r1, r2 = unpack3(dd, rows0, hp, qs)
+    x0, x1, x2, h0, h1, h2, q0, q1, q2 = unpack3(dd, rows1, hp, qs)
     uu = acc[0]
     top = acc[1]
     low = acc[2]
@@ -267,11 +276,22 @@ def _close3(dd, rows, hp, qs, ra, rb, n0, n1, n2, g, rf, rm, point, acc, ws, T):
     wm = ws[W_WM]
     rf_ = 0.0 if point else rf
     rm_ = 0.0 if point else rm
+    near = 0
     for t in range(T):
-        add, tp, lw, zpa, zna = _terms(x0[t], x1[t], x2[t], h0, h1, h2, q0[t], q1[t], q2[t], top[t], low[t])
-        u = uu[t] + add
-        zpv = zp[t] + zpa
-        znv = zn[t] + zna
+        u = uu[t]
+        tp = top[t]
+        lw = low[t]
+        zpv = zp[t]
+        znv = zn[t]
+        if two:  # a constant in each inlined copy
+            add, tp, lw, zpa, zna = _terms(y0[t], y1[t], y2[t], k0, k1, k2, r0[t], r1[t], r2[t], tp, lw)
+            u = u + add
+            zpv = zpv + zpa
+            znv = znv + zna
+        add, tp, lw, zpa, zna = _terms(x0[t], x1[t], x2[t], h0, h1, h2, q0[t], q1[t], q2[t], tp, lw)
+        u = u + add
+        zpv = zpv + zpa
+        znv = znv + zna
         w0 = n0[t]
         w1 = n1[t]
         w2 = n2[t]
@@ -285,7 +305,10 @@ def _close3(dd, rows, hp, qs, ra, rb, n0, n1, n2, g, rf, rm, point, acc, ws, T):
         take = _keep_best(x, nn, b0, b1, t)
         xb[t] = x if take else b0 + 0.0  # + 0.0: see _common.vmax
         nb[t] = nn if take else b1 + 0.0
-        _close_wcw(tp, lw, zpv, znv, ra[t] * rb[t], nn, wm, t)
+        sc = ra[t] * rb[t]
+        _close_wcw(tp, lw, zpv, znv, sc, nn, wm, t)
+        near += 1 if (sc > 0.0) & (nn * (sc * sc) <= NEAR2) else 0
+    return near
 
 
 @jit
@@ -293,8 +316,9 @@ def facets3(bj, n, T, tmid, half, c, prm, ws, cr, dd, acc, pairs, trips, inc, ri
     """Every facet of a 3-D wrench space (pairs of columns, normals J_a x J_b) folded into ws.
 
     cr = 3 arrays (npairs, T): the normals' components; dd (ntrips, T): det(J_a, J_b, J_c)
-    of each 3-subset; acc 6 arrays (T,) scratch. Point masses: |n_f| = |n|; planar rigid:
-    n = (n_f (2), n_m (1)).
+    of each 3-subset; acc 6 arrays (T,) scratch; rinv (n, T) the WCW weights without the
+    twin test (``wcw_scale``), which runs here (``NEAR2``). Point masses: |n_f| = |n|;
+    planar rigid: n = (n_f (2), n_m (1)).
     """
     g = acc[3:6]
     centre_rows(bj, n, 3, T, tmid, c, g)
@@ -335,9 +359,9 @@ def facets3(bj, n, T, tmid, half, c, prm, ws, cr, dd, acc, pairs, trips, inc, ri
     qs = np.empty((2 * n + 1, T))
     hp = np.empty(n + 1)
     weight_rows(rinv, half, n, T, qs, hp)
-    last = inc.shape[1] - 1
-    if last == 0:
-        # one chunk a facet: _close3 starts from empty accumulators, the values of none
+    nch = inc.shape[1]
+    if nch <= 2:
+        # no chunk before the close: it starts from empty accumulators, the values of none
         # (rather than a select on a loop-invariant flag, which LLVM turns into masked loads)
         for t in range(T):
             acc[0][t] = 0.0
@@ -345,23 +369,46 @@ def facets3(bj, n, T, tmid, half, c, prm, ws, cr, dd, acc, pairs, trips, inc, ri
             acc[2][t] = np.inf
             acc[6][t] = 0.0
             acc[7][t] = 0.0
-    # ``point`` a constant in each inlined copy: the point masses' has no square root
-    if point:
-        _fold3(dd, inc, hp, qs, rinv, pairs, cr, g, rf, rm, True, acc, ws, T)
-    else:
-        _fold3(dd, inc, hp, qs, rinv, pairs, cr, g, rf, rm, False, acc, ws, T)
+    # The twin test runs only in a tile where the fold met a pair within 2 SAME_DIRECTION
+    # of parallel (NEAR2; rare): then the twins are dropped and the facets folded again.
+    for again in range(2):
+        if again:
+            drop_twins(bj, n, 3, T, rinv)
+            weight_rows(rinv, half, n, T, qs, hp)
+            for t in range(T):
+                ws[W_XB][t] = np.nan
+                ws[W_NB][t] = np.nan
+                ws[W_WM][t] = np.inf
+        # ``point`` a constant in each inlined copy (the point masses' has no square root),
+        # and the close's width: two chunks where a facet has more than one
+        if point:
+            if nch == 1:
+                near = _fold3(dd, inc, hp, qs, rinv, pairs, cr, g, rf, rm, True, False, acc, ws, T)
+            else:
+                near = _fold3(dd, inc, hp, qs, rinv, pairs, cr, g, rf, rm, True, True, acc, ws, T)
+        elif nch == 1:
+            near = _fold3(dd, inc, hp, qs, rinv, pairs, cr, g, rf, rm, False, False, acc, ws, T)
+        else:
+            near = _fold3(dd, inc, hp, qs, rinv, pairs, cr, g, rf, rm, False, True, acc, ws, T)
+        if near == 0:
+            break
 
 
 @jit_inline
-def _fold3(dd, inc, hp, qs, rinv, pairs, cr, g, rf, rm, point, acc, ws, T):
-    """Every facet's chunks and close (``_chunk``, ``_close3``) in turn."""
-    last = inc.shape[1] - 1
+def _fold3(dd, inc, hp, qs, rinv, pairs, cr, g, rf, rm, point, two, acc, ws, T):
+    """Every facet's chunks and close (``_chunk``, ``_close3``, of the last two chunks if
+    ``two``) in turn; returns the count of (facet, point) within NEAR2 of parallel."""
+    nch = inc.shape[1]
+    near = 0
     for p in range(pairs.shape[0]):
-        for h in range(last):
+        for h in range(nch - 2 if two else 0):
             _chunk(dd, inc[p, h], hp, qs, acc, T, h == 0)
         ra = rinv[pairs[p, 0]]
         rb = rinv[pairs[p, 1]]
-        _close3(dd, inc[p, last], hp, qs, ra, rb, cr[0][p], cr[1][p], cr[2][p], g, rf, rm, point, acc, ws, T)
+        r1 = inc[p, nch - 1]
+        r0 = inc[p, nch - 2] if two else r1
+        near += _close3(dd, r0, r1, two, hp, qs, ra, rb, cr[0][p], cr[1][p], cr[2][p], g, rf, rm, point, acc, ws, T)
+    return near
 
 
 @jit_inline
@@ -1035,9 +1082,16 @@ def column_norms(bj, n, dof, T, bnorm, bnz, ws):
 def wcw_weights(bj, n, dof, T, bnorm, work):
     """Turn the column lengths bnorm (n, T) into the WCW margin's weights, in place: 1 / |J_i|
     for the columns it keeps, 0 for one shorter than ZERO_RTOL x the longest or the same
-    direction as an earlier kept one (within SAME_DIRECTION; see ``closure``). work: (T,)
-    scratch. Inlined: dof is then a constant, so that the loops over the points vectorise
-    around the loops over it."""
+    direction as an earlier kept one (within SAME_DIRECTION; see ``closure``): ``wcw_scale``
+    then ``drop_twins``. work: (T,) scratch."""
+    wcw_scale(n, T, bnorm, work)
+    drop_twins(bj, n, dof, T, bnorm)
+
+
+@jit_inline
+def wcw_scale(n, T, bnorm, work):
+    """bnorm (n, T) -> 1 / |J_i|, in place, 0 for a column shorter than ZERO_RTOL x the
+    longest (``wcw_weights`` without its twin test). work: (T,) scratch."""
     for t in range(T):
         work[t] = 0.0
     for i in range(n):
@@ -1049,11 +1103,18 @@ def wcw_weights(bj, n, dof, T, bnorm, work):
         for t in range(T):
             x = r[t]
             r[t] = 1.0 / x if x > ZERO_RTOL * work[t] else 0.0
+
+
+@jit_inline
+def drop_twins(bj, n, dof, T, rinv):
+    """rinv_i = 0 for a column in the same direction as an earlier kept one (its unit
+    vector within SAME_DIRECTION). Inlined: dof is then a constant, so that the loops over
+    the points vectorise around the loops over it."""
     tol2 = SAME_DIRECTION * SAME_DIRECTION
     for i in range(1, n):
-        ri = bnorm[i]
+        ri = rinv[i]
         for j in range(i):
-            rj = bnorm[j]
+            rj = rinv[j]
             for t in range(T):
                 w = 0.0
                 for q in range(dof):
