@@ -253,12 +253,13 @@ def _keep_best(x, nn, xb, nb, t):
 
 
 @jit_inline
-def _close3(dd, rows0, rows1, two, hp, qs, ra, rb, n0, n1, n2, g, rf, rm, point, acc, ws, T):
+def _close3(dd, rows0, rows1, two, fresh, hp, qs, ra, rb, n0, n1, n2, g, rf, rm, point, acc, ws, T):
     """The facet's last CHUNK columns (rows1), and before them rows0's if ``two`` (as
-    ``_chunk``, onto the accumulators of the earlier ones, or of none: ``facets3``) and, in
+    ``_chunk``, onto the accumulators of the earlier ones, or of none if ``fresh``) and, in
     the same loop, its X folded into the best facet and its WCW value into the WCW margin;
     ra, rb: rinv of the facet's two columns. Two chunks in one loop save the accumulators'
-    stores and loads between them (8 cables: a facet's 6 other columns, no ``_chunk``).
+    stores and loads between them (8 cables: a facet's 6 other columns, no ``_chunk``);
+    ``two``, ``fresh`` and ``point`` are constants in each inlined copy (``_fold_widths``).
     Returns the count of points where the facet's unit columns are within NEAR2 of parallel
     (their sine squared: |n|^2 ra^2 rb^2)."""
     y0, y1, y2, k0, k1, k2, r0, r1, r2 = unpack3(dd, rows0, hp, qs)
@@ -278,12 +279,13 @@ def _close3(dd, rows0, rows1, two, hp, qs, ra, rb, n0, n1, n2, g, rf, rm, point,
     rm_ = 0.0 if point else rm
     near = 0
     for t in range(T):
-        u = uu[t]
-        tp = top[t]
-        lw = low[t]
-        zpv = zp[t]
-        znv = zn[t]
-        if two:  # a constant in each inlined copy
+        # the values of none where fresh (no select remains: fresh is a constant)
+        u = 0.0 if fresh else uu[t]
+        tp = -np.inf if fresh else top[t]
+        lw = np.inf if fresh else low[t]
+        zpv = 0.0 if fresh else zp[t]
+        znv = 0.0 if fresh else zn[t]
+        if two:
             add, tp, lw, zpa, zna = _terms(y0[t], y1[t], y2[t], k0, k1, k2, r0[t], r1[t], r2[t], tp, lw)
             u = u + add
             zpv = zpv + zpa
@@ -359,16 +361,6 @@ def facets3(bj, n, T, tmid, half, c, prm, ws, cr, dd, acc, pairs, trips, inc, ri
     qs = np.empty((2 * n + 1, T))
     hp = np.empty(n + 1)
     weight_rows(rinv, half, n, T, qs, hp)
-    nch = inc.shape[1]
-    if nch <= 2:
-        # no chunk before the close: it starts from empty accumulators, the values of none
-        # (rather than a select on a loop-invariant flag, which LLVM turns into masked loads)
-        for t in range(T):
-            acc[0][t] = 0.0
-            acc[1][t] = -np.inf
-            acc[2][t] = np.inf
-            acc[6][t] = 0.0
-            acc[7][t] = 0.0
     # The twin test runs only in a tile where the fold met a pair within 2 SAME_DIRECTION
     # of parallel (NEAR2; rare): then the twins are dropped and the facets folded again.
     for again in range(2):
@@ -379,23 +371,29 @@ def facets3(bj, n, T, tmid, half, c, prm, ws, cr, dd, acc, pairs, trips, inc, ri
                 ws[W_XB][t] = np.nan
                 ws[W_NB][t] = np.nan
                 ws[W_WM][t] = np.inf
-        # ``point`` a constant in each inlined copy (the point masses' has no square root),
-        # and the close's width: two chunks where a facet has more than one
+        # ``point`` a constant in each inlined copy: the point masses' has no square root
         if point:
-            if nch == 1:
-                near = _fold3(dd, inc, hp, qs, rinv, pairs, cr, g, rf, rm, True, False, acc, ws, T)
-            else:
-                near = _fold3(dd, inc, hp, qs, rinv, pairs, cr, g, rf, rm, True, True, acc, ws, T)
-        elif nch == 1:
-            near = _fold3(dd, inc, hp, qs, rinv, pairs, cr, g, rf, rm, False, False, acc, ws, T)
+            near = _fold_widths(dd, inc, hp, qs, rinv, pairs, cr, g, rf, rm, True, acc, ws, T)
         else:
-            near = _fold3(dd, inc, hp, qs, rinv, pairs, cr, g, rf, rm, False, True, acc, ws, T)
+            near = _fold_widths(dd, inc, hp, qs, rinv, pairs, cr, g, rf, rm, False, acc, ws, T)
         if near == 0:
             break
 
 
 @jit_inline
-def _fold3(dd, inc, hp, qs, rinv, pairs, cr, g, rf, rm, point, two, acc, ws, T):
+def _fold_widths(dd, inc, hp, qs, rinv, pairs, cr, g, rf, rm, point, acc, ws, T):
+    """``_fold3`` with its close's flags constant: of the last two chunks where a facet has
+    more than one, starting from none where there is no chunk before it."""
+    nch = inc.shape[1]
+    if nch == 1:
+        return _fold3(dd, inc, hp, qs, rinv, pairs, cr, g, rf, rm, point, False, True, acc, ws, T)
+    if nch == 2:
+        return _fold3(dd, inc, hp, qs, rinv, pairs, cr, g, rf, rm, point, True, True, acc, ws, T)
+    return _fold3(dd, inc, hp, qs, rinv, pairs, cr, g, rf, rm, point, True, False, acc, ws, T)
+
+
+@jit_inline
+def _fold3(dd, inc, hp, qs, rinv, pairs, cr, g, rf, rm, point, two, fresh, acc, ws, T):
     """Every facet's chunks and close (``_chunk``, ``_close3``, of the last two chunks if
     ``two``) in turn; returns the count of (facet, point) within NEAR2 of parallel."""
     nch = inc.shape[1]
@@ -407,7 +405,8 @@ def _fold3(dd, inc, hp, qs, rinv, pairs, cr, g, rf, rm, point, two, acc, ws, T):
         rb = rinv[pairs[p, 1]]
         r1 = inc[p, nch - 1]
         r0 = inc[p, nch - 2] if two else r1
-        near += _close3(dd, r0, r1, two, hp, qs, ra, rb, cr[0][p], cr[1][p], cr[2][p], g, rf, rm, point, acc, ws, T)
+        n0, n1, n2 = cr[0][p], cr[1][p], cr[2][p]
+        near += _close3(dd, r0, r1, two, fresh, hp, qs, ra, rb, n0, n1, n2, g, rf, rm, point, acc, ws, T)
     return near
 
 
