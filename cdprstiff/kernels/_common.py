@@ -88,7 +88,7 @@ def eig_sym2(a, b, c):
 # its Chebyshev interpolant at 19 nodes in 80-bit arithmetic, in the monomial basis, rounded
 # to doubles (c is analytic on [0, 1]: its nearest singularity is at s = -1). Horner's rule
 # with these gives c within 1.8e-16 (1.5 ulp) over 400,001 points against 80-bit values;
-# ``tests/test_kernels_classes.py`` checks it against math.cos(2 / 3 math.acos(s)).
+# ``tests/test_eig3.py`` checks it against math.cos(math.acos(r) / 3).
 TRISECT = (
     0.766044443118978,
     0.2474090663228534,
