@@ -314,17 +314,29 @@ def _close3(dd, rows0, rows1, two, fresh, hp, qs, ra, rb, n0, n1, n2, g, rf, rm,
 
 
 @jit
-def facets3(bj, n, T, tmid, half, c, prm, ws, cr, dd, acc, pairs, trips, inc, rinv):
+def facets3_point(bj, n, T, tmid, half, c, prm, ws, cr, dd, acc, pairs, trips, inc, rinv):
+    """``facets3`` of a spatial point mass (|n_f| = |n|: its close has no square root)."""
+    facets3(bj, n, T, tmid, half, c, prm, ws, cr, dd, acc, pairs, trips, inc, rinv, True)
+
+
+@jit
+def facets3_rigid(bj, n, T, tmid, half, c, prm, ws, cr, dd, acc, pairs, trips, inc, rinv):
+    """``facets3`` of a planar rigid body (n = (n_f (2), n_m (1)))."""
+    facets3(bj, n, T, tmid, half, c, prm, ws, cr, dd, acc, pairs, trips, inc, rinv, False)
+
+
+@jit_inline
+def facets3(bj, n, T, tmid, half, c, prm, ws, cr, dd, acc, pairs, trips, inc, rinv, point):
     """Every facet of a 3-D wrench space (pairs of columns, normals J_a x J_b) folded into ws.
 
     cr = 3 arrays (npairs, T): the normals' components; dd (ntrips, T): det(J_a, J_b, J_c)
     of each 3-subset; acc 6 arrays (T,) scratch; rinv (n, T) the WCW weights without the
-    twin test (``wcw_scale``), which runs here (``NEAR2``). Point masses: |n_f| = |n|;
-    planar rigid: n = (n_f (2), n_m (1)).
+    twin test (``wcw_scale``), which runs here (``NEAR2``). ``point`` (a spatial point mass,
+    else a planar rigid body) a constant in each inlined copy (``facets3_point``,
+    ``facets3_rigid``): numba then types and compiles only that class's folds.
     """
     g = acc[3:6]
     centre_rows(bj, n, 3, T, tmid, c, g)
-    point = prm[P_POINT] != 0.0
     rf = prm[P_RF]
     rm = prm[P_RM]
     npairs = pairs.shape[0]
@@ -367,15 +379,9 @@ def facets3(bj, n, T, tmid, half, c, prm, ws, cr, dd, acc, pairs, trips, inc, ri
         if again:
             drop_twins(bj, n, 3, T, rinv)
             weight_rows(rinv, half, n, T, qs, hp)
-            for t in range(T):
-                ws[W_XB][t] = np.nan
-                ws[W_NB][t] = np.nan
-                ws[W_WM][t] = np.inf
-        # ``point`` a constant in each inlined copy: the point masses' has no square root
-        if point:
-            near = _fold_widths(dd, inc, hp, qs, rinv, pairs, cr, g, rf, rm, True, acc, ws, T)
-        else:
-            near = _fold_widths(dd, inc, hp, qs, rinv, pairs, cr, g, rf, rm, False, acc, ws, T)
+            reset_best(ws, T)
+        # the point masses' close has no square root
+        near = _fold_widths(dd, inc, hp, qs, rinv, pairs, cr, g, rf, rm, point, acc, ws, T)
         if near == 0:
             break
 
@@ -383,13 +389,53 @@ def facets3(bj, n, T, tmid, half, c, prm, ws, cr, dd, acc, pairs, trips, inc, ri
 @jit_inline
 def _fold_widths(dd, inc, hp, qs, rinv, pairs, cr, g, rf, rm, point, acc, ws, T):
     """``_fold3`` with its close's flags constant: of the last two chunks where a facet has
-    more than one, starting from none where there is no chunk before it."""
+    more than one, starting from none where there is no chunk before it. Each is a function of
+    its own, not inlined: numba's time on one function grows much faster than its size (the
+    six copies inlined into one took 13 minutes to compile, against 1.5 here)."""
     nch = inc.shape[1]
+    if point:
+        if nch == 1:
+            return _fold_p1(dd, inc, hp, qs, rinv, pairs, cr, g, rf, rm, acc, ws, T)
+        if nch == 2:
+            return _fold_p2(dd, inc, hp, qs, rinv, pairs, cr, g, rf, rm, acc, ws, T)
+        return _fold_pn(dd, inc, hp, qs, rinv, pairs, cr, g, rf, rm, acc, ws, T)
     if nch == 1:
-        return _fold3(dd, inc, hp, qs, rinv, pairs, cr, g, rf, rm, point, False, True, acc, ws, T)
+        return _fold_r1(dd, inc, hp, qs, rinv, pairs, cr, g, rf, rm, acc, ws, T)
     if nch == 2:
-        return _fold3(dd, inc, hp, qs, rinv, pairs, cr, g, rf, rm, point, True, True, acc, ws, T)
-    return _fold3(dd, inc, hp, qs, rinv, pairs, cr, g, rf, rm, point, True, False, acc, ws, T)
+        return _fold_r2(dd, inc, hp, qs, rinv, pairs, cr, g, rf, rm, acc, ws, T)
+    return _fold_rn(dd, inc, hp, qs, rinv, pairs, cr, g, rf, rm, acc, ws, T)
+
+
+# _fold3 with constant flags (point, two, fresh): p point mass, r rigid body; 1, 2 chunks a
+# facet (a fresh close), n more (the close after _chunk's)
+@jit
+def _fold_p1(dd, inc, hp, qs, rinv, pairs, cr, g, rf, rm, acc, ws, T):
+    return _fold3(dd, inc, hp, qs, rinv, pairs, cr, g, rf, rm, True, False, True, acc, ws, T)
+
+
+@jit
+def _fold_p2(dd, inc, hp, qs, rinv, pairs, cr, g, rf, rm, acc, ws, T):
+    return _fold3(dd, inc, hp, qs, rinv, pairs, cr, g, rf, rm, True, True, True, acc, ws, T)
+
+
+@jit
+def _fold_pn(dd, inc, hp, qs, rinv, pairs, cr, g, rf, rm, acc, ws, T):
+    return _fold3(dd, inc, hp, qs, rinv, pairs, cr, g, rf, rm, True, True, False, acc, ws, T)
+
+
+@jit
+def _fold_r1(dd, inc, hp, qs, rinv, pairs, cr, g, rf, rm, acc, ws, T):
+    return _fold3(dd, inc, hp, qs, rinv, pairs, cr, g, rf, rm, False, False, True, acc, ws, T)
+
+
+@jit
+def _fold_r2(dd, inc, hp, qs, rinv, pairs, cr, g, rf, rm, acc, ws, T):
+    return _fold3(dd, inc, hp, qs, rinv, pairs, cr, g, rf, rm, False, True, True, acc, ws, T)
+
+
+@jit
+def _fold_rn(dd, inc, hp, qs, rinv, pairs, cr, g, rf, rm, acc, ws, T):
+    return _fold3(dd, inc, hp, qs, rinv, pairs, cr, g, rf, rm, False, True, False, acc, ws, T)
 
 
 @jit_inline
@@ -1036,14 +1082,21 @@ def finish(bj, bnz, sing, n, dof, ndf, T, ws, tmid, half, c, prm, o_margin, o_wc
 
 
 @jit_inline
-def column_norms(bj, n, dof, T, bnorm, bnz, ws):
-    """|J_i| and the non-zero flags, zero columns set to exactly 0; ws (a tuple of N_WS
-    (T,) arrays) initialised, with e_1 .. e_dof the elementary symmetric sums of the column
-    lengths."""
+def reset_best(ws, T):
+    """No facet yet at the tile's points: the best facet's X and |n|^2 NaN, the WCW margin inf."""
     for t in range(T):
         ws[W_XB][t] = np.nan
         ws[W_NB][t] = np.nan
         ws[W_WM][t] = np.inf
+
+
+@jit_inline
+def column_norms(bj, n, dof, T, bnorm, bnz, ws):
+    """|J_i| and the non-zero flags, zero columns set to exactly 0; ws (a tuple of N_WS
+    (T,) arrays) initialised, with e_1 .. e_dof the elementary symmetric sums of the column
+    lengths."""
+    reset_best(ws, T)
+    for t in range(T):
         ws[W_SDET][t] = 0.0
     for k in range(dof):
         e = ws[W_E + k]

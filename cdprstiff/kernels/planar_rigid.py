@@ -157,7 +157,7 @@ def _tile(
     stiffness_fields(bk, sing, T, o_f[0], o_f[1], o_f[2], o_f[3], o0, True)
     sh.column_norms(bj, n, DOF, T, bnorm, bnz, ws)
     sh.wcw_scale(n, T, bnorm, ws[sh.W_SC])  # bnorm: now 1 / |J_i|; twins: in facets3
-    sh.facets3(bj, n, T, tmid, half, c, prm, ws, cr, dd, acc, pairs, trips, inc, bnorm)
+    sh.facets3_rigid(bj, n, T, tmid, half, c, prm, ws, cr, dd, acc, pairs, trips, inc, bnorm)
     sh.finish(bj, bnz, sing, n, DOF, DIM, T, ws, tmid, half, c, prm, o_f[4], o_f[5], o_b[0], o_b[1], o0)
 
 
