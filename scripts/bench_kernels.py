@@ -1,6 +1,7 @@
 """Compiled kernels of every robot class: compile time and throughput (the kernel rows of bench.py).
 
     python scripts/bench_kernels.py [--quick] [--repeat R]
+    python scripts/bench_kernels.py --against REV [--only LABEL ...] [--rounds R] [--quick]
 
 - compile time: ``compiled.warm_up`` of each class in a fresh process with an empty
   NUMBA_CACHE_DIR (first run: compiles and writes the cache) and again (cached: loads);
@@ -12,18 +13,25 @@
   point mass side by side with the numpy reference (tests/reference_numpy.py) in the same run.
 Robots: Case 1, synthetic 6/12/24-cable planar point masses (bench.synthetic_yaml), and
 synthetic spatial point (8 cables), planar rigid (5) and spatial rigid (8) robots.
+
+``--against REV`` compares this tree's kernels with those of a git revision side by side in one
+process (``side_by_side``): this machine's speed moves by 30 % within minutes, so two rows
+measured minutes apart cannot show a kernel change of 5 or 10 %; alternating rounds can.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib
 import multiprocessing
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 
@@ -32,33 +40,55 @@ sys.path.insert(0, str(ROOT / "scripts"))
 sys.path.insert(0, str(ROOT / "tests"))
 
 from cdprstiff.kernels.compiled import empty_fields, evaluate_rows, kernel_module, warm_up  # noqa: E402
-from cdprstiff.kernels.geometry import geometry_from_robot, make_geometry  # noqa: E402
-from cdprstiff.robot import load_robot, parse_robot  # noqa: E402
 
 BLOCK = 256
+COMPILE_BOUND = 180  # s, a class's kernels compiled with an empty cache (about 90 s today)
 CORNERS = np.array([[sx, sy, sz] for sz in (-1, 1) for sy in (-1, 1) for sx in (-1, 1)], float)
 
 
-def robots(quick: bool):
-    """(label, geometry, xs, list of row-coordinate dicts of at most BLOCK rows, n_points)."""
+def package_api(package: str) -> SimpleNamespace:
+    """What ``robots`` and ``side_by_side`` use of an importable copy of the package.
+    Raises ValueError (one line) for a copy without them (a revision before the compiled
+    kernels of every class)."""
+    try:
+        geometry = importlib.import_module(f"{package}.kernels.geometry")
+        robot = importlib.import_module(f"{package}.robot")
+        compiled = importlib.import_module(f"{package}.kernels.compiled")
+        return SimpleNamespace(
+            geometry_from_robot=geometry.geometry_from_robot,
+            make_geometry=geometry.make_geometry,
+            load_robot=robot.load_robot,
+            parse_robot=robot.parse_robot,
+            compiled=compiled,
+        )
+    except (ImportError, AttributeError) as exc:
+        raise ValueError(f"{package} has not got the interface the kernel rows use ({exc})") from None
+
+
+def robots(quick: bool, api=None):
+    """(label, geometry, xs, list of row-coordinate dicts of at most BLOCK rows, n_points).
+
+    ``api`` (``package_api``) builds the geometries with another copy of the package; default
+    this tree's."""
     from bench import synthetic_yaml
 
+    api = api or package_api("cdprstiff")
     out = []
 
     def planar(label, robot, n):
-        g = geometry_from_robot(robot)
+        g = api.geometry_from_robot(robot)
         xs = np.linspace(-1, 1, n)
         ys = np.linspace(-1, 1, n)
         out.append((label, g, xs, [{"y": ys[i : i + BLOCK]} for i in range(0, n, BLOCK)], n * n))
 
     n2 = 501 if quick else 2001
-    planar("case1 (3 cables), planar point", load_robot(ROOT / "configs" / "case1.yaml"), n2)
-    planar("synthetic 6 cables, planar point", parse_robot(synthetic_yaml(6)), n2 // 2 + 1)
-    planar("synthetic 12 cables, planar point", parse_robot(synthetic_yaml(12)), n2 // 2 + 1)
-    planar("synthetic 24 cables, planar point", parse_robot(synthetic_yaml(24)), n2 // 4 + 1)
+    planar("case1 (3 cables), planar point", api.load_robot(ROOT / "configs" / "case1.yaml"), n2)
+    planar("synthetic 6 cables, planar point", api.parse_robot(synthetic_yaml(6)), n2 // 2 + 1)
+    planar("synthetic 12 cables, planar point", api.parse_robot(synthetic_yaml(12)), n2 // 2 + 1)
+    planar("synthetic 24 cables, planar point", api.parse_robot(synthetic_yaml(24)), n2 // 4 + 1)
 
     # spatial point mass, 8 cables from the corners of a 4 x 3 x 2 m frame
-    sp = make_geometry(CORNERS * [2.0, 1.5, 1.0], np.eye(8, dtype=int), force_center=[0, 0, 0.3], force_radius=0.1)
+    sp = api.make_geometry(CORNERS * [2.0, 1.5, 1.0], np.eye(8, dtype=int), force_center=[0, 0, 0.3], force_radius=0.1)
     n3 = 41 if quick else 101
     out.append(("spatial point, 8 cables", sp, *_grid3(n3, [1.6, 1.1, 0.7]), n3**3))
 
@@ -70,7 +100,7 @@ def robots(quick: bool):
     mult = np.zeros((5, 6), dtype=np.int64)
     mult[np.arange(5), np.arange(5)] = 1
     mult[0, 5] = 1
-    pr = make_geometry(ground, mult, body=body, force_center=[0, 0.1], force_radius=0.05, moment_radius=0.01)
+    pr = api.make_geometry(ground, mult, body=body, force_center=[0, 0.1], force_radius=0.05, moment_radius=0.01)
     xs = np.linspace(-1.2, 1.2, n2 // 2 + 1)
     ys = np.linspace(-1.2, 1.2, n2 // 2 + 1)
     out.append(
@@ -84,7 +114,7 @@ def robots(quick: bool):
     )
 
     # spatial rigid body, 8 cables (IPAnema-like crossed cables)
-    srg = make_geometry(
+    srg = api.make_geometry(
         CORNERS * [2.0, 1.5, 1.0],
         np.eye(8, dtype=int),
         body=CORNERS[[1, 0, 3, 2, 5, 4, 7, 6]] * [0.15, 0.1, 0.1],
@@ -163,6 +193,103 @@ def throughput(geom, xs, blocks, workers: int, numpy_ref=False) -> tuple[float, 
         return time.perf_counter() - t0, max(cpu)
 
 
+def checkout_package(rev: str) -> str:
+    """Import name of the package as it is at git revision ``rev``: ``git archive`` of its
+    cdprstiff/ into a directory of the temp dir named after the commit, kept between runs
+    (its numba cache too, so a second side-by-side run with the same revision loads), and put
+    on sys.path as package ``cdprstiff_<commit[:12]>`` (the package's imports are relative).
+    Raises ValueError (one line) for a revision git does not know."""
+    proc = subprocess.run(
+        ["git", "-C", str(ROOT), "rev-parse", "--verify", "--quiet", f"{rev}^{{commit}}"],
+        capture_output=True,
+        text=True,
+    )
+    if proc.returncode != 0:
+        raise ValueError(f"--against: git does not know the revision {rev!r} in {ROOT}")
+    sha = proc.stdout.strip()
+    name = f"cdprstiff_{sha[:12]}"
+    base = Path(tempfile.gettempdir()) / "cdprstiff-against"
+    if not (base / name / "__init__.py").exists():
+        base.mkdir(exist_ok=True)
+        tmp = Path(tempfile.mkdtemp(dir=base, prefix=f".{name}-"))
+        try:
+            archive = subprocess.run(
+                ["git", "-C", str(ROOT), "archive", sha, "cdprstiff"], capture_output=True, check=True
+            ).stdout
+            subprocess.run(["tar", "-x", "-C", str(tmp)], input=archive, check=True)
+            # a rename: a run killed here leaves no half-extracted package under the name
+            os.replace(tmp / "cdprstiff", base / name)
+        finally:
+            shutil.rmtree(tmp, ignore_errors=True)
+    if str(base) not in sys.path:
+        sys.path.insert(0, str(base))
+    return name
+
+
+def _rows_pass(api, geom, xs, blocks, out, args):
+    """One pass of ``blocks`` through ``api``'s evaluate_rows into the reused ``out``."""
+    for b in blocks:
+        k = b["y"].size
+        api.compiled.evaluate_rows(geom, xs, b, {name: v[:k] for name, v in out.items()}, args)
+
+
+def _field_differences(a: dict, b: dict) -> str:
+    """'bitwise equal', or per field that differs the number of its points that differ (NaN
+    equal to NaN) and the largest finite difference."""
+    diffs = []
+    for name, x in a.items():
+        y = b.get(name)
+        if y is None or x.shape != y.shape:
+            diffs.append(f"{name} missing or of another shape")
+            continue
+        if x.tobytes() == y.tobytes():
+            continue
+        fx, fy = x.astype(float), y.astype(float)
+        same = (fx == fy) | (np.isnan(fx) & np.isnan(fy))
+        d = np.abs(fx - fy)[~same]
+        d = d[np.isfinite(d)]
+        size = f", max |d| {d.max():.2g}" if d.size else ""
+        diffs.append(f"{name} {np.count_nonzero(~same)} points{size}" if (~same).any() else f"{name} signed zeros")
+    return "bitwise equal" if not diffs else "differ: " + "; ".join(diffs)
+
+
+def side_by_side(rev: str, only: list[str], rounds: int, quick: bool) -> list[str]:
+    """This tree's kernels against those of git revision ``rev`` in one process, on one core.
+
+    Per robot of ``robots`` (those whose label contains a string of ``only``, or all): each
+    copy builds its geometry and runs the grid in blocks of 256 rows into its own reused
+    buffers, first once untimed (compiles or loads), then ``rounds`` rounds alternating
+    REV, this tree; best of the rounds. The fields of the first pass are compared byte for
+    byte. Returns the printed lines."""
+    ref = package_api(checkout_package(rev))
+    this = package_api("cdprstiff")
+    lines = [f"side by side, one process, 1 core: {rev} (A) against this tree (B), best of {rounds} alternating rounds"]
+    print(lines[0], flush=True)
+    pairs = zip(robots(quick, ref), robots(quick, this), strict=True)
+    for (label, geom_a, xs, blocks, npts), (_, geom_b, *_) in pairs:
+        if only and not any(w in label for w in only):
+            continue
+        runs = {}
+        for key, api, geom in (("A", ref, geom_a), ("B", this, geom_b)):
+            out = api.compiled.empty_fields(geom.robot_class, (BLOCK, xs.size))
+            args = api.compiled.kernel_module(geom.robot_class).kernel_args(geom)
+            first = api.compiled.evaluate_rows(geom, xs, blocks[0], None, args)
+            runs[key] = (api, geom, out, args, first, [])
+        for _ in range(rounds):
+            for api, geom, out, args, _, times in runs.values():
+                t0 = time.perf_counter()
+                _rows_pass(api, geom, xs, blocks, out, args)
+                times.append(time.perf_counter() - t0)
+        a, b = (npts / min(runs[k][5]) / 1e6 for k in "AB")
+        line = (
+            f"{label:36s} A {a:6.2f}  B {b:6.2f} M pts/s  B/A {b / a:5.2f}   "
+            f"fields of the first block: {_field_differences(runs['A'][4], runs['B'][4])}"
+        )
+        lines.append(line)
+        print(line, flush=True)
+    return lines
+
+
 COMPILE_CODE = """
 import time, sys
 t0 = time.perf_counter()
@@ -198,12 +325,15 @@ def kernel_rows(quick: bool, repeat: int) -> list[tuple[str, str, str, bool | No
     """The rows (what, measured, target, verdict) of the kernel section."""
     rows = []
     for cls, (first, cached) in compile_times().items():
+        # the project's own bound on a first sweep's compile (not issue 12's): it caught six
+        # inlined copies of the 3-D fold that took 588 s
+        bound = COMPILE_BOUND if cls != "imports" else None
         rows.append(
             (
                 f"compile {cls}: empty cache / cached (warm_up, fresh process)",
                 f"{first:6.2f} s / {cached:5.3f} s",
-                "",
-                None,
+                f"empty <= {bound} s" if bound else "",
+                None if bound is None else first <= bound,
             )
         )
     targets = {
@@ -246,7 +376,19 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--against", metavar="REV", help="side by side with the kernels of git revision REV (one process)")
+    ap.add_argument(
+        "--only", action="append", default=[], metavar="LABEL", help="with --against: robots whose label has LABEL"
+    )
+    ap.add_argument("--rounds", type=int, default=7, help="with --against: alternating rounds (best of them)")
     args = ap.parse_args(argv)
+    if args.against:
+        try:
+            side_by_side(args.against, args.only, args.rounds, args.quick)
+        except ValueError as exc:
+            print(f"bench_kernels: {exc}", file=sys.stderr)
+            return 2
+        return 0
     load0 = os.getloadavg()
     rows = kernel_rows(args.quick, args.repeat)
     width = max(len(r[0]) for r in rows)
