@@ -37,7 +37,7 @@ lint: $(STAMP)  ## ruff check and format check
 	$(BIN)/ruff check cdprstiff tests scripts
 	$(BIN)/ruff format --check cdprstiff tests scripts
 
-bench: $(STAMP)  ## kernel and end-to-end benchmarks (prints a table; about 4 minutes, 3.4 GB at its peak)
+bench: $(STAMP)  ## kernel and end-to-end benchmarks (prints a table; about 16 minutes, 3.4 GB at its peak)
 	$(BIN)/python scripts/bench.py
 
 mutants: $(STAMP)  ## mutation testing of the planar kernel with cosmic-ray (40 to 50 minutes, one worker; not part of test)

@@ -321,7 +321,7 @@ def main(argv=None) -> int:
     ap.add_argument("--repeat", type=int, default=None, help="kernel calls per configuration (default 3, quick 2)")
     ap.add_argument("--study-only", action="store_true", help="only section 5, the design study (seconds)")
     ap.add_argument("--lp-only", action="store_true", help="only section 6, the LPs and the full model (a minute)")
-    ap.add_argument("--kernels-only", action="store_true", help="only the compiled kernels of every class (a minute)")
+    ap.add_argument("--kernels-only", action="store_true", help="only the compiled kernels of every class (8 minutes)")
     ap.add_argument("--limit-only", action="store_true", help="only section 8, the limit and compression (30 s)")
     ap.add_argument("--imports-only", action="store_true", help="only the import times and heavy imports (seconds)")
     args = ap.parse_args(argv)

@@ -395,7 +395,8 @@ def main(argv=None) -> int:
     for what, measured, target, verdict in rows:
         v = "" if verdict is None else ("PASS" if verdict else "FAIL")
         print(f"{what:<{width}}  {measured:<46}  {target:<15}  {v}")
-    print(f"note: load average (1, 5, 15 min) {load0} at the start, {os.getloadavg()} at the end")
+    loads = ", ".join(f"{x:.2f}" for x in load0), ", ".join(f"{x:.2f}" for x in os.getloadavg())
+    print(f"note: load average (1, 5, 15 min) {loads[0]} at the start, {loads[1]} at the end")
     return 0
 
 
