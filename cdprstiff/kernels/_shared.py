@@ -407,8 +407,8 @@ def _fold_widths(dd, inc, hp, qs, rinv, pairs, cr, g, rf, rm, point, acc, ws, T)
 
 
 # _fold3 with constant flags (point, two, fresh): p point mass, r rigid body; 1, 2 chunks a
-# facet (a fresh close), n more (the close after _chunk's). Written out, not made by a
-# factory: closures of one factory would share one entry of numba's on-disk cache.
+# facet (a fresh close), n more (the close after _chunk's). Written out; a factory of closures
+# would also cache (numba keys a closure on its cell contents) but names none of them.
 @jit
 def _fold_p1(dd, inc, hp, qs, rinv, pairs, cr, g, rf, rm, acc, ws, T):
     return _fold3(dd, inc, hp, qs, rinv, pairs, cr, g, rf, rm, True, False, True, acc, ws, T)
