@@ -39,7 +39,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "scripts"))
 sys.path.insert(0, str(ROOT / "tests"))
 
-from cdprstiff.kernels.compiled import empty_fields, evaluate_rows, kernel_module, warm_up  # noqa: E402
+from cdprstiff.kernels.compiled import warm_up  # noqa: E402
 
 BLOCK = 256
 COMPILE_BOUND = 180  # s, a class's kernels compiled with an empty cache (about 90 s today)
@@ -139,9 +139,13 @@ def _grid3(n, half):
     return xs, [{"z": zz[i : i + BLOCK], "y": yy[i : i + BLOCK]} for i in range(0, zz.size, BLOCK)]
 
 
-def _run_blocks(geom, xs, blocks, numpy_ref=False):
-    out = empty_fields(geom.robot_class, (BLOCK, xs.size))
-    args = kernel_module(geom.robot_class).kernel_args(geom)
+def _run_blocks(geom, xs, blocks, numpy_ref=False, compiled=None):
+    """The blocks in turn into one reused buffer, through this tree's compiled kernels, or
+    ``compiled`` (another copy's ``kernels.compiled``, ``package_api``), or the numpy
+    reference; returns the count of WCW points."""
+    compiled = compiled or package_api("cdprstiff").compiled
+    out = compiled.empty_fields(geom.robot_class, (BLOCK, xs.size))
+    args = compiled.kernel_module(geom.robot_class).kernel_args(geom)
     wcw = 0
     for b in blocks:
         k = b["y"].size
@@ -151,7 +155,7 @@ def _run_blocks(geom, xs, blocks, numpy_ref=False):
 
             reference_numpy.evaluate(geom, xs[None, :], b["y"][:, None], out=view)
         else:
-            evaluate_rows(geom, xs, b, view, args)
+            compiled.evaluate_rows(geom, xs, b, view, args)
         wcw += int(np.count_nonzero(view["wcw"]))
     return wcw
 
@@ -226,13 +230,6 @@ def checkout_package(rev: str) -> str:
     return name
 
 
-def _rows_pass(api, geom, xs, blocks, out, args):
-    """One pass of ``blocks`` through ``api``'s evaluate_rows into the reused ``out``."""
-    for b in blocks:
-        k = b["y"].size
-        api.compiled.evaluate_rows(geom, xs, b, {name: v[:k] for name, v in out.items()}, args)
-
-
 def _field_differences(a: dict, b: dict) -> str:
     """'bitwise equal', or per field that differs the number of its points that differ (NaN
     equal to NaN) and the largest finite difference."""
@@ -257,8 +254,8 @@ def side_by_side(rev: str, only: list[str], rounds: int, quick: bool) -> list[st
     """This tree's kernels against those of git revision ``rev`` in one process, on one core.
 
     Per robot of ``robots`` (those whose label contains a string of ``only``, or all): each
-    copy builds its geometry and runs the grid in blocks of 256 rows into its own reused
-    buffers, first once untimed (compiles or loads), then ``rounds`` rounds alternating
+    copy builds its geometry and runs the grid as the throughput rows do (``_run_blocks``),
+    first one block untimed (compiles or loads), then ``rounds`` rounds alternating
     REV, this tree; best of the rounds. The fields of the first pass are compared byte for
     byte. Returns the printed lines."""
     ref = package_api(checkout_package(rev))
@@ -269,21 +266,17 @@ def side_by_side(rev: str, only: list[str], rounds: int, quick: bool) -> list[st
     for (label, geom_a, xs, blocks, npts), (_, geom_b, *_) in pairs:
         if only and not any(w in label for w in only):
             continue
-        runs = {}
-        for key, api, geom in (("A", ref, geom_a), ("B", this, geom_b)):
-            out = api.compiled.empty_fields(geom.robot_class, (BLOCK, xs.size))
-            args = api.compiled.kernel_module(geom.robot_class).kernel_args(geom)
-            first = api.compiled.evaluate_rows(geom, xs, blocks[0], None, args)
-            runs[key] = (api, geom, out, args, first, [])
+        sides = ((ref.compiled, geom_a, []), (this.compiled, geom_b, []))
+        first = [compiled.evaluate_rows(geom, xs, blocks[0]) for compiled, geom, _ in sides]  # compiles
         for _ in range(rounds):
-            for api, geom, out, args, _, times in runs.values():
+            for compiled, geom, times in sides:
                 t0 = time.perf_counter()
-                _rows_pass(api, geom, xs, blocks, out, args)
+                _run_blocks(geom, xs, blocks, compiled=compiled)
                 times.append(time.perf_counter() - t0)
-        a, b = (npts / min(runs[k][5]) / 1e6 for k in "AB")
+        a, b = (npts / min(times) / 1e6 for _, _, times in sides)
         line = (
             f"{label:36s} A {a:6.2f}  B {b:6.2f} M pts/s  B/A {b / a:5.2f}   "
-            f"fields of the first block: {_field_differences(runs['A'][4], runs['B'][4])}"
+            f"fields of the first block: {_field_differences(*first)}"
         )
         lines.append(line)
         print(line, flush=True)
