@@ -226,7 +226,8 @@ def sweep_file(
     points per axis. The file is ``output`` once complete (written as ``output.partial``,
     see the README's "Output file"). ``resume`` continues an interrupted sweep from the
     partial file; without it, an existing partial file is refused, and so is an existing
-    result of another robot, grid, model or WFW method, unless ``force``. ``note`` receives
+    result of another robot, grid, model or WFW method, unless ``force``, and so is a result
+    larger than the free disk space (``force`` goes on anyway). ``note`` receives
     what the CLI prints as ``note:`` lines (default: the ``cdprstiff`` logger).
 
     Returns the summary: means over the WCW (``mean_lambda_min`` ... [N/m]), coverages
@@ -263,6 +264,7 @@ def sweep_file(
             note=note,
             guard=_guard(model, options, force, note),
             solver=options.solver,
+            check_space=not force,
         )
     finally:
         if show is not progress:
@@ -927,9 +929,11 @@ def study_file(
     designs' converged statistics, ``n_front_converged`` and ``front_changes`` (the designs
     whose front membership differs from the grid's), the file's ``*_converged`` columns.
     """
+    from .options import check_workers
     from .run.study import run_study
     from .run.sweep import default_workers
 
+    workers = check_workers(workers) if workers is not None else default_workers()
     spec = load_study(source)
     if n is not None:
         spec = spec.with_grid(n)
@@ -938,9 +942,7 @@ def study_file(
         raise CdprError(f"{out}: is a directory; give a file name with -o")
     show = _progress(progress, f"study {spec.name}")
     try:
-        result = run_study(
-            spec, out, workers=workers or default_workers(), progress=show, scheduler=scheduler, converged=converged
-        )
+        result = run_study(spec, out, workers=workers, progress=show, scheduler=scheduler, converged=converged)
     finally:
         if show is not progress:
             _close(show)

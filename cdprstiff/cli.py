@@ -208,7 +208,12 @@ def sweep(
     workers: Annotated[
         int | None,
         typer.Option(
-            "--workers", "-w", metavar="W", help="Worker processes (default: all cores; 1 runs in-process).", min=1
+            "--workers",
+            "-w",
+            metavar="W",
+            help="Worker processes (default: all cores; 1 runs in-process; at most 4 per core, and no more than "
+            "the chunks to compute).",
+            min=1,
         ),
     ] = None,
     chunk_size: Annotated[
@@ -244,8 +249,8 @@ def sweep(
         bool,
         typer.Option(
             "--force",
-            help="Start over although OUT.h5.partial holds an interrupted sweep, and replace an OUT.h5 made from "
-            "another robot, grid, model or WFW method.",
+            help="Start over although OUT.h5.partial holds an interrupted sweep, replace an OUT.h5 made from "
+            "another robot, grid, model or WFW method, and go on although the result may not fit on the disk.",
         ),
     ] = False,
     wfw_method: Annotated[
@@ -380,11 +385,17 @@ def paper(
     ] = False,
     workers: Annotated[
         int | None,
-        typer.Option("--workers", "-w", metavar="W", help="Worker processes (default: all cores).", min=1),
+        typer.Option(
+            "--workers", "-w", metavar="W", help="Worker processes (default: all cores; at most 4 per core).", min=1
+        ),
     ] = None,
     force: Annotated[
         bool,
-        typer.Option("--force", help="Replace result files in DIR made from other robots, grids or models."),
+        typer.Option(
+            "--force",
+            help="Replace result files in DIR made from other robots, grids or models, and go on although they "
+            "may not fit on the disk.",
+        ),
     ] = False,
     converged: Annotated[
         bool,
@@ -650,7 +661,12 @@ def study(
     workers: Annotated[
         int | None,
         typer.Option(
-            "--workers", "-w", metavar="W", help="Worker processes (default: all cores; 1 runs in-process).", min=1
+            "--workers",
+            "-w",
+            metavar="W",
+            help="Worker processes (default: all cores; 1 runs in-process; at most 4 per core, and no more than "
+            "the chunks to compute).",
+            min=1,
         ),
     ] = None,
     scheduler: Annotated[

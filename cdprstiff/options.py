@@ -18,6 +18,7 @@ from .errors import CdprError
 __all__ = [
     "DEFAULT_POLYGON",
     "MAX_POLYGON",
+    "MAX_WORKERS_PER_CORE",
     "Compression",
     "Executor",
     "Model",
@@ -25,10 +26,41 @@ __all__ = [
     "SweepOptions",
     "TableFormat",
     "WfwMethod",
+    "check_workers",
+    "cores",
 ]
 
 DEFAULT_POLYGON = 32
 MAX_POLYGON = 1024  # vertices: beyond, the polygon is within 5e-6 of the force disk's radius
+# worker processes per core this process may run on: more only share the cores (every worker
+# holds its own buffers and compiled kernels), and an unbounded count forks the machine to death
+MAX_WORKERS_PER_CORE = 4
+
+
+def cores() -> int:
+    """The cores this process may run on."""
+    import os
+
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not Linux
+        return os.cpu_count() or 1
+
+
+def check_workers(value: Any, option: str = "--workers") -> int:
+    """``value`` as a worker count, 1 to MAX_WORKERS_PER_CORE x ``cores()``; CdprError
+    naming ``option`` otherwise."""
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise CdprError(f"{option}: expected an integer, got {value!r}")
+    if value < 1:
+        raise CdprError(f"{option}: at least 1, got {value}")
+    most = MAX_WORKERS_PER_CORE * cores()
+    if value > most:
+        raise CdprError(
+            f"{option}: at most {most} worker processes ({MAX_WORKERS_PER_CORE} per core of the {cores()} this "
+            f"process may use), got {value}"
+        )
+    return value
 
 
 class _Choice(str, Enum):
@@ -140,7 +172,8 @@ class SweepOptions:
     scheduler : str or None
         Address of a dask.distributed scheduler, ``tcp://host:port``.
     workers : int or None
-        Processes (None: every core; 1 runs in-process).
+        Processes (None: every core; 1 runs in-process), at most MAX_WORKERS_PER_CORE per
+        core; a sweep starts no more than it has chunks to compute.
     chunk_size : int or None
         Grid points per task, rounded to whole rows (None: chosen from the work per point
         and the worker count, ``run.sweep.choose_chunk_size``).
@@ -169,7 +202,9 @@ class SweepOptions:
         put("executor", Executor.parse(self.executor, "--executor"))
         if self.compress is not None:
             put("compress", Compression.parse(self.compress, "--compress"))
-        for name, least in (("polygon", None), ("workers", 1), ("chunk_size", 1)):
+        if self.workers is not None:
+            check_workers(self.workers)
+        for name, least in (("polygon", None), ("chunk_size", 1)):
             value = getattr(self, name)
             if value is None:
                 continue

@@ -31,6 +31,14 @@ def _pause(where: str) -> None:
     time.sleep(PAUSE)
 
 
+def _slowed(real, seconds: float):
+    def slow(*a, **k):
+        time.sleep(seconds)
+        return real(*a, **k)
+
+    return slow
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--slow", type=float, default=0.0)
@@ -42,13 +50,12 @@ def main() -> None:
     from cdprstiff.run import files, store, sweep
 
     if opts.slow:
-        real = sweep.evaluate_rows
+        from cdprstiff.kernels import fields
 
-        def slow_rows(*a, **k):
-            time.sleep(opts.slow)
-            return real(*a, **k)
-
-        sweep.evaluate_rows = slow_rows
+        # every class and model: the planar point mass's plain rows, the other classes' plain
+        # rows, and the rows of a sweep with options (in blocks; the sleep is per block)
+        for module, name in ((sweep, "evaluate_rows"), (sweep, "kernel_rows"), (fields, "evaluate_options_rows")):
+            setattr(module, name, _slowed(getattr(module, name), opts.slow))
     if opts.pause_at == "finish":
         real_finish = store.SweepWriter.finish
 

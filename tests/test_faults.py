@@ -62,18 +62,31 @@ def _children(pid: int) -> list[int]:
 class Sweep:
     """A sweep in a subprocess of its own session; every process of its tree is recorded."""
 
-    def __init__(self, tmp: Path, out: Path, *args, slow: float = SLOW, pause: str | None = None, workers: int = 2):
+    def __init__(
+        self,
+        tmp: Path,
+        out: Path,
+        *args,
+        slow: float = SLOW,
+        pause: str | None = None,
+        workers: int = 2,
+        robot: str = "case1",
+        n: int = N,
+        chunk: int = CHUNK,
+    ):
         self.out = out
         self.err_path = tmp / f"{out.name}.{time.monotonic_ns()}.err"
         self.err = open(self.err_path, "w")  # noqa: SIM115
         cmd = [sys.executable, str(DRIVER), "--slow", str(slow)]
         if pause:
             cmd += ["--pause-at", pause]
-        cmd += ["--", "sweep", "case1", "--n", str(N), "--chunk-size", str(CHUNK), "-w", str(workers), "-o", str(out)]
+        cmd += ["--", "sweep", robot, "--n", str(n), "--chunk-size", str(chunk), "-w", str(workers), "-o", str(out)]
         self.proc = subprocess.Popen(
             [*cmd, *args], stdout=subprocess.DEVNULL, stderr=self.err, start_new_session=True, cwd=tmp
         )
         self.seen: dict[int, int] = {}  # pid -> start time
+        self.cmdlines: dict[int, bytes] = {}  # pid -> its command line when last seen
+        self.polls: dict[int, int] = {}  # pid -> times seen with the main process's command line
         self._stop = threading.Event()
         self._watch = threading.Thread(target=self._record, daemon=True)
         self._watch.start()
@@ -86,8 +99,27 @@ class Sweep:
                 st = _stat(pid)
                 if st is not None and pid not in self.seen:
                     self.seen[pid] = st[1]
+                if st is not None:
+                    with contextlib.suppress(OSError):
+                        cmd = Path(f"/proc/{pid}/cmdline").read_bytes()
+                        self.cmdlines[pid] = cmd
+                        if pid != self.proc.pid and cmd == self.cmdlines.get(self.proc.pid):
+                            self.polls[pid] = self.polls.get(pid, 0) + 1
                 todo += _children(pid)
             time.sleep(0.002)
+
+    def forked(self) -> list[int]:
+        """The sweep's workers: processes of the tree seen at least 5 times (10 ms) with the
+        main process's command line; a helper that a library forks and execs (ldconfig)
+        has its own command line by then."""
+        return [pid for pid, polls in self.polls.items() if polls >= 5]
+
+    def wait_for_forked(self, count: int, timeout: float = 30.0) -> None:
+        t0 = time.monotonic()
+        while len(self.forked()) < count:
+            assert self.proc.poll() is None, self.stderr()
+            assert time.monotonic() - t0 < timeout, "no workers\n" + self.stderr()
+            time.sleep(0.001)
 
     def workers(self) -> list[int]:
         return [p for p in self.seen if p != self.proc.pid and _stat(p) is not None]
@@ -389,6 +421,163 @@ def test_sigint_races_at_pool_start(tmp_path, shm_clean):
         run.assert_no_survivors()
         ok("sweep", "case1", "--n", n, "--chunk-size", n * 4, "-w", 1, "-o", out, "--resume", "-q")  # in-process
         assert_same_results(out, ref)
+
+
+# ---------------------------------------------------------------- every class and model
+
+# (robot, n, chunk size): 20 to 25 chunks of two rows for every class; planar_rigid5 over
+# three orientations too (the orientation totals of the summary), the 3-D classes on 7^3 grids
+CLASSES = {
+    "planar rigid": ("planar_rigid5", 41, 41 * 2),
+    "planar rigid, phi": ("planar_rigid5 phi", 13, 13 * 2),
+    "spatial point": ("spatial_point8", 7, 7 * 2),
+    "spatial rigid": ("spatial_rigid8", 7, 7 * 2),
+}
+CLASS_SLOW = 0.3  # s per chunk: records of finished chunks are written every 0.5 s (store.COMMIT_EVERY)
+
+
+def _class_robot(tmp: Path, name: str) -> str:
+    if not name.endswith(" phi"):
+        return name
+    import yaml
+
+    data = yaml.safe_load(resolve(name.split()[0]).read_text())
+    data.pop("orientation", None)
+    data["grid"] = {**data["grid"], "phi": [-0.3, 0.3], "nphi": 3}
+    path = tmp / "phi.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return str(path)
+
+
+def _recovered(stderr: str) -> tuple[int, int]:
+    line = next(line for line in stderr.splitlines() if "resuming:" in line)
+    got, total = line.split("resuming: ")[1].split(" chunk")[0].split(" of ")
+    return int(got), int(total)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("model", ["elastic", "full"])
+@pytest.mark.parametrize("which", list(CLASSES))
+def test_every_class_resumes_every_finished_chunk_after_kill_9_and_sigterm(tmp_path, shm_clean, which, model):
+    name, n, chunk = CLASSES[which]
+    robot = _class_robot(tmp_path, name)
+    clean = tmp_path / "clean.h5"
+    ok("sweep", robot, "--n", n, "--chunk-size", chunk, "-w", 1, "--model", model, "-o", clean, "-q")
+    out = tmp_path / "r.h5"
+    args = ("--model", model)
+    # kill -9 once some chunks are done: all of them come back on --resume
+    run = Sweep(tmp_path, out, *args, robot=robot, n=n, chunk=chunk, slow=CLASS_SLOW)
+    done = run.wait_for_chunks(3)
+    run.signal(signal.SIGKILL)
+    assert run.wait() == -signal.SIGKILL
+    run.assert_no_survivors()
+    # the resumed run recovers them, and is stopped by SIGTERM in its turn
+    run = Sweep(tmp_path, out, *args, "--resume", robot=robot, n=n, chunk=chunk, slow=CLASS_SLOW)
+    run.wait_for_text("resuming:")
+    got, total = _recovered(run.stderr())
+    assert "failed their checksum" not in run.stderr()
+    assert done <= got < total, run.stderr()
+    later = run.wait_for_chunks(got + 2)
+    run.signal(signal.SIGTERM)
+    assert run.wait() == 143, run.stderr()
+    run.assert_no_survivors()
+    # and the last resume recovers those as well, into a file bitwise equal to the clean run's
+    cmd = [str(CLI), "sweep", robot, "--n", str(n), "--chunk-size", str(chunk), "-w", "2", *args, "-o", str(out)]
+    result = subprocess.run([*cmd, "--resume"], capture_output=True, text=True, cwd=tmp_path, timeout=300)
+    assert result.returncode == 0, result.stderr
+    assert "failed their checksum" not in result.stderr
+    assert _recovered(result.stderr)[0] >= later
+    assert_same_results(out, clean)
+
+
+# ---------------------------------------------------------------- resources
+
+
+def test_a_worker_count_beyond_the_bound_is_one_line_and_nothing_forks(tmp_path):
+    from cdprstiff.options import MAX_WORKERS_PER_CORE, cores
+
+    out = tmp_path / "w.h5"
+    most = MAX_WORKERS_PER_CORE * cores()
+    t0 = time.monotonic()
+    result = subprocess.run(
+        [str(CLI), "sweep", "case1", "--n", "21", "-w", "1000000", "-o", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        cwd=tmp_path,
+    )
+    assert time.monotonic() - t0 < 30
+    assert result.returncode == 2, result.stderr
+    assert one_line(result.stderr) == (
+        f"error: --workers: at most {most} worker processes ({MAX_WORKERS_PER_CORE} per core of the {cores()} this "
+        "process may use), got 1000000"
+    )
+    assert sorted(os.listdir(tmp_path)) == []
+
+
+def test_a_sweep_forks_no_more_workers_than_it_has_chunks(tmp_path, clean, shm_clean):
+    from cdprstiff.options import MAX_WORKERS_PER_CORE, cores
+
+    out = tmp_path / "few.h5"
+    # 3 chunks of N // 3 + 1 rows: 3 workers however many are asked for
+    run = Sweep(tmp_path, out, workers=MAX_WORKERS_PER_CORE * cores(), chunk=N * (N // 3 + 1), slow=0.3)
+    assert run.wait() == 0, run.stderr()
+    assert len(run.forked()) == 3, (run.cmdlines, run.polls)
+    assert_same_results(out, clean)
+
+
+def test_sigterm_while_the_largest_pool_starts_stops_it(tmp_path, shm_clean):
+    from cdprstiff.options import MAX_WORKERS_PER_CORE, cores
+
+    out = tmp_path / "many.h5"
+    run = Sweep(tmp_path, out, workers=MAX_WORKERS_PER_CORE * cores())
+    run.wait_for_forked(1)
+    run.signal(signal.SIGTERM)
+    assert run.wait(timeout=20) == 143, run.stderr()
+    assert one_line(run.stderr()).startswith("interrupted: ")
+    run.assert_no_survivors()
+    assert not out.exists()
+
+
+def test_a_result_larger_than_the_free_space_is_refused_before_anything_is_written(tmp_path):
+    out = tmp_path / "huge.h5"
+    result = subprocess.run(
+        [str(CLI), "sweep", "case1", "--n", "262144", "-w", "2", "-o", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        cwd=tmp_path,
+    )
+    assert result.returncode == 2, result.stderr
+    line = one_line(result.stderr)
+    # 262144^2 points of case1's fields: 42 bytes a point uncompressed, 2.89 TB
+    assert line.startswith(f"error: {out}: the result needs about 2.89 TB and {tmp_path} has ")
+    assert line.endswith(" free; free some space or give another path with -o (--force goes on anyway)")
+    assert sorted(os.listdir(tmp_path)) == []
+
+
+def test_a_partial_file_that_cannot_be_resumed_says_the_command_that_starts_over(tmp_path, shm_clean):
+    robot = tmp_path / "robot.yaml"
+    robot.write_text(resolve("case1").read_text())
+    out = tmp_path / "r.h5"
+    run = Sweep(tmp_path, out, robot=str(robot))
+    run.wait_for_chunks(2)
+    run.signal(signal.SIGKILL)
+    run.wait()
+    robot.write_text(robot.read_text().replace("name: case1", "name: changed"))
+    base = [str(CLI), "sweep", str(robot), "--n", str(N), "-w", "2", "-o", str(out), "-q"]
+    refused = subprocess.run([*base, "--resume"], capture_output=True, text=True, timeout=60, cwd=tmp_path)
+    assert refused.returncode == 2
+    notes, line = refused.stderr.strip().splitlines()  # the killed run's lock, taken over; the error
+    assert notes.startswith("note: ") and "took over the lock" in notes
+    assert "it was made from a different robot file" in line
+    assert line.endswith("run the same command with --force instead of --resume to start over")
+    # what it says works (and a run without either flag is refused, naming --force too)
+    plain = subprocess.run(base, capture_output=True, text=True, timeout=60, cwd=tmp_path)
+    assert plain.returncode == 2 and "--force to start over" in one_line(plain.stderr)
+    forced = subprocess.run([*base, "--force"], capture_output=True, text=True, timeout=120, cwd=tmp_path)
+    assert forced.returncode == 0, forced.stderr
+    assert out.is_file() and not partial_path(out).exists()
 
 
 # ---------------------------------------------------------------- two writers

@@ -31,6 +31,7 @@ from __future__ import annotations
 import ctypes
 import ctypes.util
 import mmap
+import operator
 import os
 import signal
 import sys
@@ -46,6 +47,7 @@ from multiprocessing.connection import Connection, Pipe, wait
 import numpy as np
 
 from ..errors import CdprError, SweepError
+from ..options import check_workers, cores
 from . import interrupt
 
 EXECUTORS = ("local", "dask")
@@ -56,10 +58,7 @@ DASK_CONNECT_TIMEOUT = 5.0  # s
 
 def default_workers() -> int:
     """The cores this process may run on."""
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:  # not Linux
-        return os.cpu_count() or 1
+    return cores()
 
 
 @dataclass
@@ -193,7 +192,7 @@ class LocalPool:
         close_fds: tuple[int, ...] = (),
     ):
         self.work, self.what = work, what
-        self.workers = max(1, workers)
+        self.workers = check_workers(max(1, operator.index(workers)))
         self.slot_spec = slots
         self.close_fds = close_fds
         self.procs: list[_Proc] = []
@@ -217,11 +216,15 @@ class LocalPool:
             try:
                 for _ in range(self.workers):
                     self._spawn(mask)
+                    if interrupt.signal_waiting():  # SIGINT or SIGTERM came: fork no more
+                        break
             except BaseException:
                 self._kill()
                 raise
             finally:
-                interrupt.restore(mask)
+                interrupt.restore(mask)  # a signal that came is handled now: pending in the shield
+            if interrupt.pending() is not None:
+                self._kill()  # the shield's end raises it; no worker is left behind
         return self
 
     def _spawn(self, mask) -> None:
@@ -383,7 +386,7 @@ class LocalPool:
 
 def run_local(task: Callable, plan: list[tuple[int, int]], workers: int, what: str = "rows") -> Iterator:
     """``task(r0, r1, None)`` for each range of ``plan`` on a LocalPool; results pickled back."""
-    with LocalPool(_Plain(task), workers, what=what) as pool:
+    with LocalPool(_Plain(task), max(1, min(workers, len(plan))), what=what) as pool:
         yield from pool.map(plan)
 
 
@@ -458,7 +461,8 @@ class DaskRunner:
     cluster is started then), or a local one of ``workers`` single-threaded processes."""
 
     def __init__(self, work: Callable, workers: int, scheduler: str | None, *, what: str = "rows"):
-        self.work, self.workers, self.scheduler, self.what = work, max(1, workers), scheduler, what
+        self.work, self.scheduler, self.what = work, scheduler, what
+        self.workers = check_workers(max(1, operator.index(workers)))
         self.client = None
         self.cluster = None
 

@@ -99,6 +99,36 @@ def check_output(out: Path, *, what: str = "-o") -> None:
 # ---------------------------------------------------------------- errors in words
 
 
+def size_text(nbytes: float) -> str:
+    """``nbytes`` in B, kB, MB, GB or TB (powers of 1000), three significant digits."""
+    for unit in ("B", "kB", "MB", "GB", "TB"):
+        if abs(nbytes) < 999.5 or unit == "TB":
+            return f"{nbytes:.3g} {unit}"
+        nbytes /= 1000
+    raise AssertionError  # unreachable
+
+
+def check_space(out: Path, need: int, partial: Path | None = None) -> None:
+    """Refuse a result of ``need`` bytes that the file system of ``out`` cannot hold: the
+    free space (for this user) plus what ``partial`` (a partial file to continue) already
+    holds on disk. CdprError (exit code 2) with both figures; nothing is created."""
+    parent = out.parent if str(out.parent) else Path(".")
+    try:
+        st = os.statvfs(parent)
+    except OSError:
+        return  # no figure to go by: the write itself reports a full disk
+    free = st.f_bavail * st.f_frsize
+    held = 0
+    if partial is not None:
+        with suppress(OSError):
+            held = partial.stat().st_blocks * 512
+    if need - held > free:
+        raise CdprError(
+            f"{out}: the result needs about {size_text(need)} and {parent} has {size_text(free + held)} free; "
+            "free some space or give another path with -o (--force goes on anyway)"
+        )
+
+
 def disk_full(exc: BaseException) -> bool:
     """Whether an OSError (or h5py's message of one) says the disk or the quota is full."""
     if getattr(exc, "errno", None) in _FULL:

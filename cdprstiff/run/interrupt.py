@@ -137,6 +137,16 @@ def release() -> None:
     _state.absorbed = None
 
 
+def pending() -> int | None:
+    """The signal held by a shield, to be raised when the outermost one ends, or None."""
+    return _state.pending
+
+
+def signal_waiting() -> bool:
+    """Whether a SIGINT or SIGTERM is blocked and waiting (``blocked_signals``) in this thread."""
+    return bool(set(signal.sigpending()) & set(SIGNALS))
+
+
 def check() -> None:
     """Raise a pending interrupt now (outside any shield); a no-op otherwise."""
     if not _state.depth and _state.pending is not None:

@@ -38,7 +38,7 @@ import time
 import zlib
 from collections.abc import Iterator
 from contextlib import contextmanager, suppress
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
@@ -198,6 +198,12 @@ class Layout:
         holds: those with a margin field (``wcw_margin``, ``wfw_margin``)."""
         return tuple(w for w in ("wcw", "wfw") if f"{w}_margin" in self.specs)
 
+    def data_bytes(self) -> int:
+        """Bytes of the stored fields, uncompressed, with the per-row record of the chunks."""
+        points = self.n_rows * self.nx
+        fields = sum(points * np.dtype(s.dtype).itemsize * math.prod(s.extra) for s in self.specs.values())
+        return fields + 8 * self.n_rows * len(self.row_keys()) + 4 * self.n_chunks * (len(self.specs) + 1)
+
     def summary_keys(self) -> tuple[str, ...]:
         extra = {"n_wfw_exact": ("n_wfw_exact", "wfw_exact_coverage")}
         keys = [*SUMMARY_KEYS, *(f"mean_{s}" for s in self.stats if s not in BASE_STATS)]
@@ -334,6 +340,9 @@ class ResumeState:
     crc: np.ndarray
 
 
+START_OVER = "run the same command with --force instead of --resume to start over"
+
+
 def _problem(f: h5py.File, layout: Layout, attrs: dict[str, Any]) -> str | None:
     """Why a partial file cannot be continued by this sweep, or None."""
     if _plain(f.attrs.get("format")) != FORMAT:
@@ -380,13 +389,13 @@ def inspect_partial(out: Path, layout: Layout, attrs: dict[str, Any]) -> ResumeS
         f = h5py.File(tmp, "r")
     except OSError as exc:
         raise ResultFileError(
-            f"{tmp}: cannot reopen the partial file to resume ({_reason(exc)}); run without --resume to start over"
+            f"{tmp}: cannot reopen the partial file to resume ({_reason(exc)}); {START_OVER}"
         ) from None
     with f:
         try:
             problem = _problem(f, layout, attrs)
             if problem:
-                raise ResultFileError(f"{tmp}: cannot resume: {problem}; run without --resume to start over")
+                raise ResultFileError(f"{tmp}: cannot resume: {problem}; {START_OVER}")
             g = f[CHUNKS]
             rows_per_chunk = int(g.attrs["rows_per_chunk"])
             done_marks = g["done"][...]
@@ -398,11 +407,11 @@ def inspect_partial(out: Path, layout: Layout, attrs: dict[str, Any]) -> ResumeS
             ok = ok and crc.shape == (done_marks.size, len(layout.specs) + 1)
             ok = ok and all(v.shape == (layout.n_rows,) for v in rows.values())
             if not ok:
-                raise ResultFileError(f"{tmp}: cannot resume: its record of chunks is damaged; run without --resume")
+                raise ResultFileError(f"{tmp}: cannot resume: its record of chunks is damaged; {START_OVER}")
         except (OSError, KeyError, ValueError, TypeError) as exc:
             why = f"the partial file is damaged ({_reason(exc)})"
-            raise ResultFileError(f"{tmp}: cannot resume: {why}; run without --resume to start over") from None
-        resumed = Layout(layout.axes, layout.specs, rows_per_chunk, layout.counts, compress)
+            raise ResultFileError(f"{tmp}: cannot resume: {why}; {START_OVER}") from None
+        resumed = replace(layout, rows_per_chunk=rows_per_chunk, compress=compress)
         plan = resumed.plan()
         done, damaged = set(), []
         datasets = [f[name] for name in layout.specs]

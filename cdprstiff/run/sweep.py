@@ -449,7 +449,7 @@ def iter_chunks(
     rows = max(r1 - r0 for r0, r1 in plan)
     warm_up(geom)  # load the compiled kernels before the pool forks
     work = ChunkWork(task, rows, xs.size, specs, checksum=False)
-    with open_executor("local", work, workers, slots=(rows, xs.size, specs)) as pool:
+    with open_executor("local", work, min(workers, len(plan)), slots=(rows, xs.size, specs)) as pool:
         yield from pool.map(plan)
 
 
@@ -481,6 +481,7 @@ def sweep_grid(
     stats: tuple[str, ...] = STAT_FIELDS,
     totals: bool = False,
     guard: Callable[[Path, bool], None] | None = None,
+    check_space: bool = True,
 ) -> dict[str, float | int]:
     """Sweep a grid given as named ``axes`` (slowest to fastest) into the result file ``out``
     with ``task(r0, r1, out) -> Chunk`` on flat rows; returns the summary. ``attrs`` are the
@@ -499,6 +500,9 @@ def sweep_grid(
     file gives back). ``guard(out, resume)``, called once the lock is held and before
     anything is read or written, may refuse the output by raising CdprError (an existing
     result of another robot, a partial file that a run without ``resume`` would discard).
+    ``check_space``: refuse an uncompressed result larger than the free space (``--force``
+    goes on anyway; a compressed one's size is not known in advance: a full disk stops it
+    with its partial file kept).
 
     Raises CdprError (exit code 2) for a bad output, a busy lock or a partial file that
     cannot be resumed; SweepError (exit code 1) naming the chunk when a chunk fails, a
@@ -539,9 +543,12 @@ def sweep_grid(
                     kept = len(state.done)
                     total = -(-layout.n_rows // state.rows_per_chunk)
                     note(f"{tmp}: resuming: {kept} of {total} chunk{'s' if total != 1 else ''} recovered")
+            if check_space and not layout.compress:
+                files.check_space(out, layout.data_bytes(), tmp if state else None)
             plan = layout.plan()
             done = state.done if state else set()
             todo = [rc for i, rc in enumerate(plan) if i not in done]
+            workers = max(1, min(workers, len(todo)))  # no idle worker is forked
             statistics = Statistics(layout.n_rows, nx, layout.counts, layout.stats)
             if state:
                 statistics.load_rows(state.rows)
@@ -675,6 +682,7 @@ def run_sweep(
     note: Callable[[str], None] | None = None,
     guard: Callable[[Path, bool], None] | None = None,
     solver: str | None = None,
+    check_space: bool = True,
 ) -> dict[str, float | int]:
     """Sweep the robot's grid into the result file ``out``; returns the summary.
 
@@ -729,6 +737,7 @@ def run_sweep(
         progress=progress,
         note=note,
         guard=guard,
+        check_space=check_space,
     )
 
 
