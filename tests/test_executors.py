@@ -257,3 +257,39 @@ def test_tasks_reuse_their_output_buffers_only_when_no_result_holds_them():
     again = work(0, 5, state)
     assert [len(p) for p in state["buffers"].values()] == [2]
     assert np.array_equal(again.fields["lambda_min"], want)
+
+
+# ---------------------------------------------------------------- bounded resources
+
+
+@pytest.mark.parametrize("workers", [10**6, 0, -1])
+def test_the_api_refuses_a_worker_count_out_of_bounds_with_the_clis_message(tmp_path, workers):
+    import cdprstiff
+    from cdprstiff.errors import CdprError
+
+    with pytest.raises(CdprError, match="^--workers: at (most|least) "):
+        cdprstiff.sweep("case1", n=11, workers=workers, output=tmp_path / "w.h5")
+    with pytest.raises(CdprError, match="^--workers: at (most|least) "):
+        cdprstiff.study_file("study_paper_family", tmp_path / "s.h5", n=11, workers=workers)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_result_larger_than_the_free_space_is_refused_and_force_goes_on(tmp_path, monkeypatch):
+    import cdprstiff
+    from cdprstiff.errors import CdprError
+    from cdprstiff.run import files
+
+    real = os.statvfs
+
+    class Full:  # 1 kB free, in blocks of 512 B
+        f_bavail, f_frsize = 2, 512
+
+    monkeypatch.setattr(files.os, "statvfs", lambda path: Full())
+    out = tmp_path / "s.h5"
+    # 100 points of 42 B, the record of its 10 rows (5 int64 each) and of its chunk (8 CRCs): 4632 B
+    with pytest.raises(CdprError, match=r"the result needs about 4.63 kB and .* has 1.02 kB free; .*--force goes on"):
+        cdprstiff.sweep_file("case1", out, n=10)
+    assert list(tmp_path.iterdir()) == []
+    cdprstiff.sweep_file("case1", out, n=10, force=True)
+    assert out.is_file()
+    monkeypatch.setattr(files.os, "statvfs", real)

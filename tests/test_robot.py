@@ -477,3 +477,30 @@ def test_source_text_is_kept_byte_for_byte(tmp_path):
 def test_with_grid_rejects_a_huge_grid(case1):
     with pytest.raises(RobotFileError, match="at most"):
         case1.with_grid(n=100_000_000_000)
+
+
+@pytest.mark.parametrize(
+    ("grid", "key"),
+    [
+        ("{x: [0, 5e-324], n: 5}", "x"),  # the spacing rounds to 0
+        ("{y: [0, 4.0e-9], n: 5}", "y"),  # 1e-9 m is the least: 4e-9 over 4 steps is just enough, below it not
+        ("{x: [1.0e5, 1.0000000001e5], nx: 3}", "x"),  # far from 0: the relative bound, 1e-12 of 1e5 m
+    ],
+)
+def test_a_grid_whose_spacing_underflows_is_refused(write_yaml, grid, key):
+    text = MINIMAL_YAML.replace("grid: {n: 5}", f"grid: {grid}")
+    if key == "y":  # at the bound it loads; a hair below it does not
+        assert load_robot(write_yaml(text)).grid.ny == 5
+        text = text.replace("4.0e-9", "3.9e-9")
+    if grid.startswith("{x: [1.0e5"):  # 1e-12 of 1e5 m is 1e-7 m: 5e-6 m is fine, 5e-8 m is not
+        assert load_robot(write_yaml(text)).grid.nx == 3
+        text = text.replace("1.0000000001e5", "1.000000000001e5")
+    with pytest.raises(RobotFileError, match=rf"grid\.{key}: the spacing of \d+ points over .* below the least of"):
+        load_robot(write_yaml(text))
+
+
+def test_with_grid_refuses_a_count_whose_spacing_underflows(write_yaml):
+    robot = load_robot(write_yaml(MINIMAL_YAML.replace("grid: {n: 5}", "grid: {x: [0, 1.0e-6], n: 5}")))
+    assert robot.with_grid(n=1000).grid.nx == 1000  # 1.001e-9 m apart: above the least, 1e-9 m
+    with pytest.raises(RobotFileError, match=r"--n: grid\.x: the spacing of 1002 points .* is 9.99e-10 m"):
+        robot.with_grid(n=1002)

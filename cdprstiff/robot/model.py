@@ -236,13 +236,16 @@ class Robot:
         """The same robot on a grid with other point counts (same extent): ``n`` for every
         axis, or ``nx=``, ``ny=``, ``nz=``, ``nphi=``. Raises RobotFileError for a bad count."""
         from ..errors import RobotFileError
-        from .schema import grid_size_problem
+        from .schema import grid_size_problem, grid_spacing_problem
 
         grid = self.grid.with_counts(n, **counts)
+        label = "--n" if n is not None else "--" + next(iter(counts), "n")
         problem = grid_size_problem(grid.shape)
         if problem:
-            label = "--n" if n is not None else "--" + next(iter(counts), "n")
             raise RobotFileError(self.path, label, problem)
+        spacing = grid_spacing_problem(grid)
+        if spacing:
+            raise RobotFileError(self.path, label, f"grid.{spacing[0]}: {spacing[1]}")
         return replace(self, grid=grid)
 
     def replace(self, **changes: Any) -> Robot:

@@ -643,11 +643,40 @@ def _grid(c: _Checker, data: _Map, dim: int = 2, rigid: bool = False) -> Grid:
     problem = grid_size_problem(grid.shape)
     if problem:
         c.fail("grid", problem, c.line_of(data, "grid"))
+    spacing = grid_spacing_problem(grid)
+    if spacing:
+        key, problem = spacing
+        c.fail(f"grid.{key}", problem, c.line_of(raw, key) if key in raw else c.line_of(data, "grid"))
     return grid
 
 
 MAX_AXIS = 10_000_000  # grid points per axis
 MAX_POINTS = 2**36  # about 7e10 grid points, a 2 TB result file
+
+
+MIN_SPACING = 1e-9  # m (rad for phi): grid points closer than a nanometre measure nothing
+MIN_RELATIVE_SPACING = 1e-12  # of the largest coordinate: the points stay distinct numbers
+
+
+def grid_spacing_problem(grid) -> tuple[str, str] | None:
+    """(axis, what is wrong) for an axis of ``grid`` whose spacing (hi - lo) / (n - 1) is below
+    MIN_SPACING or MIN_RELATIVE_SPACING of its largest coordinate (cell sizes that round to 0
+    or points that coincide), or None."""
+    for key in ("x", "y", "z", "phi"):
+        bounds = getattr(grid, key)
+        if bounds is None:
+            continue
+        lo, hi = bounds
+        n = getattr(grid, f"n{key}")
+        step = (hi - lo) / (n - 1)
+        least = max(MIN_SPACING, MIN_RELATIVE_SPACING * max(abs(lo), abs(hi)))
+        if not step >= least:
+            unit = "rad" if key == "phi" else "m"
+            return key, (
+                f"the spacing of {n} points over [{lo:g}, {hi:g}] is {step:.3g} {unit}, below the least of "
+                f"{least:.3g} {unit}; widen the range or use fewer points"
+            )
+    return None
 
 
 def grid_size_problem(shape: tuple[int, ...]) -> str | None:
