@@ -106,3 +106,59 @@ def test_the_digest_covers_the_kernels_and_analysis_sources(tmp_path, monkeypatc
         assert _cache.package_digest.__wrapped__() == before  # not a compiled source
     finally:
         _cache.package_digest.cache_clear()
+
+
+RUN_STATS = (
+    "import sys; from cdprstiff.kernels._probe import decision_rtol; decision_rtol(); "
+    "print(len(decision_rtol.stats.cache_hits), len(decision_rtol.stats.cache_misses))"
+)
+
+
+def _read_only_run(pkg_parent: Path, cache: Path, mount: Path) -> subprocess.CompletedProcess:
+    """The probe with NUMBA_CACHE_DIR=``mount``, ``cache`` mounted there read-only (in a
+    mount namespace of its own: nothing outside it sees the mount)."""
+    mount.mkdir(exist_ok=True)
+    script = (
+        f'mount --bind "{cache}" "{mount}" && mount -o remount,ro,bind "{mount}" && exec "{sys.executable}" -c "$RUN"'
+    )
+    env = {**os.environ, "PYTHONPATH": str(pkg_parent), "NUMBA_CACHE_DIR": str(mount), "RUN": RUN_STATS}
+    return subprocess.run(
+        ["unshare", "-m", "sh", "-c", script], cwd=pkg_parent, env=env, capture_output=True, text=True, timeout=300
+    )
+
+
+def _can_mount_read_only(tmp: Path) -> bool:
+    if not shutil.which("unshare") or os.geteuid() != 0:
+        return False
+    (tmp / "a").mkdir()
+    (tmp / "b").mkdir()
+    probe = f'mount --bind "{tmp}/a" "{tmp}/b" && mount -o remount,ro,bind "{tmp}/b" && ! touch "{tmp}/b/x" 2>/dev/null'
+    return subprocess.run(["unshare", "-m", "sh", "-c", probe], capture_output=True).returncode == 0
+
+
+def test_a_read_only_cache_directory_that_holds_the_kernels_is_used_without_compiling(tmp_path):
+    import pytest
+
+    if not _can_mount_read_only(tmp_path):
+        pytest.skip("needs root and unshare to mount a directory read-only")
+    pkg = _copy_package(tmp_path / "src")
+    cache = tmp_path / "cache"
+    assert _run(tmp_path / "src", cache) == "1e-12"  # compiled into the cache, which is then made read-only
+    done = _read_only_run(tmp_path / "src", cache, tmp_path / "ro")
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["1", "0"], done.stdout  # one cache hit, no miss: nothing compiled
+    assert done.stderr == ""
+    assert not list((pkg / "kernels").rglob("*.nbi"))  # nothing went to the package's __pycache__
+
+    # an empty read-only cache directory: compiled, cached in the package's __pycache__, said once
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    done = _read_only_run(tmp_path / "src", empty, tmp_path / "ro2")
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["0", "1"]
+    assert done.stderr.count("note: NUMBA_CACHE_DIR=") == 1, done.stderr
+    assert (
+        f"cannot be written; the compiled kernels are cached in {pkg / 'kernels' / '__pycache__'} instead"
+        in done.stderr
+    )
+    assert list((pkg / "kernels" / "__pycache__").glob("_probe.*.nbi"))
