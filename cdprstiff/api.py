@@ -421,13 +421,15 @@ def _memory_dataset(result) -> xr.Dataset:
 # ---------------------------------------------------------------- results
 
 
-def open_result(path: str | os.PathLike) -> xr.Dataset:
+def open_result(path: str | os.PathLike, *, verify: bool = True) -> xr.Dataset:
     """A result file of ``cdprstiff sweep`` (or ``sweep(output=...)``) as an ``xarray.Dataset``.
 
     The variables are the file's fields (read lazily, through h5netcdf), the attributes
     its root attributes and its summary (``summary(ds)`` collects them), as ``sweep``
     returns them. A file that is missing, incomplete, damaged or not a cdprstiff result
-    raises ResultFileError (the CLI's one-line message).
+    raises ResultFileError (the CLI's one-line message). ``verify`` first checks every
+    field against the CRC-32 the sweep recorded for each chunk (one pass over the file;
+    ``False`` skips it).
     """
     import xarray as xr
 
@@ -435,6 +437,8 @@ def open_result(path: str | os.PathLike) -> xr.Dataset:
 
     path = Path(path)
     row = store.read_summary(path)  # checks the format, the version and that it is complete
+    if verify:
+        store.verify_result(path)
     try:
         ds = xr.open_dataset(path, engine="h5netcdf")
     except (OSError, ValueError, KeyError, TypeError) as exc:
@@ -506,10 +510,17 @@ def table(results, fmt: TableFormat | str = "text") -> str:
     """
     from .views.report import render
 
+    from .run import store
+
     fmt = TableFormat.parse(fmt, "--format")
     if isinstance(results, str | os.PathLike | Mapping) or _is_dataset(results):
         results = [results]
-    return render([summary(r) for r in results], str(fmt))
+    rows = []
+    for r in results:
+        rows.append(summary(r))
+        if isinstance(r, str | os.PathLike):
+            store.verify_result(Path(r))  # a damaged file is not tabulated
+    return render(rows, str(fmt))
 
 
 # ---------------------------------------------------------------- poses

@@ -99,3 +99,27 @@ def assert_same_results(got_path, want_path) -> None:
         assert got[name].dtype == want[name].dtype, name
         assert np.array_equal(got[name], want[name], equal_nan=True), name
     assert got_s == want_s
+
+
+def reseal(path) -> None:
+    """Record the CRC-32s of a result file's fields as they are now: for tests that change a
+    finished file's fields on purpose (the readers check them)."""
+    import h5py
+    import numpy as np
+
+    from cdprstiff.run.store import CHUNKS, checksum
+
+    with h5py.File(path, "r+") as f:
+        g = f[CHUNKS]
+        step = int(g.attrs["rows_per_chunk"])
+        columns = [c.decode() if isinstance(c, bytes) else str(c) for c in g["crc32"].attrs["columns"]]
+        axes = [a.decode() if isinstance(a, bytes) else str(a) for a in f.attrs["axes"]]
+        n_rows = int(np.prod([f[a].size for a in axes[:-1]]))
+        crc = g["crc32"][...]
+        for j, name in enumerate(columns):
+            if name == "rows":
+                continue
+            flat = f[name][...].reshape(n_rows, *f[name].shape[len(axes) - 1 :])
+            for i, r0 in enumerate(range(0, n_rows, step)):
+                crc[i, j] = checksum(flat[r0 : r0 + step])
+        g["crc32"][...] = crc

@@ -15,7 +15,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 import pytest
-from helpers import MINIMAL_YAML, assert_one_error_line, case, invoke, ok, robot_from
+from helpers import MINIMAL_YAML, assert_one_error_line, case, invoke, ok, reseal, robot_from
 from PIL import Image
 
 from cdprstiff.errors import CdprError, ResultFileError
@@ -96,6 +96,7 @@ def test_plot_constant_fields_and_a_classic_robot(results, tmp_path):
     with h5py.File(tmp_path / "flat.h5", "r+") as f:
         f["ratio"][...] = 0.5
         f["wfw_margin"][...] = 1.0
+    reseal(tmp_path / "flat.h5")  # the readers check the fields against their CRC-32s
     for field in ("ratio", "wfw_margin"):
         ok("plot", tmp_path / "flat.h5", "-f", field, "-o", tmp_path / f"{field}.png")
         assert_png(tmp_path / f"{field}.png", ONE)

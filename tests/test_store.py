@@ -299,6 +299,42 @@ def test_a_compressed_sweep_resumes(tmp_path, reference):
         assert f["wcw"].compression == "gzip"
 
 
+@pytest.mark.parametrize(("first", "then"), [(None, "lzf"), ("gzip", None), ("gzip", "lzf")])
+def test_a_resume_that_asks_for_another_compression_says_it_keeps_the_files(tmp_path, reference, first, then):
+    import subprocess
+    import sys
+
+    out = tmp_path / "c.h5"
+    real = sweep.evaluate_rows
+
+    def failing(geom, xs, ys, r0, r1, out=None):
+        if r0 >= 150:
+            raise ValueError("injected failure")
+        return real(geom, xs, ys, r0, r1, out)
+
+    robot = load_robot(CONFIGS / "case1.yaml").with_grid(n=301)
+    sweep.evaluate_rows = failing
+    try:
+        with pytest.raises(SweepError):
+            sweep.run_sweep(robot, out, workers=1, chunk_size=301 * 20, compress=first)
+    finally:
+        sweep.evaluate_rows = real
+    cli = Path(sys.executable).parent / "cdprstiff"
+    extra = ["--compress", then] if then else []
+    cmd = [str(cli), "sweep", "case1", "--n", "301", "-w", "2", "-o", str(out), "--resume", "-q", *extra]
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    kept = f"compressed with {first}" if first else "uncompressed"
+    asked = f"--compress {then}" if then else "no --compress"
+    assert (
+        f"note: {partial_path(out)}: the partial file is {kept} and the resumed sweep keeps it so ({asked} does not "
+        "apply to it); run with --force instead of --resume to start over with it"
+    ) in done.stderr.splitlines()
+    assert_same_results(out, reference)
+    with h5py.File(out, "r") as f:
+        assert f["wcw"].compression == first
+
+
 def test_an_unknown_compression_is_refused(tmp_path):
     result = invoke("sweep", "case1", "--n", "11", "--compress", "zip", "-o", tmp_path / "z.h5")
     assert result.exit_code == 2, result.output
@@ -385,6 +421,47 @@ def test_crafted_result_files_are_one_error_line(tmp_path, small, craft):
         assert_one_error_line(result)
         assert message in result.output, result.output
         assert not (tmp_path / "p.png").exists()
+
+
+@pytest.mark.parametrize("field", ["lambda_min", "wcw"])
+def test_a_flipped_byte_in_a_finished_file_is_found_by_every_reader(tmp_path, field):
+    import subprocess
+    import sys
+
+    import cdprstiff
+
+    path = tmp_path / "r.h5"
+    sweep.run_sweep(load_robot(CONFIGS / "case1.yaml").with_grid(n=41), path, workers=1, chunk_size=41 * 10)
+    clean = {
+        "table": cdprstiff.table(path, "json"),
+        "open_result": cdprstiff.open_result(path)[field].values.copy(),
+    }
+    with h5py.File(path, "r") as f:
+        item = f[field].dtype.itemsize
+        at = f[field].id.get_offset() + (23 * 41 + 7) * item  # row 23: the third chunk, rows 20:30
+    with open(path, "r+b") as fh:
+        fh.seek(at)
+        byte = fh.read(1)
+        fh.seek(at)
+        fh.write(bytes([byte[0] ^ 0x10]))
+    message = f"{path}: damaged: field {field!r} does not match its checksum in rows 20:30; sweep it again"
+    cli = Path(sys.executable).parent / "cdprstiff"
+    for args in (["table", str(path)], ["plot", str(path), "--field", field, "-o", str(tmp_path / "p.png")]):
+        done = subprocess.run([str(cli), *args], capture_output=True, text=True, timeout=120)
+        assert done.returncode == 2, (args, done.stderr)
+        assert done.stderr == f"error: {message}\n", args
+        assert done.stdout == ""
+    assert not (tmp_path / "p.png").exists()
+    with pytest.raises(ResultFileError) as err:
+        cdprstiff.open_result(path)
+    assert str(err.value) == message
+    with pytest.raises(ResultFileError):
+        cdprstiff.table(path)
+    # verify=False reads it as it is: the flipped value, where the clean file had another
+    damaged = cdprstiff.open_result(path, verify=False)[field].values
+    assert (
+        np.count_nonzero((damaged != clean["open_result"]) & ~(np.isnan(damaged) & np.isnan(clean["open_result"]))) == 1
+    )
 
 
 def test_a_damaged_global_heap_is_one_error_line(tmp_path, small):

@@ -36,7 +36,7 @@ import math
 import os
 import time
 import zlib
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager, suppress
 from dataclasses import dataclass, replace
 from datetime import datetime, timezone
@@ -902,7 +902,58 @@ def read_fields(path: Path, names: tuple[str, ...] = FIELDS) -> dict[str, np.nda
             if n not in f or not isinstance(f[n], h5py.Dataset) or f[n].dtype.kind not in "biuf":
                 raise ResultFileError(f"{path}: {n!r} is missing or not numeric")
             out[n] = f[n][...]
+        record = _crc_record(f)
+        if record is not None:  # what is read is what the sweep wrote
+            n_rows = math.prod(int(out[a].size) for a in axes[:-1])
+            for n in (n for n in names if n in record[2]):  # not the orientation totals (ny, nx)
+                flat = out[n].reshape(n_rows, *out[n].shape[len(axes) - 1 :])
+                _check_chunks(path, n, lambda r0, r1, flat=flat: flat[r0:r1], n_rows, record)
         return out
+
+
+def _crc_record(f: h5py.File) -> tuple[int, np.ndarray, list[str]] | None:
+    """(rows per chunk, CRC-32s (n_chunks, n_fields + 1), their columns) of a finished
+    file, or None for a file that has none (older formats)."""
+    g = f.get(CHUNKS)
+    if not isinstance(g, h5py.Group) or "crc32" not in g or "rows_per_chunk" not in g.attrs:
+        return None
+    crc = g["crc32"]
+    columns = [_plain(c) for c in crc.attrs.get("columns", ())]
+    return int(g.attrs["rows_per_chunk"]), crc[...], columns
+
+
+def _check_chunks(path: Path, name: str, rows: Callable[[int, int], np.ndarray], n_rows: int, record) -> None:
+    """Compare the CRC-32 of every chunk of field ``name`` (``rows(r0, r1)``: its flat rows
+    r0:r1) with the file's record; ResultFileError naming the first chunk that differs."""
+    rows_per_chunk, crc, columns = record
+    if name not in columns:
+        return
+    col = columns.index(name)
+    if rows_per_chunk < 1 or crc.shape[0] != -(-n_rows // rows_per_chunk):
+        raise ResultFileError(f"{path}: its record of checksums is damaged")
+    for i, r0 in enumerate(range(0, n_rows, rows_per_chunk)):
+        r1 = min(r0 + rows_per_chunk, n_rows)
+        if checksum(rows(r0, r1)) != int(crc[i, col]):
+            raise ResultFileError(
+                f"{path}: damaged: field {name!r} does not match its checksum in rows {r0}:{r1}; sweep it again"
+            )
+
+
+def verify_result(path: Path, names: tuple[str, ...] | None = None) -> None:
+    """Check every chunk of the fields ``names`` (default: all) of a finished result file
+    against the CRC-32s the sweep recorded, a chunk at a time; ResultFileError naming the
+    field and rows of the first that differs. A file without a record (older formats) passes."""
+    path = Path(path)
+    with _open(path) as f, _reading(path):
+        record = _crc_record(f)
+        if record is None:
+            return
+        leading = tuple(int(f[a].size) for a in _axis_names(f)[:-1])
+        n_rows = math.prod(leading)
+        for name in names if names is not None else record[2]:
+            if name != "rows" and name in f and isinstance(f[name], h5py.Dataset):
+                ds = f[name]
+                _check_chunks(path, name, lambda r0, r1, ds=ds: _read_rows(ds, leading, r0, r1), n_rows, record)
 
 
 def read_robot_yaml(path: Path) -> str:

@@ -531,6 +531,13 @@ def sweep_grid(
                 guard(out, resume)
             if resume:
                 state = store.inspect_partial(out, layout, attrs)
+                if state.compress != compress and note:
+                    kept = f"compressed with {state.compress}" if state.compress else "uncompressed"
+                    asked = f"--compress {compress}" if compress else "no --compress"
+                    note(
+                        f"{tmp}: the partial file is {kept} and the resumed sweep keeps it so ({asked} does not apply "
+                        "to it); run with --force instead of --resume to start over with it"
+                    )
                 layout = replace(layout, rows_per_chunk=state.rows_per_chunk, compress=state.compress)
                 if state.damaged and note:
                     ranges = ", ".join(f"{r0}:{r1}" for r0, r1 in state.damaged[:5])
