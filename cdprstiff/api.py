@@ -508,9 +508,8 @@ def table(results, fmt: TableFormat | str = "text") -> str:
     ``results``: one result or an iterable of them (file paths, Datasets, summaries);
     ``fmt``: ``text``, ``markdown``, ``csv``, ``json`` or ``latex``.
     """
-    from .views.report import render
-
     from .run import store
+    from .views.report import render
 
     fmt = TableFormat.parse(fmt, "--format")
     if isinstance(results, str | os.PathLike | Mapping) or _is_dataset(results):

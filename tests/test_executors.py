@@ -267,9 +267,9 @@ def test_the_api_refuses_a_worker_count_out_of_bounds_with_the_clis_message(tmp_
     import cdprstiff
     from cdprstiff.errors import CdprError
 
-    with pytest.raises(CdprError, match="^--workers: at (most|least) "):
+    with pytest.raises(CdprError, match=r"^--workers: at (most|least) "):
         cdprstiff.sweep("case1", n=11, workers=workers, output=tmp_path / "w.h5")
-    with pytest.raises(CdprError, match="^--workers: at (most|least) "):
+    with pytest.raises(CdprError, match=r"^--workers: at (most|least) "):
         cdprstiff.study_file("study_paper_family", tmp_path / "s.h5", n=11, workers=workers)
     assert list(tmp_path.iterdir()) == []
 

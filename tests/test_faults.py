@@ -569,15 +569,18 @@ def test_a_partial_file_that_cannot_be_resumed_says_the_command_that_starts_over
     refused = subprocess.run([*base, "--resume"], capture_output=True, text=True, timeout=60, cwd=tmp_path)
     assert refused.returncode == 2
     notes, line = refused.stderr.strip().splitlines()  # the killed run's lock, taken over; the error
-    assert notes.startswith("note: ") and "took over the lock" in notes
+    assert notes.startswith("note: ")
+    assert "took over the lock" in notes
     assert "it was made from a different robot file" in line
     assert line.endswith("run the same command with --force instead of --resume to start over")
     # what it says works (and a run without either flag is refused, naming --force too)
     plain = subprocess.run(base, capture_output=True, text=True, timeout=60, cwd=tmp_path)
-    assert plain.returncode == 2 and "--force to start over" in one_line(plain.stderr)
+    assert plain.returncode == 2
+    assert "--force to start over" in one_line(plain.stderr)
     forced = subprocess.run([*base, "--force"], capture_output=True, text=True, timeout=120, cwd=tmp_path)
     assert forced.returncode == 0, forced.stderr
-    assert out.is_file() and not partial_path(out).exists()
+    assert out.is_file()
+    assert not partial_path(out).exists()
 
 
 # ---------------------------------------------------------------- two writers
