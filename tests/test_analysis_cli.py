@@ -35,3 +35,11 @@ def test_bad_input(write_yaml):
     result = invoke("integrate", "spatial_point8")
     assert_one_error_line(result)
     assert "planar point masses" in result.output
+
+
+def test_a_worker_count_beyond_the_bound_is_refused_before_any_process_starts():
+    from cdprstiff.options import MAX_WORKERS_PER_CORE, cores
+
+    result = invoke("integrate", "case3", "--workers", "1000000")
+    assert_one_error_line(result)
+    assert f"--workers: at most {MAX_WORKERS_PER_CORE * cores()} worker processes" in result.output

@@ -736,10 +736,11 @@ def integrate(
     regions = dict(regions) if regions is not None else {"wcw": "wcw_margin", "wfw": "wfw_margin"}
     if over not in regions:
         raise ValueError(f"over={over!r} is not one of the regions {list(regions)}")
+    from ..options import check_workers
+
+    workers = check_workers(workers)  # CdprError beyond the documented bound: a pool of that many forks
     t0 = time.perf_counter()
-    state = _Adaptive(
-        evaluate, box, regions, means, over, singular, base or DEFAULT_BASE[d], max_level, max(1, workers)
-    )
+    state = _Adaptive(evaluate, box, regions, means, over, singular, base or DEFAULT_BASE[d], max_level, workers)
     try:
         names, values, errors, converged, iterations = _run(state, rtol, atol, max_points)
     finally:
