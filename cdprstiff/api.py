@@ -306,7 +306,9 @@ def sweep(
     output : path, optional
         None: in memory, no file is written. A path: the result file is written as
         ``cdprstiff sweep -o output`` writes it (``resume`` and ``force`` as there) and
-        returned opened (``open_result``).
+        returned opened (``open_result``). In memory, fields larger than the memory
+        available are refused (CdprError) unless ``force``; into a file, a result larger
+        than the free disk space is.
     progress : bool or callable
         True: progress on stderr; a callable is called as ``progress(done, total)`` points.
     solver, chunk_size, executor, scheduler, compress
@@ -343,10 +345,10 @@ def sweep(
         return open_result(output)
     if compress is not None or resume:
         raise CdprError("compress and resume are for a sweep into a file: give output=")
-    return _memory_dataset(_sweep_memory(_grid_robot(robot, n), options, progress))
+    return _memory_dataset(_sweep_memory(_grid_robot(robot, n), options, progress, force=force))
 
 
-def _sweep_memory(robot: Robot, options: SweepOptions, progress: ProgressArg):
+def _sweep_memory(robot: Robot, options: SweepOptions, progress: ProgressArg, force: bool = False):
     from .run.sweep import choose_chunk_size, default_workers, sweep_memory
 
     workers = options.workers or default_workers()
@@ -364,6 +366,7 @@ def _sweep_memory(robot: Robot, options: SweepOptions, progress: ProgressArg):
             polygon=options.polygon,
             model=str(options.model),
             solver=options.solver,
+            check_memory=not force,
         )
     finally:
         if show is not progress:

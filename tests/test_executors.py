@@ -293,3 +293,16 @@ def test_a_result_larger_than_the_free_space_is_refused_and_force_goes_on(tmp_pa
     cdprstiff.sweep_file("case1", out, n=10, force=True)
     assert out.is_file()
     monkeypatch.setattr(files.os, "statvfs", real)
+
+
+def test_an_in_memory_sweep_larger_than_the_memory_available_is_refused(monkeypatch):
+    import cdprstiff
+    from cdprstiff.errors import CdprError
+    from cdprstiff.run import executors
+
+    monkeypatch.setattr(executors, "available_memory", lambda: 1000)
+    # 100 points of 42 B, the record of its 10 rows (5 int64 each) and of its chunk: 4632 B
+    with pytest.raises(CdprError, match=r"the sweep of case1 in memory needs about 4.63 kB of memory and 1 kB is"):
+        cdprstiff.sweep("case1", n=10, workers=1)
+    ds = cdprstiff.sweep("case1", n=10, workers=1, force=True)
+    assert ds.sizes == {"y": 10, "x": 10}

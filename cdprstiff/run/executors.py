@@ -56,6 +56,31 @@ PARENT_CHECK = 0.5  # s between a worker's checks that its parent is alive (the 
 DASK_CONNECT_TIMEOUT = 5.0  # s
 
 
+def available_memory() -> int | None:
+    """Bytes of memory the machine can give without swapping (``MemAvailable``), or None
+    where it is not known."""
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    return None
+
+
+def check_memory(need: int, what: str, hint: str) -> None:
+    """Refuse ``need`` bytes of ``what`` that the machine does not have available: CdprError
+    with both figures and ``hint`` (what to do instead)."""
+    from .files import size_text
+
+    have = available_memory()
+    if have is not None and need > have:
+        raise CdprError(
+            f"{what} needs about {size_text(need)} of memory and {size_text(have)} is available; {hint}"
+        )
+
+
 def default_workers() -> int:
     """The cores this process may run on."""
     return cores()

@@ -805,13 +805,16 @@ def sweep_memory(
     polygon: int = 32,
     model: str = "elastic",
     solver: str | None = None,
+    check_memory: bool = True,
 ) -> MemorySweep:
     """``run_sweep`` without a file: the same tasks, executors and statistics, the fields
     gathered into arrays of the grid's shape. Every field and the summary are bitwise those
     of the file ``run_sweep`` writes for the same arguments. Nothing is written; an
-    interrupt (KeyboardInterrupt) loses everything."""
+    interrupt (KeyboardInterrupt) loses everything. ``check_memory``: refuse fields larger
+    than the memory available (CdprError) before anything runs."""
     from . import store
     from .executors import check_scheduler
+    from .executors import check_memory as memory_check
 
     if executor not in ("local", "dask"):
         raise CdprError(f"--executor: unknown executor {executor!r}; choose one of local, dask")
@@ -837,6 +840,9 @@ def sweep_memory(
         getattr(robot.grid, "phi", None) is not None,
     )
     nx, n_rows = layout.nx, layout.n_rows
+    if check_memory:
+        hint = "give output= to sweep into a file, or a coarser grid (force=True goes on anyway)"
+        memory_check(layout.data_bytes(), f"the sweep of {robot.name} in memory", hint)
     fields = {name: np.empty((*layout.shape, *s.extra), dtype=s.dtype) for name, s in specs.items()}
     flat = {name: a.reshape(n_rows, nx, *a.shape[len(layout.shape) :]) for name, a in fields.items()}
     statistics = Statistics(n_rows, nx, layout.counts, layout.stats)
@@ -847,7 +853,7 @@ def sweep_memory(
     total, count = n_rows * nx, 0
     if progress:
         progress(0, total)
-    with open_executor(executor, work, workers, scheduler, slots=slots) as ex:
+    with open_executor(executor, work, max(1, min(workers, layout.n_chunks)), scheduler, slots=slots) as ex:
         for chunk in ex.map(layout.plan()):
             for name, block in chunk.fields.items():
                 flat[name][chunk.r0 : chunk.r1] = block  # a copy: a slot is reused for the next chunk
