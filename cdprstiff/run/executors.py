@@ -76,9 +76,7 @@ def check_memory(need: int, what: str, hint: str) -> None:
 
     have = available_memory()
     if have is not None and need > have:
-        raise CdprError(
-            f"{what} needs about {size_text(need)} of memory and {size_text(have)} is available; {hint}"
-        )
+        raise CdprError(f"{what} needs about {size_text(need)} of memory and {size_text(have)} is available; {hint}")
 
 
 def default_workers() -> int:

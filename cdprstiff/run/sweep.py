@@ -813,8 +813,8 @@ def sweep_memory(
     interrupt (KeyboardInterrupt) loses everything. ``check_memory``: refuse fields larger
     than the memory available (CdprError) before anything runs."""
     from . import store
-    from .executors import check_scheduler
     from .executors import check_memory as memory_check
+    from .executors import check_scheduler
 
     if executor not in ("local", "dask"):
         raise CdprError(f"--executor: unknown executor {executor!r}; choose one of local, dask")
