@@ -315,7 +315,7 @@ def test_probe_of_the_stop_hook(tmp_path, shm_clean):
     run.out, run.err_path = out, tmp_path / "probe.err"
     run.err = open(run.err_path, "w")  # noqa: SIM115
     run.proc = subprocess.Popen(cmd, stderr=run.err, start_new_session=True, cwd=tmp_path)
-    run.seen, run._stop = {}, threading.Event()
+    run.seen, run.cmdlines, run.polls, run._stop = {}, {}, {}, threading.Event()
     run._watch = threading.Thread(target=run._record, daemon=True)
     run._watch.start()
     time.sleep(1.2)
@@ -404,7 +404,7 @@ def test_sigint_races_at_pool_start(tmp_path, shm_clean):
         run.out, run.err_path = out, tmp_path / f"r{i}.err"
         run.err = open(run.err_path, "w")  # noqa: SIM115
         run.proc = subprocess.Popen(cmd, stderr=run.err, stdout=subprocess.DEVNULL, start_new_session=True)
-        run.seen, run._stop = {}, threading.Event()
+        run.seen, run.cmdlines, run.polls, run._stop = {}, {}, {}, threading.Event()
         run._watch = threading.Thread(target=run._record, daemon=True)
         run._watch.start()
         while not _children(run.proc.pid) and run.proc.poll() is None:
@@ -625,8 +625,12 @@ def test_a_full_disk_is_one_line_and_resume_continues_once_there_is_room(tmp_pat
     if not _mount_tmpfs(disk, "1m"):
         pytest.skip("mounting a small tmpfs needs root and mount(8)")
     try:
-        out = disk / "full.h5"  # 3.1 MB of fields on a 1 MB file system
-        run = Sweep(tmp_path, out, slow=0.0)
+        out = disk / "full.h5"  # 3.8 MB of fields on a 1 MB file system
+        run = Sweep(tmp_path, out, slow=0.0)  # refused before the first chunk: it cannot fit
+        assert run.wait() == 2, run.stderr()
+        assert "the result needs about 3.82 MB and" in one_line(run.stderr())
+        assert list(disk.iterdir()) == []
+        run = Sweep(tmp_path, out, "--force", slow=0.0)  # goes on, and the disk fills up
         assert run.wait() == 1, run.stderr()
         line = one_line(run.stderr())
         assert "the disk is full" in line
