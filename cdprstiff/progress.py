@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import sys
 import time
+from contextlib import suppress
 
 from .run import interrupt
 
@@ -16,6 +17,14 @@ def rate(per_second: float) -> str:
     if per_second >= 1e6:
         return f"{per_second / 1e6:.2f} M points/s"
     return f"{per_second / 1e3:.1f} k points/s"
+
+
+def _on_terminal(stream) -> bool:
+    """Whether ``stream`` is a terminal; False for None (no stderr: pythonw, a closed one)."""
+    try:
+        return bool(stream.isatty())
+    except (AttributeError, OSError, ValueError):
+        return False
 
 
 class Progress:
@@ -33,7 +42,7 @@ class Progress:
         self.last = self.t0
         self.start_done: int | None = None
         self.bar = None
-        if sys.stderr.isatty() and not quiet:
+        if not quiet and _on_terminal(sys.stderr):
             from rich.console import Console
             from rich.progress import BarColumn, TaskProgressColumn, TextColumn, TimeRemainingColumn
             from rich.progress import Progress as Bar
@@ -68,10 +77,11 @@ class Progress:
         elif now - self.last >= self.PLAIN_EVERY and done < total:
             self.last = now
             eta = (total - done) / speed if speed > 0 else float("nan")
-            sys.stderr.write(
-                f"{self.label}: {100 * done / total:.1f} % ({done} of {total} points), {rate(speed)}, ETA {eta:.0f} s\n"
-            )
-            sys.stderr.flush()
+            share = f"{100 * done / total:.1f} % ({done} of {total} points)"
+            line = f"{self.label}: {share}, {rate(speed)}, ETA {eta:.0f} s"
+            with suppress(AttributeError, OSError, ValueError):  # no stderr, or one that fails: progress is lost
+                sys.stderr.write(line + "\n")
+                sys.stderr.flush()
 
     def close(self) -> None:
         if self.bar is not None:
