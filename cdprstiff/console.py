@@ -4,7 +4,7 @@ The handlers of ``run.interrupt`` are installed before typer, rich and the rest 
 are imported, so that a Ctrl-C or SIGTERM during start-up too ends with exit code 130 or
 143 and one line, not a traceback.
 
-Before that, the standard streams are made safe to use. A descriptor 0, 1 or 2 that the
+Then the standard streams are made safe to use. A descriptor 0, 1 or 2 that the
 shell closed (``>&-``, ``2>&-``) is opened on /dev/null, so that no file the command opens
 (a result file above all) gets its number and receives what is meant for the terminal. An
 output that cannot be written (stdout closed, a full disk, ``> /dev/full``) ends the command
@@ -107,10 +107,10 @@ def _lost(out: _Stream) -> int:
 
 
 def main() -> None:
-    out = guard_streams()
     from .run import interrupt
 
     interrupt.install()
+    out = guard_streams()
     try:
         from .cli import run
     except KeyboardInterrupt as exc:
