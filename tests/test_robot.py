@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 
 import pytest
-from helpers import CASES, MINIMAL_YAML, case
+from helpers import CASES, MINIMAL_YAML, assert_one_error_line, case, invoke
 
 from cdprstiff.errors import CdprError, RobotFileError
 from cdprstiff.robot import load_robot, parse_robot
@@ -439,6 +439,9 @@ def test_parse_robot_keeps_the_source():
         ("grid: {n: 100000000000000000000000}", "grid.n"),
         ("grid: {nx: 1000000000000, ny: 2}", "grid.nx"),
         ("grid: {x: [-1.0e+308, 1.7e+308], n: 5}", "grid.x[0]"),  # beyond LIMITS["coordinate"]
+        ("grid: {n: 1" + "0" * 5000 + "}", "grid.n"),  # more digits than Python converts to an int
+        ("cable: {E: 2" + "0" * 4300 + "}", "cable.E"),
+        ("description: 2024-02-30", "description"),  # a YAML date that does not exist
     ],
 )
 def test_numbers_too_large_are_errors_not_tracebacks(write_yaml, change, key):
@@ -447,6 +450,13 @@ def test_numbers_too_large_are_errors_not_tracebacks(write_yaml, change, key):
     with pytest.raises(RobotFileError) as info:
         load_robot(path)
     assert info.value.key == key
+
+
+def test_an_integer_of_5000_digits_is_one_error_line(write_yaml):
+    path = write_yaml(MINIMAL_YAML.replace("grid: {n: 5}", "grid: {n: " + "1" * 5000 + "}"))
+    result = invoke("show", path)
+    assert_one_error_line(result)
+    assert result.stderr == f"error: {path}: grid.n: an integer of 5000 digits is too large (line 10)\n"
 
 
 def test_control_characters_are_a_yaml_error(tmp_path):

@@ -417,6 +417,9 @@ BAD = {
     ),
     "mirror not a bool": ({"mirror": "yes please"}, "mirror", "true or false"),
     "one anchor": ({"anchors": {"circle": {"count": 1}}}, "anchors.circle.count", "at least 2"),
+    "no anchors, a mapping": ({"anchors": {}}, "anchors", "at least 2 anchors are needed, got 0"),
+    "no anchors, a list": ({"anchors": []}, "anchors", "at least 2 anchors are needed, got 0"),
+    "one anchor listed": ({"anchors": [[1, 0]]}, "anchors", "at least 2 anchors are needed, got 1"),
     "radius": ({"anchors": {"circle": {"count": 4, "radius": 0}}}, "anchors.circle.radius", "> 0"),
     "circle key": ({"anchors": {"circle": {"count": 4, "radios": 1}}}, "anchors.circle.radios", "radius"),
     "same anchor twice": ({"anchors": [[1, 0], [0, 1], [1.0, 0.0]]}, "anchors", "A0 and A2 are the same point"),
@@ -452,6 +455,15 @@ def test_bad_study_file(tmp_path, monkeypatch, what):
     with pytest.raises(RobotFileError) as err:
         load_study(path)
     assert err.value.key == key
+
+
+def test_an_integer_of_5000_digits_is_one_error_line(tmp_path):
+    path = tmp_path / "s.yaml"
+    path.write_text(f"name: s\nanchors: [[1, 0], [0, 1], [-1, {'9' * 5000}]]\ncables: 2\n")
+    result = invoke("study", path, "-o", tmp_path / "out.h5", "-q")
+    assert_one_error_line(result)
+    assert result.stderr == f"error: {path}: anchors[2][1]: an integer of 5000 digits is too large (line 2)\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["s.yaml"]
 
 
 def test_yaml_errors_name_the_line(tmp_path):

@@ -104,11 +104,28 @@ def _load_yaml(text: str, path: str) -> Any:
         loader.dispose()
 
 
-def _key_text(loader: yaml.SafeLoader, node: yaml.Node) -> str:
+def _key_text(loader: yaml.SafeLoader, node: yaml.Node, path: str = "<robot>", key: str = "") -> str:
     # A key as written: ``1:`` or ``on:`` name points "1" and "on", not 1 and True.
     if isinstance(node, yaml.ScalarNode):
         return node.value
-    return str(loader.construct_object(node, deep=True))
+    return str(_value(loader, node, path, key, node.start_mark.line + 1))
+
+
+def _value(loader: yaml.SafeLoader, node: yaml.Node, path: str, key: str, line: int) -> Any:
+    """A scalar as YAML reads it; RobotFileError for one Python refuses to make: an integer of
+    more digits than ``int`` converts (``sys.get_int_max_str_digits``), a date that does not
+    exist (``2024-02-30``)."""
+    try:
+        return loader.construct_object(node, deep=True)
+    except (ValueError, OverflowError) as exc:
+        text = str(getattr(node, "value", ""))
+        digits = sum(c.isdigit() for c in text)
+        if "digits" in str(exc) and digits:
+            why = f"an integer of {digits} digits is too large"
+        else:
+            shown = text if len(text) <= 40 else text[:37] + "..."
+            why = f"cannot read {shown!r}: {exc}"
+        raise RobotFileError(path, key or None, why, line) from None
 
 
 def _construct(loader: yaml.SafeLoader, node: yaml.Node, path: str, key: str, done: dict, busy: set, depth: int) -> Any:
@@ -130,7 +147,7 @@ def _construct(loader: yaml.SafeLoader, node: yaml.Node, path: str, key: str, do
             out: Any = _Map()
             out.line, out.lines, out.texts = line, {}, {}
             for key_node, value_node in node.value:
-                name = _key_text(loader, key_node)
+                name = _key_text(loader, key_node, path, key)
                 where = f"{key}.{name}" if key else name
                 if name in out:
                     raise RobotFileError(path, where, "duplicate key", key_node.start_mark.line + 1)
@@ -146,7 +163,7 @@ def _construct(loader: yaml.SafeLoader, node: yaml.Node, path: str, key: str, do
             out.line, out.lines = line, [item.start_mark.line + 1 for item in node.value]
             out.texts = [item.value if isinstance(item, yaml.ScalarNode) else None for item in node.value]
         else:
-            out = loader.construct_object(node, deep=True)
+            out = _value(loader, node, path, key, line)
     finally:
         busy.discard(id(node))
     done[id(node)] = out

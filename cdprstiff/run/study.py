@@ -381,10 +381,11 @@ def _anchor_count(c: _Checker, data: _Map) -> int:
     raw = data["anchors"]
     if _circular(raw):
         return sum(count for _, count, _ in _circles(c, data))
-    if isinstance(raw, dict | list):
-        return len(raw)
-    c.fail("anchors", f"must be {_ANCHORS_WHAT}", c.line_of(data, "anchors"))
-    return 0  # not reached
+    if not isinstance(raw, dict | list):
+        c.fail("anchors", f"must be {_ANCHORS_WHAT}", c.line_of(data, "anchors"))
+    if len(raw) < 2:
+        c.fail("anchors", f"at least 2 anchors are needed, got {len(raw)}", c.line_of(data, "anchors"))
+    return len(raw)
 
 
 def _multisets(n: int, q: int, cap: int) -> int:
