@@ -136,6 +136,37 @@ def test_replace_changes_a_copy_and_validates_it():
         robot.replace(tensions=(0, 1))
 
 
+def test_tuples_and_numpy_values_in_a_mapping_are_sequences_and_numbers():
+    import yaml
+
+    data = yaml.safe_load(MINIMAL_YAML)
+    with_tuples = {
+        **data,
+        "points": {name: tuple(xy) for name, xy in data["points"].items()},
+        "cables": [tuple(route) for route in data["cables"]],
+        "grid": {"n": np.int64(5)},
+    }
+    assert _bare(cdprstiff.load_robot(with_tuples)) == _bare(cdprstiff.load_robot(data))
+    robot = cdprstiff.load_robot("case1")
+    assert robot.replace(points=robot.points).points == robot.points  # its own points are tuples
+    moved = robot.replace(points={"B1": np.array([0.1, 0.9])}, tension=(np.float64(0.2), 2), grid={"n": np.int64(11)})
+    assert (moved.points["B1"], moved.cables[0].tmin, moved.grid.nx) == ((0.1, 0.9), 0.2, 11)
+
+
+def test_a_mapping_yaml_cannot_hold_is_a_robot_file_error():
+    import yaml
+
+    data = yaml.safe_load(MINIMAL_YAML)
+    with pytest.raises(RobotFileError, match=r"^<mapping>: points.B1: expected a number, text, a list or a mapping"):
+        cdprstiff.load_robot({**data, "points": {**data["points"], "B1": object()}})
+    looped = dict(data)
+    looped["grid"] = {"n": 5, "inner": looped}
+    with pytest.raises(RobotFileError, match=r"^<mapping>: grid: nested more than \d+ levels deep"):
+        cdprstiff.load_robot(looped)
+    with pytest.raises(RobotFileError, match=r"^case1.replace\(\): points.B1: expected a number"):
+        cdprstiff.load_robot("case1").replace(points={"B1": {1, 2}})
+
+
 # ---------------------------------------------------------------- sweeps
 
 

@@ -103,25 +103,40 @@ def to_mapping(robot: Robot) -> dict[str, Any]:
     return out
 
 
-def dump(mapping: Mapping[str, Any]) -> str:
-    """A robot mapping as YAML text (keys in order, short lists inline)."""
+def dump(mapping: Mapping[str, Any], path: str = "<mapping>") -> str:
+    """A robot mapping as YAML text (keys in order, short lists inline); ``path`` names the
+    mapping in a RobotFileError for a value YAML cannot hold (an object, a mapping inside itself)."""
     order = {key: i for i, key in enumerate(TOP_ORDER)}
-    ordered = dict(sorted(mapping.items(), key=lambda kv: order.get(kv[0], len(order))))
-    return yaml.safe_dump(_plain(ordered), sort_keys=False, default_flow_style=None, allow_unicode=True, width=100)
+    ordered = dict(sorted(mapping.items(), key=lambda kv: order.get(str(kv[0]), len(order))))
+    plain = _plain(ordered, path, "", 0)
+    return yaml.safe_dump(plain, sort_keys=False, default_flow_style=None, allow_unicode=True, width=100)
 
 
-def _plain(value: Any) -> Any:
-    """Plain YAML-safe containers and scalars (tuples and numpy values included)."""
+_SCALARS = (str, int, float, bool, type(None))
+
+
+def _plain(value: Any, path: str, key: str, depth: int) -> Any:
+    """Plain YAML-safe containers and scalars (tuples, other sequences and numpy values
+    included); ``key`` is the dotted path of ``value`` for messages."""
+    from ..errors import RobotFileError
+    from .schema import MAX_DEPTH
+
+    if depth > MAX_DEPTH:
+        top = key.split(".")[0].split("[")[0]
+        raise RobotFileError(path, top or None, f"nested more than {MAX_DEPTH} levels deep (a mapping inside itself?)")
+    if hasattr(value, "tolist") and type(value) not in _SCALARS:  # a numpy array or scalar (np.float64 too)
+        value = value.tolist()
     if isinstance(value, Mapping):
-        return {str(k): _plain(v) for k, v in value.items()}
-    if isinstance(value, str):
-        return value
-    if isinstance(value, Sequence) or hasattr(value, "tolist"):
-        items = value.tolist() if hasattr(value, "tolist") else value
-        return [_plain(v) for v in items] if isinstance(items, list) else _plain(items)
-    if hasattr(value, "item"):  # a numpy scalar
-        return value.item()
-    return value
+        return {str(k): _plain(v, path, f"{key}.{k}" if key else str(k), depth + 1) for k, v in value.items()}
+    if isinstance(value, _SCALARS):  # a subclass (an IntEnum, a str Enum) as its plain value
+        return value if type(value) in _SCALARS else next(t(value) for t in _SCALARS if isinstance(value, t))
+    if isinstance(value, Sequence) and not isinstance(value, bytes | bytearray):
+        return [_plain(v, path, f"{key}[{i}]", depth + 1) for i, v in enumerate(value)]
+    if hasattr(value, "item"):  # a scalar of another array library
+        return _plain(value.item(), path, key, depth + 1)
+    raise RobotFileError(
+        path, key or None, f"expected a number, text, a list or a mapping, got {type(value).__name__} {value!r:.40}"
+    )
 
 
 def _merged(base: Any, change: Any) -> Any:
@@ -233,7 +248,7 @@ def replaced(robot: Robot, **changes: Any) -> Robot:
             data["grid"] = grid
     label = f"{robot.name}.replace()"
     try:
-        text = f"# {robot.name}, changed by Robot.replace() from {robot.path or 'a robot'}\n" + dump(data)
+        text = f"# {robot.name}, changed by Robot.replace() from {robot.path or 'a robot'}\n" + dump(data, label)
         out = parse_robot(text, label)
     except RobotFileError as exc:  # the generated text's line numbers mean nothing to the caller
         raise RobotFileError(label, exc.key, exc.message) from None
