@@ -69,7 +69,16 @@ def _progress(progress: ProgressArg, label: str) -> Callable[[int, int], None] |
         from .progress import Progress
 
         return Progress(label)
+    if not callable(progress):
+        raise CdprError(f"progress: expected True, False or a callable progress(done, total), got {progress!r:.40}")
     return progress
+
+
+def _path(value: str | os.PathLike, error: type[CdprError] = CdprError) -> Path:
+    """A path argument as a Path; an empty string (which Path reads as ".") is an error."""
+    if isinstance(value, str) and not value.strip():
+        raise error(f"{value!r}: no file name given (an empty path)")
+    return Path(value)
 
 
 def _close(show) -> None:
@@ -238,7 +247,7 @@ def sweep_file(
     options = options or SweepOptions()
     note = note or _log_note
     model = _grid_robot(robot, n)
-    out = Path(output)
+    out = _path(output)
     check_output(out)
     if resume and not partial_path(out).exists():
         note(f"no {partial_path(out)} to resume; starting from the beginning")
@@ -431,7 +440,7 @@ def open_result(path: str | os.PathLike) -> xr.Dataset:
 
     from .run import store
 
-    path = Path(path)
+    path = _path(path, ResultFileError)
     row = store.read_summary(path)  # checks the format, the version and that it is complete
     try:
         ds = xr.open_dataset(path, engine="h5netcdf")
@@ -467,7 +476,7 @@ def summary(result: xr.Dataset | str | os.PathLike | Mapping[str, Any]) -> dict[
     if isinstance(result, Mapping):
         return dict(result)
     if isinstance(result, str | os.PathLike):
-        return store.read_summary(Path(result))
+        return store.read_summary(_path(result, ResultFileError))
     raise TypeError(f"summary: expected a result file, a Dataset or a summary, got {type(result).__name__}")
 
 
@@ -507,6 +516,16 @@ def table(results, fmt: TableFormat | str = "text") -> str:
     fmt = TableFormat.parse(fmt, "--format")
     if isinstance(results, str | os.PathLike | Mapping) or _is_dataset(results):
         results = [results]
+    what = "a result file, a Dataset or a summary, or an iterable of them"
+    try:
+        results = list(results)
+    except TypeError:
+        raise CdprError(f"table: expected {what}, got {type(results).__name__}") from None
+    if not results:
+        raise CdprError("table: no results given (an empty list)")
+    for r in results:
+        if not (isinstance(r, str | os.PathLike | Mapping) or _is_dataset(r)):
+            raise CdprError(f"table: expected {what}, got {type(r).__name__} among them")
     return render([summary(r) for r in results], str(fmt))
 
 
@@ -595,7 +614,14 @@ def evaluate(
         coords = {k: v for a in arrays for k, v in a.coords.items()}
         values = dict(zip(inputs, (np.asarray(a.values, dtype=float) for a in arrays), strict=True))
     else:
-        broadcast = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in inputs.values()))
+        try:
+            arrays = [np.asarray(v, dtype=float) for v in inputs.values()]
+        except (TypeError, ValueError) as exc:
+            raise CdprError(f"evaluate: the poses must be numbers or arrays of numbers ({exc})") from None
+        try:
+            broadcast = np.broadcast_arrays(*arrays)
+        except ValueError as exc:
+            raise CdprError(f"evaluate: the poses do not broadcast together ({exc})") from None
         shape = broadcast[0].shape
         dims = ("pose",) if len(shape) == 1 else tuple(f"pose_{i}" for i in range(len(shape)))
         coords = {}
@@ -764,7 +790,7 @@ def point(
     from .views.probe import point_report
 
     model = Model.parse(model, "--model")
-    report = point_report(load_robot(robot), float(x), float(y), str(model), z=z, phi=phi, orientation=orientation)
+    report = point_report(load_robot(robot), x, y, str(model), z=z, phi=phi, orientation=orientation)
     skip = {"robot", "robot_class", "model", "singular", *_POSE_KEYS, *_ARRAY_KEYS}
     arrays = {k: (None if report.get(k) is None else np.asarray(report[k])) for k in _ARRAY_KEYS}
     return PointResult(
@@ -853,9 +879,11 @@ def wfw_lp_problem(
     from .kernels.geometry import geometry_from_robot
     from .kernels.pose import wrench_matrix
     from .kernels.solvers import polygon_vertices, wfw_lp_model
+    from .views.probe import pose_numbers
 
     robot = load_robot(robot)
     SweepOptions(wfw_method="lp", polygon=polygon)  # the polygon's bounds, with the CLI's messages
+    x, y, z, phi, orientation = pose_numbers(x, y, z, phi, orientation, "wfw_lp_problem")
     _check_pose_args(robot, z, phi, orientation)
     if z is None and robot.dim == 3:
         raise CdprError(f"a {robot.robot_class.replace('_', ' ')} robot needs z")
@@ -927,13 +955,16 @@ def study_file(
     designs' converged statistics, ``n_front_converged`` and ``front_changes`` (the designs
     whose front membership differs from the grid's), the file's ``*_converged`` columns.
     """
+    from .options import integer
     from .run.study import run_study
     from .run.sweep import default_workers
 
     spec = load_study(source)
     if n is not None:
         spec = spec.with_grid(n)
-    out = Path(output)
+    if workers is not None:
+        workers = integer(workers, "--workers", 1)
+    out = _path(output)
     if out.is_dir():
         raise CdprError(f"{out}: is a directory; give a file name with -o")
     show = _progress(progress, f"study {spec.name}")
@@ -995,7 +1026,7 @@ def open_study(path: str | os.PathLike) -> xr.Dataset:
 
     from .run import store
 
-    data = store.read_study(Path(path))
+    data = store.read_study(_path(path, ResultFileError))
     d = data["designs"]
     n_designs = len(d["shape"])
     variables: dict[str, Any] = {}

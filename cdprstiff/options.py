@@ -122,6 +122,31 @@ _NOUNS = {
 }
 
 
+def integer(value: Any, option: str, least: int | None = None) -> int:
+    """``value`` as an int (a Python or numpy integer, not a bool, a float or text); CdprError
+    naming ``option`` otherwise, or below ``least``."""
+    import numbers
+
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise CdprError(f"{option}: expected an integer, got {value!r}")
+    if least is not None and value < least:
+        raise CdprError(f"{option}: at least {least}, got {value}")
+    return int(value)
+
+
+def real(value: Any, option: str) -> float:
+    """``value`` as a float (a Python or numpy real number, not a bool or text); CdprError
+    naming ``option`` otherwise."""
+    import numbers
+
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise CdprError(f"{option}: expected a number, got {value!r}")
+    try:
+        return float(value)
+    except OverflowError:
+        raise CdprError(f"{option}: a number too large for a float") from None
+
+
 @dataclass(frozen=True)
 class SweepOptions:
     """How a sweep is computed and run; validated when made.
@@ -171,12 +196,8 @@ class SweepOptions:
             put("compress", Compression.parse(self.compress, "--compress"))
         for name, least in (("polygon", None), ("workers", 1), ("chunk_size", 1)):
             value = getattr(self, name)
-            if value is None:
-                continue
-            if isinstance(value, bool) or not isinstance(value, int):
-                raise CdprError(f"--{name.replace('_', '-')}: expected an integer, got {value!r}")
-            if least is not None and value < least:
-                raise CdprError(f"--{name.replace('_', '-')}: at least {least}, got {value}")
+            if value is not None:
+                put(name, integer(value, f"--{name.replace('_', '-')}", least))
         if self.wfw_method == WfwMethod.LP:
             if self.polygon < 3:
                 raise CdprError(f"--polygon: a polygon needs at least 3 vertices, got {self.polygon}")

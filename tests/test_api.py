@@ -313,6 +313,55 @@ def test_evaluate_broadcasts_numpy_arrays_along_a_trajectory():
     assert bool(full.tension_feasible.all())
 
 
+BAD_ARGUMENTS = {
+    "sweep n float": (lambda: cdprstiff.sweep("case1", n=2.0, workers=1), "--n: expected an integer, got 2.0"),
+    "sweep n text": (lambda: cdprstiff.sweep("case1", n="11", workers=1), "--n: expected an integer, got '11'"),
+    "sweep n bool": (lambda: cdprstiff.sweep("case1", n=True, workers=1), "--n: expected an integer, got True"),
+    "sweep_file n": (lambda: cdprstiff.sweep_file("case1", "r.h5", n=2.5), "--n: expected an integer, got 2.5"),
+    "with_grid nx": (lambda: cdprstiff.load_robot("case1").with_grid(nx="3"), "--nx: expected an integer, got '3'"),
+    "sweep workers": (lambda: cdprstiff.sweep("case1", n=5, workers=2.5), "--workers: expected an integer, got 2.5"),
+    "sweep chunk": (lambda: cdprstiff.sweep("case1", n=5, chunk_size="9"), "--chunk-size: expected an integer"),
+    "sweep progress": (lambda: cdprstiff.sweep("case1", n=5, progress=5), "progress: expected True, False or a call"),
+    "table empty": (lambda: cdprstiff.table([]), "table: no results given"),
+    "table number": (lambda: cdprstiff.table(5), "table: expected a result file"),
+    "table of numbers": (lambda: cdprstiff.table([5]), "table: expected a result file"),
+    "point text": (lambda: cdprstiff.point("case1", "a", 0.1), "point: X: expected a number, got 'a'"),
+    "point None": (lambda: cdprstiff.point("case1", 0.1, None), "point: Y: expected a number, got None"),
+    "point huge": (lambda: cdprstiff.point("case1", 10**400, 0.1), "point: X: a number too large for a float"),
+    "point z": (lambda: cdprstiff.point("spatial_point8", 0, 0, "a"), "point: Z: expected a number"),
+    "point phi": (lambda: cdprstiff.point("planar_rigid5", 0, 0, phi="a"), "point: --phi: expected a number"),
+    "point orientation": (
+        lambda: cdprstiff.point("spatial_rigid8", 0, 0, 0.5, orientation=(1, 2)),
+        "point: --orientation: expected (roll, pitch, yaw)",
+    ),
+    "evaluate text": (lambda: cdprstiff.evaluate("case1", "a", 0.0), "evaluate: the poses must be numbers"),
+    "lp text": (lambda: cdprstiff.wfw_lp_problem("case1", "a", 0.0), "wfw_lp_problem: X: expected a number"),
+    "study n": (lambda: cdprstiff.study("study_paper_family", n=2.0), "--n: expected an integer, got 2.0"),
+    "study workers": (lambda: cdprstiff.study("study_paper_family", n=5, workers=2.5), "--workers: expected an int"),
+    "study workers 0": (lambda: cdprstiff.study("study_paper_family", n=5, workers=0), "--workers: at least 1"),
+    "study rtol": (
+        lambda: cdprstiff.study_file("study_paper_family", "s.h5", n=5, converged="x"),
+        "--rtol: expected a number, got 'x'",
+    ),
+    "load_robot empty": (lambda: cdprstiff.load_robot(""), "'': no file name given"),
+    "load_study empty": (lambda: cdprstiff.load_study(""), "'': no file name given"),
+    "open_result empty": (lambda: cdprstiff.open_result(""), "'': no file name given"),
+    "summary empty": (lambda: cdprstiff.summary(""), "'': no file name given"),
+    "open_study empty": (lambda: cdprstiff.open_study(""), "'': no file name given"),
+    "sweep output empty": (lambda: cdprstiff.sweep("case1", n=5, output=""), "'': no file name given"),
+}
+
+
+@pytest.mark.parametrize("what", list(BAD_ARGUMENTS))
+def test_a_bad_argument_is_a_cdpr_error_not_a_type_error(what, tmp_path, monkeypatch):
+    call, message = BAD_ARGUMENTS[what]
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(CdprError) as info:
+        call()
+    assert message in str(info.value)
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_evaluate_refuses_a_pose_the_class_does_not_take():
     with pytest.raises(CdprError, match="needs z"):
         cdprstiff.evaluate("spatial_point8", 0.0, 0.0)

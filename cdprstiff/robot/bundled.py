@@ -26,6 +26,9 @@ def bundled_names(kind: str = "robot") -> list[str]:
 def resolve(name: str, kind: str = "robot") -> Path:
     """An input argument as a path: an existing file, else the name of a bundled robot (or
     study)."""
+    if not str(name).strip():  # Path("") is ".", the current directory
+        why = f"no file name given (an empty name); give a {kind} file or a bundled name"
+        raise RobotFileError(repr(name), None, why)
     path = Path(name)
     if path.exists() or path.suffix in (".yaml", ".yml") or "/" in name:
         return path

@@ -235,9 +235,16 @@ class Robot:
     def with_grid(self, n: int | None = None, **counts: int) -> Robot:
         """The same robot on a grid with other point counts (same extent): ``n`` for every
         axis, or ``nx=``, ``ny=``, ``nz=``, ``nphi=``. Raises RobotFileError for a bad count."""
-        from ..errors import RobotFileError
+        from ..errors import CdprError, RobotFileError
+        from ..options import integer
         from .schema import grid_size_problem
 
+        try:
+            n = None if n is None else integer(n, "--n")
+            counts = {k: None if v is None else integer(v, f"--{k}") for k, v in counts.items()}
+        except CdprError as exc:
+            key, _, message = str(exc).partition(": ")
+            raise RobotFileError(self.path, key, message) from None
         grid = self.grid.with_counts(n, **counts)
         problem = grid_size_problem(grid.shape)
         if problem:

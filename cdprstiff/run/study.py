@@ -167,6 +167,12 @@ class Study:
 
     def with_grid(self, n: int) -> Study:
         """The same study on a grid of n points per axis, of the same extent."""
+        from ..options import integer
+
+        try:
+            n = integer(n, "--n")
+        except CdprError as exc:
+            raise RobotFileError(self.path, "--n", str(exc).partition(": ")[2]) from None
         if n < 2:
             raise RobotFileError(self.path, "--n", f"a grid needs at least 2 points, got {n}")
         return replace(self, grid=self.grid.with_counts(n))
@@ -964,6 +970,10 @@ def run_study(
     from .. import __version__
     from . import store
 
+    if converged is not None:
+        from ..options import real
+
+        converged = real(converged, "--rtol")
     if converged is not None and not (0 < converged < 1):
         raise CdprError(f"--rtol: the relative tolerance must lie in (0, 1), got {converged}")
     if converged is not None and study.dim != 2:

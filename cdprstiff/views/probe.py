@@ -246,7 +246,7 @@ def point_report(
     is a boundary point, neither inside nor decided by rounding) and ``tension`` [N] (None for
     the elastic model). Values without meaning at a singular point are nan.
     """
-    _check_pose(robot, x, y, z, phi, orientation)
+    x, y, z, phi, orientation = _check_pose(robot, x, y, z, phi, orientation)
     if robot.robot_class != "planar_point":
         report = _pose_report(robot, x, y, model, z=z, phi=phi, orientation=orientation)
     else:
@@ -320,8 +320,24 @@ def _planar_report(robot: Robot, x: float, y: float, model: str) -> dict[str, An
     }
 
 
-def _check_pose(robot: Robot, x, y, z, phi, orientation) -> None:
-    """CdprError for a pose the robot's class does not take, or numbers out of range."""
+def pose_numbers(x, y, z, phi, orientation, who: str = "point"):
+    """The pose as floats (``orientation`` a tuple of three); CdprError naming the argument
+    for one that is not a number (text, None, a list, a bool)."""
+    from ..options import real
+
+    x, y = real(x, f"{who}: X"), real(y, f"{who}: Y")
+    z = None if z is None else real(z, f"{who}: Z")
+    phi = None if phi is None else real(phi, f"{who}: --phi")
+    if orientation is not None:
+        if isinstance(orientation, str | bytes) or not hasattr(orientation, "__len__") or len(orientation) != 3:
+            raise CdprError(f"{who}: --orientation: expected (roll, pitch, yaw), got {orientation!r:.60}")
+        orientation = tuple(real(v, f"{who}: --orientation") for v in orientation)
+    return x, y, z, phi, orientation
+
+
+def _check_pose(robot: Robot, x, y, z, phi, orientation):
+    """The pose as floats; CdprError for a pose the robot's class does not take, or numbers
+    out of range."""
     from ..robot.schema import LIMITS
 
     cls = robot.robot_class
@@ -333,12 +349,14 @@ def _check_pose(robot: Robot, x, y, z, phi, orientation) -> None:
         raise CdprError(f"point: --phi is for planar rigid bodies; {robot.name} is a {cls.replace('_', ' ')}")
     if orientation is not None and cls != "spatial_rigid":
         raise CdprError(f"point: --orientation is for spatial rigid bodies; {robot.name} is a {cls.replace('_', ' ')}")
+    x, y, z, phi, orientation = pose_numbers(x, y, z, phi, orientation)
     for name, value in (("X", x), ("Y", y), ("Z", z)):
         if value is not None and not (math.isfinite(value) and abs(value) <= LIMITS["coordinate"]):
             raise CdprError(f"point: {name} must be a finite number within {LIMITS['coordinate']:g} m, got {value!r}")
     for name, value in (("--phi", phi), *(("--orientation", v) for v in orientation or ())):
         if value is not None and not (math.isfinite(value) and abs(value) <= LIMITS["angle"]):
             raise CdprError(f"point: {name} must be a finite angle within {LIMITS['angle']:g} rad, got {value!r}")
+    return x, y, z, phi, orientation
 
 
 def _pose_report(robot: Robot, x, y, model, *, z, phi, orientation) -> dict[str, Any]:
