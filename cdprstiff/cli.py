@@ -581,9 +581,15 @@ def point(
     robot: Annotated[
         str, typer.Argument(help="Robot file (YAML), or the name of a bundled robot such as case1.", metavar="ROBOT")
     ],
-    x: Annotated[float, typer.Argument(help="x of P (of the platform origin for a rigid body) [m].", metavar="X")],
-    y: Annotated[float, typer.Argument(help="y [m].", metavar="Y")],
-    z: Annotated[float | None, typer.Argument(help="z [m], spatial robots only.", metavar="Z")] = None,
+    x: Annotated[
+        str,
+        typer.Argument(
+            help="x of P (of the platform origin for a rigid body) [m]; expressions such as 0.1*2 or cos(pi/4) work.",
+            metavar="X",
+        ),
+    ],
+    y: Annotated[str, typer.Argument(help="y [m].", metavar="Y")],
+    z: Annotated[str | None, typer.Argument(help="z [m], spatial robots only.", metavar="Z")] = None,
     phi: Annotated[
         str | None,
         typer.Option(
@@ -614,13 +620,17 @@ def point(
     from . import api
     from .robot.expr import ExpressionError, evaluate
 
-    try:
+    def value(text: str | None, name: str) -> float | None:
         try:
-            angle = None if phi is None else evaluate(phi)
-            angles = None if orientation is None else tuple(evaluate(v) for v in orientation)
+            return None if text is None else evaluate(text)
         except ExpressionError as exc:
-            raise CdprError(f"{'--phi' if phi is not None else '--orientation'}: {exc}") from None
-        result = api.point(robot, x, y, z, phi=angle, orientation=angles, model=model)
+            raise CdprError(f"{name}: {exc}") from None
+
+    try:
+        px, py, pz = value(x, "X"), value(y, "Y"), value(z, "Z")
+        angle = value(phi, "--phi")
+        angles = None if orientation is None else tuple(value(v, "--orientation") for v in orientation)
+        result = api.point(robot, px, py, pz, phi=angle, orientation=angles, model=model)
     except CdprError as exc:
         raise _fail(exc) from None
     typer.echo(result.to_json() if as_json else result.to_text())

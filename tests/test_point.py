@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import math
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -195,6 +197,25 @@ def test_point_full_model_json_has_tensions():
 @pytest.mark.parametrize("value", ["nan", "inf", "-inf"])
 def test_point_not_finite(value):
     assert_one_error_line(invoke("point", "case1", value, "0"))
+
+
+def test_point_takes_expressions_for_x_y_and_z_as_for_phi():
+    cli = Path(sys.executable).parent / "cdprstiff"
+    done = subprocess.run([str(cli), "point", "case1", "deg(10)", "0.1*2", "--json"], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    got = strict_json(done.stdout)
+    assert (got["x"], got["y"]) == (math.radians(10), 0.1 * 2)
+    assert got == strict_json(ok("point", "case1", repr(math.radians(10)), "0.2", "--json").output)
+    assert strict_json(ok("point", "case1", "-cos(pi/3)/5", "-0.1", "--json").output)["x"] == -math.cos(math.pi / 3) / 5
+    got = strict_json(ok("point", "spatial_point8", "0", "0", "1/2", "--json").output)
+    assert got["z"] == 0.5
+
+
+@pytest.mark.parametrize(("args", "where"), [(["abc", "0"], "X"), (["0", "1+"], "Y"), (["0", "0", "sqrt(-1)"], "Z")])
+def test_a_bad_expression_for_x_y_or_z_is_one_line(args, where):
+    result = invoke("point", "spatial_point8" if len(args) == 3 else "case1", *args)
+    assert_one_error_line(result)
+    assert result.output.startswith(f"error: {where}: ")
 
 
 def test_point_bad_robot(write_yaml):
