@@ -192,7 +192,7 @@ def _differs(out: Path, robot: Robot, options: SweepOptions) -> str | None:
     return None
 
 
-def _guard(robot: Robot, options: SweepOptions, force: bool, note: Callable[[str], None]):
+def _guard(robot: Robot, options: SweepOptions, force: bool, note: Callable[[str], None], hint: str | None = None):
     """The check ``run_sweep`` makes once it holds the output's lock (``sweep_grid``)."""
 
     def check(out: Path, resume: bool) -> None:
@@ -212,7 +212,8 @@ def _guard(robot: Robot, options: SweepOptions, force: bool, note: Callable[[str
         if not force and (out.exists() or out.is_symlink()):
             problem = _differs(out, robot, options)
             if problem:
-                raise CdprError(f"{out}: exists, {problem}; --force replaces it, or give another name with -o")
+                advice = hint or "give another name with -o"
+                raise CdprError(f"{out}: exists, {problem}; --force replaces it, or {advice}")
 
     return check
 
@@ -227,6 +228,7 @@ def sweep_file(
     force: bool = False,
     progress: ProgressArg = None,
     note: Callable[[str], None] | None = None,
+    output_hint: str | None = None,
 ) -> dict[str, float | int]:
     """Sweep a robot's grid into the result file ``output``, as ``cdprstiff sweep`` does; the summary.
 
@@ -236,7 +238,9 @@ def sweep_file(
     see the README's "Output file"). ``resume`` continues an interrupted sweep from the
     partial file; without it, an existing partial file is refused, and so is an existing
     result of another robot, grid, model or WFW method, unless ``force``. ``note`` receives
-    what the CLI prints as ``note:`` lines (default: the ``cdprstiff`` logger).
+    what the CLI prints as ``note:`` lines (default: the ``cdprstiff`` logger);
+    ``output_hint`` what a message about an output that cannot be used advises instead of
+    another name with ``-o`` (``cdprstiff paper``: another directory with ``--out``).
 
     Returns the summary: means over the WCW (``mean_lambda_min`` ... [N/m]), coverages
     (fractions of the grid points), counts.
@@ -248,7 +252,7 @@ def sweep_file(
     note = note or _log_note
     model = _grid_robot(robot, n)
     out = _path(output)
-    check_output(out)
+    check_output(out, hint=output_hint)
     if resume and not partial_path(out).exists():
         note(f"no {partial_path(out)} to resume; starting from the beginning")
         resume = False
@@ -270,7 +274,7 @@ def sweep_file(
             model=str(options.model),
             compress=None if options.compress is None else str(options.compress),
             note=note,
-            guard=_guard(model, options, force, note),
+            guard=_guard(model, options, force, note, output_hint),
             solver=options.solver,
         )
     finally:

@@ -401,7 +401,10 @@ def paper(
     from .views import paper as reproduce
 
     nworkers = workers or default_workers()
+    hint = "give another directory with --out"
     try:
+        if out.exists() and not out.is_dir():
+            raise CdprError(f"{out}: --out names the directory for the result files, and this is not one; {hint}")
         robots = {case: api.load_robot(case) for case in reproduce.CASES}
         summaries, full = {}, {}
         runs = ((summaries, "", "", Model.ELASTIC), (full, " (full model)", "_full", Model.FULL))
@@ -411,7 +414,14 @@ def paper(
                 show = _Progress(f"sweep {case}{label}", quiet)
                 try:
                     models[case] = api.sweep_file(
-                        robot, out / f"{case}{suffix}.h5", options, n=n, force=force, progress=show, note=_note
+                        robot,
+                        out / f"{case}{suffix}.h5",
+                        options,
+                        n=n,
+                        force=force,
+                        progress=show,
+                        note=_note,
+                        output_hint=hint,
                     )
                 finally:
                     show.close()

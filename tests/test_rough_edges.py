@@ -6,6 +6,9 @@ from __future__ import annotations
 
 import os
 import re
+import subprocess
+import sys
+from pathlib import Path
 
 import h5py
 import pytest
@@ -120,6 +123,40 @@ def test_paper_writes_its_own_directory_and_prints_its_verdict_with_the_tables(t
     assert result.exit_code == 2
     assert "made on another grid" in result.output
     ok("paper", "--n", 13, "--quiet", "-w", 1, "--force")
+
+
+def _cli(*args, cwd):
+    cli = Path(sys.executable).parent / "cdprstiff"
+    return subprocess.run([str(cli), *map(str, args)], capture_output=True, text=True, cwd=cwd, timeout=300)
+
+
+def _one_line(proc) -> str:
+    assert proc.returncode == 2, proc.stderr
+    assert "Traceback" not in proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1, proc.stderr
+    assert lines[0].startswith("error: "), proc.stderr
+    return lines[0]
+
+
+def test_paper_out_that_cannot_be_used_says_out_not_o(tmp_path):
+    # issue 30: `paper --out FILE` said "give another path with -o"; paper has no -o
+    (tmp_path / "FILE").write_text("")
+    (tmp_path / "dir" / "case1.h5").mkdir(parents=True)
+    (tmp_path / "old").mkdir()
+    assert _cli("sweep", "case1", "--n", 5, "-q", "-o", tmp_path / "old" / "case1.h5", cwd=tmp_path).returncode == 0
+    for out, says in (
+        ("FILE", "FILE: --out names the directory for the result files, and this is not one"),
+        ("FILE/sub", "FILE/sub/case1.h5: a parent of it is not a directory"),
+        ("dir", "dir/case1.h5: the output exists and is a directory"),
+        ("old", "old/case1.h5: exists, made on another grid"),
+    ):
+        line = _one_line(_cli("paper", "--out", out, "--n", 11, "-q", "-w", 1, "--no-converged", cwd=tmp_path))
+        assert line.startswith(f"error: {says}"), line
+        assert line.endswith("give another directory with --out"), line
+        assert " -o" not in line
+    assert sorted(p.name for p in (tmp_path / "old").iterdir()) == ["case1.h5"]
+    assert list((tmp_path / "dir").iterdir()) == [tmp_path / "dir" / "case1.h5"]
 
 
 # ---------------------------------------------------------------- 4: small grids use every worker

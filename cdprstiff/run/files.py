@@ -65,20 +65,22 @@ def _name_max(path: Path) -> int:
         return 255
 
 
-def check_output(out: Path, *, what: str = "-o") -> None:
+def check_output(out: Path, *, what: str = "-o", hint: str | None = None) -> None:
     """Refuse an output the sweep could not write, or must not replace: a name (with the
     ``.partial`` and ``.lock`` suffixes the sweep adds) longer than the file system takes, a
     parent that is not a directory, an existing output that is not a regular file (a
     directory, a device such as /dev/null, a pipe, a symbolic link), an existing partial
     file that is not a regular file. CdprError (exit code 2) naming the path; nothing is
-    created."""
+    created. ``what`` is the option that names the output; ``hint``, if given, replaces
+    every message's advice (``paper``: "give another directory with --out")."""
     out = Path(out)
     longest = max(len(os.fsencode(p.name)) for p in (out, partial_path(out), lock_path(out))) + len(NEW_SUFFIX)
     limit = _name_max(out)
     if longest > limit:
         raise CdprError(
             f"{out}: the file name is too long for this file system ({longest} bytes with the "
-            f"'{PARTIAL_SUFFIX}{NEW_SUFFIX}' suffix the sweep adds, at most {limit}); give a shorter name with {what}"
+            f"'{PARTIAL_SUFFIX}{NEW_SUFFIX}' suffix the sweep adds, at most {limit}); "
+            + (hint or f"give a shorter name with {what}")
         )
     for path, role in ((out, "the output"), (partial_path(out), "the partial file")):
         try:
@@ -86,14 +88,14 @@ def check_output(out: Path, *, what: str = "-o") -> None:
         except FileNotFoundError:
             continue
         except NotADirectoryError:
-            raise CdprError(f"{out}: a parent of it is not a directory; give another path with {what}") from None
+            advice = hint or f"give another path with {what}"
+            raise CdprError(f"{out}: a parent of it is not a directory; {advice}") from None
         except OSError as exc:
             raise CdprError(f"{path}: cannot use {role}: {describe(exc)}") from None
         if not stat.S_ISREG(st.st_mode):
-            hint = "give a file name" if role == "the output" else "remove it or give another output name"
-            raise CdprError(
-                f"{path}: {role} exists and is {_kind(st.st_mode)}, which a sweep would replace; {hint} with {what}"
-            )
+            advice = "give a file name" if role == "the output" else "remove it or give another output name"
+            advice = hint or f"{advice} with {what}"
+            raise CdprError(f"{path}: {role} exists and is {_kind(st.st_mode)}, which a sweep would replace; {advice}")
 
 
 # ---------------------------------------------------------------- errors in words
