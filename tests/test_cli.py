@@ -196,6 +196,46 @@ def test_missing_robot_file(tmp_path):
     assert not (tmp_path / "x.h5").exists()
 
 
+LOOP = "a symbolic link loop (too many levels of symbolic links)"
+
+
+@pytest.mark.parametrize(
+    ("args", "name", "why"),
+    [
+        (["show", "LINK"], "loop", LOOP),  # a name without a suffix: not taken for a bundled robot
+        (["show", "LINK"], "loop.yaml", LOOP),
+        (["point", "LINK", "0", "0"], "loop.yaml", LOOP),
+        (["sweep", "LINK", "-o", "out.h5"], "loop.yaml", LOOP),
+        (["study", "LINK", "-o", "out.h5"], "loop.yaml", LOOP),
+        (["integrate", "LINK"], "loop.yaml", LOOP),
+        (["table", "LINK"], "loop.h5", LOOP),
+        (["plot", "LINK"], "loop.h5", LOOP),
+        (["study", "--report", "LINK"], "loop.h5", LOOP),
+        (["show", "LINK"], "dangling.yaml", "a symbolic link to gone.yaml, which does not exist"),
+        (["table", "LINK"], "dangling.h5", "a symbolic link to gone.h5, which does not exist"),
+    ],
+)
+def test_a_symbolic_link_loop_is_not_reported_as_a_missing_file(tmp_path, args, name, why):
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    stem, suffix = name.split(".") if "." in name else (name, "")
+    if stem == "loop":
+        (tmp_path / name).symlink_to(f"other{suffix and '.' + suffix}")
+        (tmp_path / f"other{suffix and '.' + suffix}").symlink_to(name)
+    else:
+        (tmp_path / name).symlink_to(f"gone.{suffix}")
+    before = sorted(p.name for p in tmp_path.iterdir())
+    cli = Path(sys.executable).parent / "cdprstiff"
+    args = [name if a == "LINK" else a for a in args]
+    proc = subprocess.run([str(cli), *args], capture_output=True, text=True, cwd=tmp_path, timeout=300)
+    assert proc.returncode == 2, proc.stderr
+    assert proc.stderr == f"error: {name}: {why}\n"
+    assert proc.stdout == ""
+    assert sorted(p.name for p in tmp_path.iterdir()) == before
+
+
 # ---------------------------------------------------------------- table
 
 

@@ -30,7 +30,7 @@ def resolve(name: str, kind: str = "robot") -> Path:
         why = f"no file name given (an empty name); give a {kind} file or a bundled name"
         raise RobotFileError(repr(name), None, why)
     path = Path(name)
-    if path.exists() or path.suffix in (".yaml", ".yml") or "/" in name:
+    if path.exists() or path.is_symlink() or path.suffix in (".yaml", ".yml") or "/" in name:
         return path
     for d in _config_dirs():
         candidate = d / f"{name}.yaml"

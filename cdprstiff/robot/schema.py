@@ -277,11 +277,13 @@ def read_input(path: str | Path, what: str = "robot file") -> str:
         if len(data) > READ_LIMIT:
             raise RobotFileError(shown, None, f"larger than {READ_LIMIT // 2**20} MB: not a {what}")
         return data.decode("utf-8")
-    except FileNotFoundError:
-        raise RobotFileError(shown, None, "no such file") from None
     except IsADirectoryError:
         raise RobotFileError(shown, None, f"is a directory, not a {what}") from None
-    except (OSError, UnicodeDecodeError) as exc:
+    except OSError as exc:
+        from ..run.files import why_missing
+
+        raise RobotFileError(shown, None, why_missing(path) or f"cannot read: {exc}") from None
+    except UnicodeDecodeError as exc:
         raise RobotFileError(shown, None, f"cannot read: {exc}") from None
 
 

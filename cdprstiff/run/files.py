@@ -116,6 +116,27 @@ def describe(exc: BaseException) -> str:
     return getattr(exc, "strerror", None) or str(exc) or type(exc).__name__
 
 
+def why_missing(path: str | os.PathLike) -> str | None:
+    """None if ``path`` exists (its symbolic links followed); else why not, in words: "no
+    such file", a symbolic link loop, a link to a file that does not exist, ..."""
+    try:
+        os.stat(path)
+    except FileNotFoundError:
+        if os.path.islink(path):
+            with suppress(OSError):
+                return f"a symbolic link to {os.readlink(path)}, which does not exist"
+        return "no such file"
+    except NotADirectoryError:
+        return "no such file (a parent of it is not a directory)"
+    except OSError as exc:
+        if exc.errno == errno.ELOOP:
+            return "a symbolic link loop (too many levels of symbolic links)"
+        return f"cannot use it: {describe(exc)}"
+    except ValueError:  # a NUL in the name
+        return "not a valid file name"
+    return None
+
+
 # ---------------------------------------------------------------- the lock
 
 

@@ -51,7 +51,7 @@ from .. import __version__
 from ..errors import ResultFileError
 from ..kernels.fields import FIELDS
 from . import interrupt
-from .files import NEW_SUFFIX, describe, disk_full, partial_path
+from .files import NEW_SUFFIX, describe, disk_full, partial_path, why_missing
 
 __all__ = ["partial_path"]
 
@@ -790,8 +790,9 @@ def _reading(path: Path) -> Iterator[None]:
 def _open(path: Path, fmt: str = FORMAT, versions: tuple[int, ...] = READS) -> h5py.File:
     """Open a cdprstiff file of format ``fmt`` for reading; ResultFileError if it is not one."""
     path = Path(path)
-    if not path.exists():
-        raise ResultFileError(f"{path}: no such file")
+    missing = why_missing(path)
+    if missing:
+        raise ResultFileError(f"{path}: {missing}")
     if not path.is_file():
         raise ResultFileError(f"{path}: is not a file")
     try:

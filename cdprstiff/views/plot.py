@@ -340,9 +340,12 @@ def paper_figures(results_dir: Path, out_dir: Path, fmt: str = "png", *, dpi: fl
         raise CdprError(f"unknown image format {fmt!r}; use one of {', '.join(FORMATS)}")
     cases = sorted({case for case, _ in PAPER_FIGURES.values()})
     paths = {case: results_dir / f"{case}.h5" for case in cases}
-    missing = [str(p) for p in paths.values() if not p.is_file()]
+    missing = [p for p in paths.values() if not p.is_file()]
     if missing:
-        raise ResultFileError(f"{missing[0]}: no such file; sweep the paper's cases first (cdprstiff paper)")
+        from ..run.files import why_missing
+
+        why = why_missing(missing[0]) or "not a file"
+        raise ResultFileError(f"{missing[0]}: {why}; sweep the paper's cases first (cdprstiff paper)")
     written = []
     for stem, (case, fields) in PAPER_FIGURES.items():
         number = stem.removeprefix("figure")
