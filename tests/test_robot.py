@@ -340,6 +340,14 @@ def test_bad_expression(write_yaml, tmp_path, monkeypatch, expr):
     assert not (tmp_path / "pwned").exists()
 
 
+@pytest.mark.parametrize("expr", ["'" + "1" * 5000 + "'", "'" + "-" * 5000 + "1'", "'" + "x+" * 3000 + "1'"])
+def test_a_long_bad_expression_is_quoted_short(write_yaml, expr):
+    exc = error_of(write_yaml, edit("  B1: [0, 1]", f"  B1: [{expr}, 1]"))
+    assert_names_key(exc, "points.B1[0]")
+    assert len(str(exc)) < 300
+    assert "..." in str(exc)
+
+
 def test_expression_in_a_number_field(write_yaml):
     robot = load_robot(write_yaml(MINIMAL_YAML + "cable: {E: '2e11', A: pi*(0.5e-3)**2}\n"))
     assert robot.cables[0].E == 2e11

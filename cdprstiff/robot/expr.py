@@ -24,6 +24,7 @@ _BINARY = {
 _UNARY = {ast.UAdd: operator.pos, ast.USub: operator.neg}
 
 ALLOWED = "numbers, + - * / ** ( ), pi, e, sqrt, sin, cos, tan, deg"
+SHOWN = 80  # characters of an expression quoted in a message
 
 
 class ExpressionError(ValueError):
@@ -33,10 +34,12 @@ class ExpressionError(ValueError):
 def evaluate(text: str) -> float:
     """Value of an arithmetic expression such as ``"cos(pi/3)"`` or ``"2.0e11"``.
 
-    Only the names in ``ALLOWED`` are known; anything else raises ExpressionError.
+    Only the names in ``ALLOWED`` are known; anything else raises ExpressionError (which
+    quotes at most ``SHOWN`` characters of the text: its message is one line to read).
     """
+    source, text = text, text if len(text) <= SHOWN else text[: SHOWN - 3] + "..."
     try:
-        tree = ast.parse(text.strip(), mode="eval")
+        tree = ast.parse(source.strip(), mode="eval")
     except (SyntaxError, ValueError, RecursionError, MemoryError):
         # ValueError: a NUL character; RecursionError, MemoryError: absurdly deep nesting
         raise ExpressionError(f"cannot parse expression {text!r}") from None
