@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
 from glob import glob
 from pathlib import Path
 from typing import Annotated
@@ -183,6 +185,18 @@ def _unraisable(info) -> None:
         sys.__unraisablehook__(info)
 
 
+@contextmanager
+def _written(*paths) -> Iterator[None]:
+    """Around what a command prints once it has written ``paths``: if that output cannot be
+    written (stdout closed, a full disk), the error line says the files are complete
+    (console.main prints it, from the exception's ``kept``)."""
+    try:
+        yield
+    except OSError as exc:
+        exc.kept = ", ".join(str(p) for p in paths if p is not None)
+        raise
+
+
 def _note(message: str) -> None:
     typer.echo(f"note: {message}", err=True)
 
@@ -324,9 +338,10 @@ def sweep(
     if interrupt.received():  # too late to stop anything: the result is complete
         _note(f"{interrupt.signal_name()} came as the sweep finished; the result is complete in {out}")
     if not quiet:
-        typer.echo(f"{out}: {summary_line(summary)}")
-        if "n_mean" in summary:
-            typer.echo(solver_note(summary))
+        with _written(out):
+            typer.echo(f"{out}: {summary_line(summary)}")
+            if "n_mean" in summary:
+                typer.echo(solver_note(summary))
 
 
 @app.command()
@@ -428,37 +443,38 @@ def paper(
     except CdprError as exc:
         raise _fail(exc) from None
     cells = reproduce.compare(summaries)
-    typer.echo(reproduce.render_comparison(cells, n, check=check))
-    typer.echo("")
-    typer.echo(reproduce.render_models(summaries, full, n))
-    typer.echo("")
-    typer.echo(reproduce.NOTES)
-    if converged:
+    with _written(out / "case*.h5"):  # the twelve result files
+        typer.echo(reproduce.render_comparison(cells, n, check=check))
         typer.echo("")
-        typer.echo(reproduce.render_converged(summaries, reproduce.converged(robots), n))
-    if converge:
+        typer.echo(reproduce.render_models(summaries, full, n))
         typer.echo("")
-        typer.echo(reproduce.render_convergence(reproduce.convergence(robots, nworkers)))
-    if figures:
-        from .views.plot import paper_figures
+        typer.echo(reproduce.NOTES)
+        if converged:
+            typer.echo("")
+            typer.echo(reproduce.render_converged(summaries, reproduce.converged(robots), n))
+        if converge:
+            typer.echo("")
+            typer.echo(reproduce.render_convergence(reproduce.convergence(robots, nworkers)))
+        if figures:
+            from .views.plot import paper_figures
 
-        try:
-            paths = paper_figures(out, out)
-        except CdprError as exc:
-            raise _fail(exc) from None
-        typer.echo("")
-        typer.echo("Figures: " + ", ".join(str(p) for p in paths))
-    if check:
-        # on stdout, with the tables: `make paper-check` saves both in results/paper-tables.txt
-        failed = [c for c in cells if not c.ok]
-        typer.echo("")
-        if failed:
-            typer.echo(
-                f"check failed: {len(failed)} of {len(cells)} values outside their tolerance: "
-                + ", ".join(f"{c.case} {reproduce.LABELS[c.key]}" for c in failed)
-            )
-            raise typer.Exit(1)
-        typer.echo(f"check passed: all {len(cells)} values within their tolerance")
+            try:
+                paths = paper_figures(out, out)
+            except CdprError as exc:
+                raise _fail(exc) from None
+            typer.echo("")
+            typer.echo("Figures: " + ", ".join(str(p) for p in paths))
+        if check:
+            # on stdout, with the tables: `make paper-check` saves both in results/paper-tables.txt
+            failed = [c for c in cells if not c.ok]
+            typer.echo("")
+            if failed:
+                typer.echo(
+                    f"check failed: {len(failed)} of {len(cells)} values outside their tolerance: "
+                    + ", ".join(f"{c.case} {reproduce.LABELS[c.key]}" for c in failed)
+                )
+                raise typer.Exit(1)
+            typer.echo(f"check passed: all {len(cells)} values within their tolerance")
 
 
 @app.command()
@@ -524,7 +540,8 @@ def plot(
         )
     except CdprError as exc:
         raise _fail(exc) from None
-    typer.echo(str(out))
+    with _written(out):
+        typer.echo(str(out))
 
 
 @app.command()
@@ -580,9 +597,10 @@ def show(
             )
     except CdprError as exc:
         raise _fail(exc) from None
-    typer.echo(format_robot(describe_robot(model)))
-    if plot_file is not None:
-        typer.echo(f"drawn: {plot_file}")
+    with _written(plot_file):
+        typer.echo(format_robot(describe_robot(model)))
+        if plot_file is not None:
+            typer.echo(f"drawn: {plot_file}")
 
 
 # ignore_unknown_options: lets X and Y be negative (-0.5) without a `--` before them
@@ -745,30 +763,31 @@ def study(
         if show:
             show.close()
         raise _fail(exc) from None
-    if result is None:
-        typer.echo(render_study(data, str(fmt)))
-    elif not quiet:
-        places = [
-            f"{name} not in the family ({why})"
-            if found is None
-            else f"{name} = design {found}, " + ("on the front" if front else f"dominated by design {by}")
-            for name, found, front, by, why in result["cases"]
-        ]
-        typer.echo(
-            f"{report}: {result['n_designs']} designs on {' x '.join(map(str, reversed(result['shape'])))} points, "
-            f"{result['n_front']} on the Pareto front" + "".join(f"; {p}" for p in places)
-        )
-        if "front_changes" in result:
-            changed = result["front_changes"]
-            listed = ", ".join(map(str, changed[:12])) + (" ..." if len(changed) > 12 else "")
+    with _written(report if result is not None else None, plot_file):
+        if result is None:
+            typer.echo(render_study(data, str(fmt)))
+        elif not quiet:
+            places = [
+                f"{name} not in the family ({why})"
+                if found is None
+                else f"{name} = design {found}, " + ("on the front" if front else f"dominated by design {by}")
+                for name, found, front, by, why in result["cases"]
+            ]
             typer.echo(
-                f"converged statistics (rtol {result['converged_rtol']:g}): {result['n_front_converged']} on the "
-                f"Pareto front; {len(changed)} front membership{'s' if len(changed) != 1 else ''} changed against "
-                "the grid ranking" + (f" (designs {listed})" if changed else "")
+                f"{report}: {result['n_designs']} designs on {' x '.join(map(str, reversed(result['shape'])))} points, "
+                f"{result['n_front']} on the Pareto front" + "".join(f"; {p}" for p in places)
             )
-        typer.echo(f"print the front with: cdprstiff study --report {report}")
-    if plot_file is not None and not quiet:
-        typer.echo(f"drawn: {plot_file}")
+            if "front_changes" in result:
+                changed = result["front_changes"]
+                listed = ", ".join(map(str, changed[:12])) + (" ..." if len(changed) > 12 else "")
+                typer.echo(
+                    f"converged statistics (rtol {result['converged_rtol']:g}): {result['n_front_converged']} on the "
+                    f"Pareto front; {len(changed)} front membership{'s' if len(changed) != 1 else ''} changed against "
+                    "the grid ranking" + (f" (designs {listed})" if changed else "")
+                )
+            typer.echo(f"print the front with: cdprstiff study --report {report}")
+        if plot_file is not None and not quiet:
+            typer.echo(f"drawn: {plot_file}")
 
 
 def run() -> None:

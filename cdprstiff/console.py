@@ -101,7 +101,9 @@ def _lost(out: _Stream) -> int:
     if error is not None and error.errno != errno.EPIPE:
         reason = error.strerror or str(error)
         where = reason if "stdout is closed" in reason else f"standard output: {reason}"
-        sys.stderr.write(f"error: cannot write the output ({where})\n")
+        kept = getattr(error, "kept", "")  # the files the command wrote before (cli._written)
+        also = f"; written all the same: {kept}" if kept else ""
+        sys.stderr.write(f"error: cannot write the output ({where}){also}\n")
         sys.stderr.flush()
     return OUTPUT_FAILED
 

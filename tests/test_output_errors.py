@@ -86,7 +86,26 @@ def test_a_sweep_with_stdout_closed_says_so_after_writing_its_file(tmp_path):
     out = tmp_path / "r.h5"
     proc = run("sweep", "case1", "--n", 21, "-o", out, redirect=">&-")
     assert_lost(proc, "stdout is closed")
+    assert proc.stderr.endswith(f"; written all the same: {out}\n")
     assert out.is_file()
+
+
+@needs_full
+@pytest.mark.parametrize(
+    ("args", "made"),
+    [
+        (("sweep", "case1", "--n", "21", "-o", "r.h5"), "r.h5"),
+        (("show", "case1", "--plot", "robot.png"), "robot.png"),
+        (("plot", "RESULT", "-o", "field.png"), "field.png"),
+    ],
+    ids=lambda a: a if isinstance(a, str) else a[0],
+)
+def test_a_file_written_before_the_output_failed_is_named(args, made, result, tmp_path):
+    args = [str(result) if a == "RESULT" else a for a in args]
+    proc = run(*args, redirect=">/dev/full", cwd=tmp_path)
+    assert_lost(proc, "No space left on device")
+    assert proc.stderr.endswith(f"; written all the same: {made}\n")
+    assert sorted(p.name for p in tmp_path.iterdir()) == [made]
 
 
 @needs_full
