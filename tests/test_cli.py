@@ -102,6 +102,17 @@ def test_sweep_output_is_a_directory(tmp_path):
     assert len(result.stderr.strip().splitlines()) == 1
 
 
+@pytest.mark.parametrize("out", ["", ".", "..", "/", "sub/.."])
+def test_sweep_output_without_a_file_name_is_one_line(tmp_path, monkeypatch, out):
+    # issue 30: -o "" (or ".") was a ValueError from Path.with_name
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "sub").mkdir()
+    result = invoke("sweep", "case1", "--n", 5, "-o", out, "--workers", 1, "-q")
+    assert_one_error_line(result)
+    assert "is a directory, not a file name; give a file name with -o" in result.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["sub"]
+
+
 def test_sweep_output_under_a_regular_file(tmp_path):
     # the output's parent is a file: a user error, so one line and exit code 2, not a traceback
     (tmp_path / "file").write_text("x")

@@ -74,6 +74,8 @@ def check_output(out: Path, *, what: str = "-o", hint: str | None = None) -> Non
     created. ``what`` is the option that names the output; ``hint``, if given, replaces
     every message's advice (``paper``: "give another directory with --out")."""
     out = Path(out)
+    if out.name in ("", ".", ".."):  # "", ".", "/", "dir/..": a directory, not a file name
+        raise CdprError(f"{out}: is a directory, not a file name; " + (hint or f"give a file name with {what}"))
     longest = max(len(os.fsencode(p.name)) for p in (out, partial_path(out), lock_path(out))) + len(NEW_SUFFIX)
     limit = _name_max(out)
     if longest > limit:
