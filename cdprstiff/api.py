@@ -78,6 +78,8 @@ def _path(value: str | os.PathLike, error: type[CdprError] = CdprError) -> Path:
     """A path argument as a Path; an empty string (which Path reads as ".") is an error."""
     if isinstance(value, str) and not value.strip():
         raise error(f"{value!r}: no file name given (an empty path)")
+    if not isinstance(value, str | os.PathLike):
+        raise error(f"expected a file name (a str or a path), got {type(value).__name__} {value!r:.40}")
     return Path(value)
 
 

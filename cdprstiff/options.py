@@ -206,6 +206,8 @@ class SweepOptions:
                     f"--polygon: at most {MAX_POLYGON} vertices, got {self.polygon} (with {MAX_POLYGON} the polygon "
                     "is already within 5e-6 of the force disk's radius)"
                 )
+        if self.scheduler is not None and not isinstance(self.scheduler, str):
+            raise CdprError(f"--scheduler: expected an address such as tcp://host:8786, got {self.scheduler!r:.40}")
         if self.solver is not None:
             if not isinstance(self.solver, str) or not self.solver.strip():
                 raise CdprError(f"--solver: expected the name of a cvxpy solver, got {self.solver!r}")

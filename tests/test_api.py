@@ -349,6 +349,8 @@ BAD_ARGUMENTS = {
     "summary empty": (lambda: cdprstiff.summary(""), "'': no file name given"),
     "open_study empty": (lambda: cdprstiff.open_study(""), "'': no file name given"),
     "sweep output empty": (lambda: cdprstiff.sweep("case1", n=5, output=""), "'': no file name given"),
+    "sweep output number": (lambda: cdprstiff.sweep("case1", n=5, output=5), "expected a file name"),
+    "sweep scheduler": (lambda: cdprstiff.sweep("case1", n=5, scheduler=5), "--scheduler: expected an address"),
 }
 
 
