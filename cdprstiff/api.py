@@ -69,7 +69,18 @@ def _progress(progress: ProgressArg, label: str) -> Callable[[int, int], None] |
         from .progress import Progress
 
         return Progress(label)
+    if not callable(progress):
+        raise CdprError(f"progress: expected True, False or a callable progress(done, total), got {progress!r:.40}")
     return progress
+
+
+def _path(value: str | os.PathLike, error: type[CdprError] = CdprError) -> Path:
+    """A path argument as a Path; an empty string (which Path reads as ".") is an error."""
+    if isinstance(value, str) and not value.strip():
+        raise error(f"{value!r}: no file name given (an empty path)")
+    if not isinstance(value, str | os.PathLike):
+        raise error(f"expected a file name (a str or a path), got {type(value).__name__} {value!r:.40}")
+    return Path(value)
 
 
 def _close(show) -> None:
@@ -183,7 +194,7 @@ def _differs(out: Path, robot: Robot, options: SweepOptions) -> str | None:
     return None
 
 
-def _guard(robot: Robot, options: SweepOptions, force: bool, note: Callable[[str], None]):
+def _guard(robot: Robot, options: SweepOptions, force: bool, note: Callable[[str], None], hint: str | None = None):
     """The check ``run_sweep`` makes once it holds the output's lock (``sweep_grid``)."""
 
     def check(out: Path, resume: bool) -> None:
@@ -203,7 +214,8 @@ def _guard(robot: Robot, options: SweepOptions, force: bool, note: Callable[[str
         if not force and (out.exists() or out.is_symlink()):
             problem = _differs(out, robot, options)
             if problem:
-                raise CdprError(f"{out}: exists, {problem}; --force replaces it, or give another name with -o")
+                advice = hint or "give another name with -o"
+                raise CdprError(f"{out}: exists, {problem}; --force replaces it, or {advice}")
 
     return check
 
@@ -218,6 +230,7 @@ def sweep_file(
     force: bool = False,
     progress: ProgressArg = None,
     note: Callable[[str], None] | None = None,
+    output_hint: str | None = None,
 ) -> dict[str, float | int]:
     """Sweep a robot's grid into the result file ``output``, as ``cdprstiff sweep`` does; the summary.
 
@@ -228,7 +241,9 @@ def sweep_file(
     partial file; without it, an existing partial file is refused, and so is an existing
     result of another robot, grid, model or WFW method, unless ``force``, and so is a result
     larger than the free disk space (``force`` goes on anyway). ``note`` receives
-    what the CLI prints as ``note:`` lines (default: the ``cdprstiff`` logger).
+    what the CLI prints as ``note:`` lines (default: the ``cdprstiff`` logger);
+    ``output_hint`` what a message about an output that cannot be used advises instead of
+    another name with ``-o`` (``cdprstiff paper``: another directory with ``--out``).
 
     Returns the summary: means over the WCW (``mean_lambda_min`` ... [N/m]), coverages
     (fractions of the grid points), counts.
@@ -239,8 +254,8 @@ def sweep_file(
     options = options or SweepOptions()
     note = note or _log_note
     model = _grid_robot(robot, n)
-    out = Path(output)
-    check_output(out)
+    out = _path(output)
+    check_output(out, hint=output_hint)
     if resume and not partial_path(out).exists():
         note(f"no {partial_path(out)} to resume; starting from the beginning")
         resume = False
@@ -262,7 +277,7 @@ def sweep_file(
             model=str(options.model),
             compress=None if options.compress is None else str(options.compress),
             note=note,
-            guard=_guard(model, options, force, note),
+            guard=_guard(model, options, force, note, output_hint),
             solver=options.solver,
             check_space=not force,
         )
@@ -438,7 +453,7 @@ def open_result(path: str | os.PathLike, *, verify: bool = True) -> xr.Dataset:
 
     from .run import store
 
-    path = Path(path)
+    path = _path(path, ResultFileError)
     row = store.read_summary(path)  # checks the format, the version and that it is complete
     if verify:
         store.verify_result(path)
@@ -476,7 +491,7 @@ def summary(result: xr.Dataset | str | os.PathLike | Mapping[str, Any]) -> dict[
     if isinstance(result, Mapping):
         return dict(result)
     if isinstance(result, str | os.PathLike):
-        return store.read_summary(Path(result))
+        return store.read_summary(_path(result, ResultFileError))
     raise TypeError(f"summary: expected a result file, a Dataset or a summary, got {type(result).__name__}")
 
 
@@ -517,6 +532,16 @@ def table(results, fmt: TableFormat | str = "text") -> str:
     fmt = TableFormat.parse(fmt, "--format")
     if isinstance(results, str | os.PathLike | Mapping) or _is_dataset(results):
         results = [results]
+    what = "a result file, a Dataset or a summary, or an iterable of them"
+    try:
+        results = list(results)
+    except TypeError:
+        raise CdprError(f"table: expected {what}, got {type(results).__name__}") from None
+    if not results:
+        raise CdprError("table: no results given (an empty list)")
+    for r in results:
+        if not (isinstance(r, str | os.PathLike | Mapping) or _is_dataset(r)):
+            raise CdprError(f"table: expected {what}, got {type(r).__name__} among them")
     rows = []
     for r in results:
         rows.append(summary(r))
@@ -610,7 +635,14 @@ def evaluate(
         coords = {k: v for a in arrays for k, v in a.coords.items()}
         values = dict(zip(inputs, (np.asarray(a.values, dtype=float) for a in arrays), strict=True))
     else:
-        broadcast = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in inputs.values()))
+        try:
+            arrays = [np.asarray(v, dtype=float) for v in inputs.values()]
+        except (TypeError, ValueError) as exc:
+            raise CdprError(f"evaluate: the poses must be numbers or arrays of numbers ({exc})") from None
+        try:
+            broadcast = np.broadcast_arrays(*arrays)
+        except ValueError as exc:
+            raise CdprError(f"evaluate: the poses do not broadcast together ({exc})") from None
         shape = broadcast[0].shape
         dims = ("pose",) if len(shape) == 1 else tuple(f"pose_{i}" for i in range(len(shape)))
         coords = {}
@@ -779,7 +811,7 @@ def point(
     from .views.probe import point_report
 
     model = Model.parse(model, "--model")
-    report = point_report(load_robot(robot), float(x), float(y), str(model), z=z, phi=phi, orientation=orientation)
+    report = point_report(load_robot(robot), x, y, str(model), z=z, phi=phi, orientation=orientation)
     skip = {"robot", "robot_class", "model", "singular", *_POSE_KEYS, *_ARRAY_KEYS}
     arrays = {k: (None if report.get(k) is None else np.asarray(report[k])) for k in _ARRAY_KEYS}
     return PointResult(
@@ -868,9 +900,11 @@ def wfw_lp_problem(
     from .kernels.geometry import geometry_from_robot
     from .kernels.pose import wrench_matrix
     from .kernels.solvers import polygon_vertices, wfw_lp_model
+    from .views.probe import pose_numbers
 
     robot = load_robot(robot)
     SweepOptions(wfw_method="lp", polygon=polygon)  # the polygon's bounds, with the CLI's messages
+    x, y, z, phi, orientation = pose_numbers(x, y, z, phi, orientation, "wfw_lp_problem")
     _check_pose_args(robot, z, phi, orientation)
     if z is None and robot.dim == 3:
         raise CdprError(f"a {robot.robot_class.replace('_', ' ')} robot needs z")
@@ -950,7 +984,7 @@ def study_file(
     spec = load_study(source)
     if n is not None:
         spec = spec.with_grid(n)
-    out = Path(output)
+    out = _path(output)
     if out.is_dir():
         raise CdprError(f"{out}: is a directory; give a file name with -o")
     show = _progress(progress, f"study {spec.name}")
@@ -1010,7 +1044,7 @@ def open_study(path: str | os.PathLike) -> xr.Dataset:
 
     from .run import store
 
-    data = store.read_study(Path(path))
+    data = store.read_study(_path(path, ResultFileError))
     d = data["designs"]
     n_designs = len(d["shape"])
     variables: dict[str, Any] = {}

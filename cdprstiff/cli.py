@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
 from glob import glob
 from pathlib import Path
 from typing import Annotated
@@ -183,6 +185,18 @@ def _unraisable(info) -> None:
         sys.__unraisablehook__(info)
 
 
+@contextmanager
+def _written(*paths) -> Iterator[None]:
+    """Around what a command prints once it has written ``paths``: if that output cannot be
+    written (stdout closed, a full disk), the error line says the files are complete
+    (console.main prints it, from the exception's ``kept``)."""
+    try:
+        yield
+    except OSError as exc:
+        exc.kept = ", ".join(str(p) for p in paths if p is not None)
+        raise
+
+
 def _note(message: str) -> None:
     typer.echo(f"note: {message}", err=True)
 
@@ -329,9 +343,10 @@ def sweep(
     if interrupt.received():  # too late to stop anything: the result is complete
         _note(f"{interrupt.signal_name()} came as the sweep finished; the result is complete in {out}")
     if not quiet:
-        typer.echo(f"{out}: {summary_line(summary)}")
-        if "n_mean" in summary:
-            typer.echo(solver_note(summary))
+        with _written(out):
+            typer.echo(f"{out}: {summary_line(summary)}")
+            if "n_mean" in summary:
+                typer.echo(solver_note(summary))
 
 
 @app.command()
@@ -412,7 +427,10 @@ def paper(
     from .views import paper as reproduce
 
     nworkers = workers or default_workers()
+    hint = "give another directory with --out"
     try:
+        if out.exists() and not out.is_dir():
+            raise CdprError(f"{out}: --out names the directory for the result files, and this is not one; {hint}")
         robots = {case: api.load_robot(case) for case in reproduce.CASES}
         summaries, full = {}, {}
         runs = ((summaries, "", "", Model.ELASTIC), (full, " (full model)", "_full", Model.FULL))
@@ -422,44 +440,52 @@ def paper(
                 show = _Progress(f"sweep {case}{label}", quiet)
                 try:
                     models[case] = api.sweep_file(
-                        robot, out / f"{case}{suffix}.h5", options, n=n, force=force, progress=show, note=_note
+                        robot,
+                        out / f"{case}{suffix}.h5",
+                        options,
+                        n=n,
+                        force=force,
+                        progress=show,
+                        note=_note,
+                        output_hint=hint,
                     )
                 finally:
                     show.close()
     except CdprError as exc:
         raise _fail(exc) from None
     cells = reproduce.compare(summaries)
-    typer.echo(reproduce.render_comparison(cells, n, check=check))
-    typer.echo("")
-    typer.echo(reproduce.render_models(summaries, full, n))
-    typer.echo("")
-    typer.echo(reproduce.NOTES)
-    if converged:
+    with _written(out / "case*.h5"):  # the twelve result files
+        typer.echo(reproduce.render_comparison(cells, n, check=check))
         typer.echo("")
-        typer.echo(reproduce.render_converged(summaries, reproduce.converged(robots), n))
-    if converge:
+        typer.echo(reproduce.render_models(summaries, full, n))
         typer.echo("")
-        typer.echo(reproduce.render_convergence(reproduce.convergence(robots, nworkers)))
-    if figures:
-        from .views.plot import paper_figures
+        typer.echo(reproduce.NOTES)
+        if converged:
+            typer.echo("")
+            typer.echo(reproduce.render_converged(summaries, reproduce.converged(robots), n))
+        if converge:
+            typer.echo("")
+            typer.echo(reproduce.render_convergence(reproduce.convergence(robots, nworkers)))
+        if figures:
+            from .views.plot import paper_figures
 
-        try:
-            paths = paper_figures(out, out)
-        except CdprError as exc:
-            raise _fail(exc) from None
-        typer.echo("")
-        typer.echo("Figures: " + ", ".join(str(p) for p in paths))
-    if check:
-        # on stdout, with the tables: `make paper-check` saves both in results/paper-tables.txt
-        failed = [c for c in cells if not c.ok]
-        typer.echo("")
-        if failed:
-            typer.echo(
-                f"check failed: {len(failed)} of {len(cells)} values outside their tolerance: "
-                + ", ".join(f"{c.case} {reproduce.LABELS[c.key]}" for c in failed)
-            )
-            raise typer.Exit(1)
-        typer.echo(f"check passed: all {len(cells)} values within their tolerance")
+            try:
+                paths = paper_figures(out, out)
+            except CdprError as exc:
+                raise _fail(exc) from None
+            typer.echo("")
+            typer.echo("Figures: " + ", ".join(str(p) for p in paths))
+        if check:
+            # on stdout, with the tables: `make paper-check` saves both in results/paper-tables.txt
+            failed = [c for c in cells if not c.ok]
+            typer.echo("")
+            if failed:
+                typer.echo(
+                    f"check failed: {len(failed)} of {len(cells)} values outside their tolerance: "
+                    + ", ".join(f"{c.case} {reproduce.LABELS[c.key]}" for c in failed)
+                )
+                raise typer.Exit(1)
+            typer.echo(f"check passed: all {len(cells)} values within their tolerance")
 
 
 @app.command()
@@ -525,7 +551,8 @@ def plot(
         )
     except CdprError as exc:
         raise _fail(exc) from None
-    typer.echo(str(out))
+    with _written(out):
+        typer.echo(str(out))
 
 
 @app.command()
@@ -581,9 +608,10 @@ def show(
             )
     except CdprError as exc:
         raise _fail(exc) from None
-    typer.echo(format_robot(describe_robot(model)))
-    if plot_file is not None:
-        typer.echo(f"drawn: {plot_file}")
+    with _written(plot_file):
+        typer.echo(format_robot(describe_robot(model)))
+        if plot_file is not None:
+            typer.echo(f"drawn: {plot_file}")
 
 
 # ignore_unknown_options: lets X and Y be negative (-0.5) without a `--` before them
@@ -592,9 +620,15 @@ def point(
     robot: Annotated[
         str, typer.Argument(help="Robot file (YAML), or the name of a bundled robot such as case1.", metavar="ROBOT")
     ],
-    x: Annotated[float, typer.Argument(help="x of P (of the platform origin for a rigid body) [m].", metavar="X")],
-    y: Annotated[float, typer.Argument(help="y [m].", metavar="Y")],
-    z: Annotated[float | None, typer.Argument(help="z [m], spatial robots only.", metavar="Z")] = None,
+    x: Annotated[
+        str,
+        typer.Argument(
+            help="x of P (of the platform origin for a rigid body) [m]; expressions such as 0.1*2 or cos(pi/4) work.",
+            metavar="X",
+        ),
+    ],
+    y: Annotated[str, typer.Argument(help="y [m].", metavar="Y")],
+    z: Annotated[str | None, typer.Argument(help="z [m], spatial robots only.", metavar="Z")] = None,
     phi: Annotated[
         str | None,
         typer.Option(
@@ -625,13 +659,17 @@ def point(
     from . import api
     from .robot.expr import ExpressionError, evaluate
 
-    try:
+    def value(text: str | None, name: str) -> float | None:
         try:
-            angle = None if phi is None else evaluate(phi)
-            angles = None if orientation is None else tuple(evaluate(v) for v in orientation)
+            return None if text is None else evaluate(text)
         except ExpressionError as exc:
-            raise CdprError(f"{'--phi' if phi is not None else '--orientation'}: {exc}") from None
-        result = api.point(robot, x, y, z, phi=angle, orientation=angles, model=model)
+            raise CdprError(f"{name}: {exc}") from None
+
+    try:
+        px, py, pz = value(x, "X"), value(y, "Y"), value(z, "Z")
+        angle = value(phi, "--phi")
+        angles = None if orientation is None else tuple(value(v, "--orientation") for v in orientation)
+        result = api.point(robot, px, py, pz, phi=angle, orientation=angles, model=model)
     except CdprError as exc:
         raise _fail(exc) from None
     typer.echo(result.to_json() if as_json else result.to_text())
@@ -741,30 +779,31 @@ def study(
         if show:
             show.close()
         raise _fail(exc) from None
-    if result is None:
-        typer.echo(render_study(data, str(fmt)))
-    elif not quiet:
-        places = [
-            f"{name} not in the family ({why})"
-            if found is None
-            else f"{name} = design {found}, " + ("on the front" if front else f"dominated by design {by}")
-            for name, found, front, by, why in result["cases"]
-        ]
-        typer.echo(
-            f"{report}: {result['n_designs']} designs on {' x '.join(map(str, reversed(result['shape'])))} points, "
-            f"{result['n_front']} on the Pareto front" + "".join(f"; {p}" for p in places)
-        )
-        if "front_changes" in result:
-            changed = result["front_changes"]
-            listed = ", ".join(map(str, changed[:12])) + (" ..." if len(changed) > 12 else "")
+    with _written(report if result is not None else None, plot_file):
+        if result is None:
+            typer.echo(render_study(data, str(fmt)))
+        elif not quiet:
+            places = [
+                f"{name} not in the family ({why})"
+                if found is None
+                else f"{name} = design {found}, " + ("on the front" if front else f"dominated by design {by}")
+                for name, found, front, by, why in result["cases"]
+            ]
             typer.echo(
-                f"converged statistics (rtol {result['converged_rtol']:g}): {result['n_front_converged']} on the "
-                f"Pareto front; {len(changed)} front membership{'s' if len(changed) != 1 else ''} changed against "
-                "the grid ranking" + (f" (designs {listed})" if changed else "")
+                f"{report}: {result['n_designs']} designs on {' x '.join(map(str, reversed(result['shape'])))} points, "
+                f"{result['n_front']} on the Pareto front" + "".join(f"; {p}" for p in places)
             )
-        typer.echo(f"print the front with: cdprstiff study --report {report}")
-    if plot_file is not None and not quiet:
-        typer.echo(f"drawn: {plot_file}")
+            if "front_changes" in result:
+                changed = result["front_changes"]
+                listed = ", ".join(map(str, changed[:12])) + (" ..." if len(changed) > 12 else "")
+                typer.echo(
+                    f"converged statistics (rtol {result['converged_rtol']:g}): {result['n_front_converged']} on the "
+                    f"Pareto front; {len(changed)} front membership{'s' if len(changed) != 1 else ''} changed against "
+                    "the grid ranking" + (f" (designs {listed})" if changed else "")
+                )
+            typer.echo(f"print the front with: cdprstiff study --report {report}")
+        if plot_file is not None and not quiet:
+            typer.echo(f"drawn: {plot_file}")
 
 
 def run() -> None:

@@ -50,10 +50,7 @@ def cores() -> int:
 def check_workers(value: Any, option: str = "--workers") -> int:
     """``value`` as a worker count, 1 to MAX_WORKERS_PER_CORE x ``cores()``; CdprError
     naming ``option`` otherwise."""
-    if isinstance(value, bool) or not isinstance(value, int):
-        raise CdprError(f"{option}: expected an integer, got {value!r}")
-    if value < 1:
-        raise CdprError(f"{option}: at least 1, got {value}")
+    value = integer(value, option, 1)
     most = MAX_WORKERS_PER_CORE * cores()
     if value > most:
         raise CdprError(
@@ -154,6 +151,31 @@ _NOUNS = {
 }
 
 
+def integer(value: Any, option: str, least: int | None = None) -> int:
+    """``value`` as an int (a Python or numpy integer, not a bool, a float or text); CdprError
+    naming ``option`` otherwise, or below ``least``."""
+    import numbers
+
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise CdprError(f"{option}: expected an integer, got {value!r}")
+    if least is not None and value < least:
+        raise CdprError(f"{option}: at least {least}, got {value}")
+    return int(value)
+
+
+def real(value: Any, option: str) -> float:
+    """``value`` as a float (a Python or numpy real number, not a bool or text); CdprError
+    naming ``option`` otherwise."""
+    import numbers
+
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise CdprError(f"{option}: expected a number, got {value!r}")
+    try:
+        return float(value)
+    except OverflowError:
+        raise CdprError(f"{option}: a number too large for a float") from None
+
+
 @dataclass(frozen=True)
 class SweepOptions:
     """How a sweep is computed and run; validated when made.
@@ -203,15 +225,11 @@ class SweepOptions:
         if self.compress is not None:
             put("compress", Compression.parse(self.compress, "--compress"))
         if self.workers is not None:
-            check_workers(self.workers)
+            put("workers", check_workers(self.workers))
         for name, least in (("polygon", None), ("chunk_size", 1)):
             value = getattr(self, name)
-            if value is None:
-                continue
-            if isinstance(value, bool) or not isinstance(value, int):
-                raise CdprError(f"--{name.replace('_', '-')}: expected an integer, got {value!r}")
-            if least is not None and value < least:
-                raise CdprError(f"--{name.replace('_', '-')}: at least {least}, got {value}")
+            if value is not None:
+                put(name, integer(value, f"--{name.replace('_', '-')}", least))
         if self.wfw_method == WfwMethod.LP:
             if self.polygon < 3:
                 raise CdprError(f"--polygon: a polygon needs at least 3 vertices, got {self.polygon}")
@@ -220,6 +238,8 @@ class SweepOptions:
                     f"--polygon: at most {MAX_POLYGON} vertices, got {self.polygon} (with {MAX_POLYGON} the polygon "
                     "is already within 5e-6 of the force disk's radius)"
                 )
+        if self.scheduler is not None and not isinstance(self.scheduler, str):
+            raise CdprError(f"--scheduler: expected an address such as tcp://host:8786, got {self.scheduler!r:.40}")
         if self.solver is not None:
             if not isinstance(self.solver, str) or not self.solver.strip():
                 raise CdprError(f"--solver: expected the name of a cvxpy solver, got {self.solver!r}")

@@ -136,6 +136,37 @@ def test_replace_changes_a_copy_and_validates_it():
         robot.replace(tensions=(0, 1))
 
 
+def test_tuples_and_numpy_values_in_a_mapping_are_sequences_and_numbers():
+    import yaml
+
+    data = yaml.safe_load(MINIMAL_YAML)
+    with_tuples = {
+        **data,
+        "points": {name: tuple(xy) for name, xy in data["points"].items()},
+        "cables": [tuple(route) for route in data["cables"]],
+        "grid": {"n": np.int64(5)},
+    }
+    assert _bare(cdprstiff.load_robot(with_tuples)) == _bare(cdprstiff.load_robot(data))
+    robot = cdprstiff.load_robot("case1")
+    assert robot.replace(points=robot.points).points == robot.points  # its own points are tuples
+    moved = robot.replace(points={"B1": np.array([0.1, 0.9])}, tension=(np.float64(0.2), 2), grid={"n": np.int64(11)})
+    assert (moved.points["B1"], moved.cables[0].tmin, moved.grid.nx) == ((0.1, 0.9), 0.2, 11)
+
+
+def test_a_mapping_yaml_cannot_hold_is_a_robot_file_error():
+    import yaml
+
+    data = yaml.safe_load(MINIMAL_YAML)
+    with pytest.raises(RobotFileError, match=r"^<mapping>: points.B1: expected a number, text, a list or a mapping"):
+        cdprstiff.load_robot({**data, "points": {**data["points"], "B1": object()}})
+    looped = dict(data)
+    looped["grid"] = {"n": 5, "inner": looped}
+    with pytest.raises(RobotFileError, match=r"^<mapping>: grid: nested more than \d+ levels deep"):
+        cdprstiff.load_robot(looped)
+    with pytest.raises(RobotFileError, match=r"^case1.replace\(\): points.B1: expected a number"):
+        cdprstiff.load_robot("case1").replace(points={"B1": {1, 2}})
+
+
 # ---------------------------------------------------------------- sweeps
 
 
@@ -280,6 +311,57 @@ def test_evaluate_broadcasts_numpy_arrays_along_a_trajectory():
     full = cdprstiff.evaluate("case1", [0.1, -0.2], [0.2, 0.0], model="full")
     assert full.tension.dims == ("pose", "cable")
     assert bool(full.tension_feasible.all())
+
+
+BAD_ARGUMENTS = {
+    "sweep n float": (lambda: cdprstiff.sweep("case1", n=2.0, workers=1), "--n: expected an integer, got 2.0"),
+    "sweep n text": (lambda: cdprstiff.sweep("case1", n="11", workers=1), "--n: expected an integer, got '11'"),
+    "sweep n bool": (lambda: cdprstiff.sweep("case1", n=True, workers=1), "--n: expected an integer, got True"),
+    "sweep_file n": (lambda: cdprstiff.sweep_file("case1", "r.h5", n=2.5), "--n: expected an integer, got 2.5"),
+    "with_grid nx": (lambda: cdprstiff.load_robot("case1").with_grid(nx="3"), "--nx: expected an integer, got '3'"),
+    "sweep workers": (lambda: cdprstiff.sweep("case1", n=5, workers=2.5), "--workers: expected an integer, got 2.5"),
+    "sweep chunk": (lambda: cdprstiff.sweep("case1", n=5, chunk_size="9"), "--chunk-size: expected an integer"),
+    "sweep progress": (lambda: cdprstiff.sweep("case1", n=5, progress=5), "progress: expected True, False or a call"),
+    "table empty": (lambda: cdprstiff.table([]), "table: no results given"),
+    "table number": (lambda: cdprstiff.table(5), "table: expected a result file"),
+    "table of numbers": (lambda: cdprstiff.table([5]), "table: expected a result file"),
+    "point text": (lambda: cdprstiff.point("case1", "a", 0.1), "point: X: expected a number, got 'a'"),
+    "point None": (lambda: cdprstiff.point("case1", 0.1, None), "point: Y: expected a number, got None"),
+    "point huge": (lambda: cdprstiff.point("case1", 10**400, 0.1), "point: X: a number too large for a float"),
+    "point z": (lambda: cdprstiff.point("spatial_point8", 0, 0, "a"), "point: Z: expected a number"),
+    "point phi": (lambda: cdprstiff.point("planar_rigid5", 0, 0, phi="a"), "point: --phi: expected a number"),
+    "point orientation": (
+        lambda: cdprstiff.point("spatial_rigid8", 0, 0, 0.5, orientation=(1, 2)),
+        "point: --orientation: expected (roll, pitch, yaw)",
+    ),
+    "evaluate text": (lambda: cdprstiff.evaluate("case1", "a", 0.0), "evaluate: the poses must be numbers"),
+    "lp text": (lambda: cdprstiff.wfw_lp_problem("case1", "a", 0.0), "wfw_lp_problem: X: expected a number"),
+    "study n": (lambda: cdprstiff.study("study_paper_family", n=2.0), "--n: expected an integer, got 2.0"),
+    "study workers": (lambda: cdprstiff.study("study_paper_family", n=5, workers=2.5), "--workers: expected an int"),
+    "study workers 0": (lambda: cdprstiff.study("study_paper_family", n=5, workers=0), "--workers: at least 1"),
+    "study rtol": (
+        lambda: cdprstiff.study_file("study_paper_family", "s.h5", n=5, converged="x"),
+        "--rtol: expected a number, got 'x'",
+    ),
+    "load_robot empty": (lambda: cdprstiff.load_robot(""), "'': no file name given"),
+    "load_study empty": (lambda: cdprstiff.load_study(""), "'': no file name given"),
+    "open_result empty": (lambda: cdprstiff.open_result(""), "'': no file name given"),
+    "summary empty": (lambda: cdprstiff.summary(""), "'': no file name given"),
+    "open_study empty": (lambda: cdprstiff.open_study(""), "'': no file name given"),
+    "sweep output empty": (lambda: cdprstiff.sweep("case1", n=5, output=""), "'': no file name given"),
+    "sweep output number": (lambda: cdprstiff.sweep("case1", n=5, output=5), "expected a file name"),
+    "sweep scheduler": (lambda: cdprstiff.sweep("case1", n=5, scheduler=5), "--scheduler: expected an address"),
+}
+
+
+@pytest.mark.parametrize("what", list(BAD_ARGUMENTS))
+def test_a_bad_argument_is_a_cdpr_error_not_a_type_error(what, tmp_path, monkeypatch):
+    call, message = BAD_ARGUMENTS[what]
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(CdprError) as info:
+        call()
+    assert message in str(info.value)
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_evaluate_refuses_a_pose_the_class_does_not_take():

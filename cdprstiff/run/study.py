@@ -167,6 +167,12 @@ class Study:
 
     def with_grid(self, n: int) -> Study:
         """The same study on a grid of n points per axis, of the same extent."""
+        from ..options import integer
+
+        try:
+            n = integer(n, "--n")
+        except CdprError as exc:
+            raise RobotFileError(self.path, "--n", str(exc).partition(": ")[2]) from None
         if n < 2:
             raise RobotFileError(self.path, "--n", f"a grid needs at least 2 points, got {n}")
         return replace(self, grid=self.grid.with_counts(n))
@@ -381,10 +387,11 @@ def _anchor_count(c: _Checker, data: _Map) -> int:
     raw = data["anchors"]
     if _circular(raw):
         return sum(count for _, count, _ in _circles(c, data))
-    if isinstance(raw, dict | list):
-        return len(raw)
-    c.fail("anchors", f"must be {_ANCHORS_WHAT}", c.line_of(data, "anchors"))
-    return 0  # not reached
+    if not isinstance(raw, dict | list):
+        c.fail("anchors", f"must be {_ANCHORS_WHAT}", c.line_of(data, "anchors"))
+    if len(raw) < 2:
+        c.fail("anchors", f"at least 2 anchors are needed, got {len(raw)}", c.line_of(data, "anchors"))
+    return len(raw)
 
 
 def _multisets(n: int, q: int, cap: int) -> int:
@@ -963,6 +970,10 @@ def run_study(
     from .. import __version__
     from . import store
 
+    if converged is not None:
+        from ..options import real
+
+        converged = real(converged, "--rtol")
     if converged is not None and not (0 < converged < 1):
         raise CdprError(f"--rtol: the relative tolerance must lie in (0, 1), got {converged}")
     if converged is not None and study.dim != 2:
