@@ -19,7 +19,16 @@ except ImportError:  # pragma: no cover
 
 from . import __version__
 from .errors import CdprError
-from .options import Compression, Executor, Model, StudyFormat, SweepOptions, TableFormat, WfwMethod
+from .options import (
+    MAX_WORKERS_PER_CORE,
+    Compression,
+    Executor,
+    Model,
+    StudyFormat,
+    SweepOptions,
+    TableFormat,
+    WfwMethod,
+)
 from .progress import Progress as _Progress
 from .run import interrupt
 from .views.paper import DEFAULT_N as PAPER_N
@@ -146,6 +155,11 @@ class _OneLineErrors(TyperGroup):
             raise typer.Exit(getattr(cause, "exit_code", 130)) from None
 
 
+WORKERS_HELP = (
+    f"Worker processes (default: all cores; 1 runs in-process; at most {MAX_WORKERS_PER_CORE} per core, and no more "
+    "than the chunks to compute)."
+)
+
 app = typer.Typer(
     name="cdprstiff",
     help="Stiffness and workspace sweeps of cable-driven parallel robots (planar and spatial, point masses and "
@@ -225,8 +239,7 @@ def sweep(
             "--workers",
             "-w",
             metavar="W",
-            help="Worker processes (default: all cores; 1 runs in-process; at most 4 per core, and no more than "
-            "the chunks to compute).",
+            help=WORKERS_HELP,
             min=1,
         ),
     ] = None,
@@ -401,7 +414,7 @@ def paper(
     workers: Annotated[
         int | None,
         typer.Option(
-            "--workers", "-w", metavar="W", help="Worker processes (default: all cores; at most 4 per core).", min=1
+            "--workers", "-w", metavar="W", help=f"Worker processes (default: all cores; at most {MAX_WORKERS_PER_CORE} per core).", min=1
         ),
     ] = None,
     force: Annotated[
@@ -702,8 +715,7 @@ def study(
             "--workers",
             "-w",
             metavar="W",
-            help="Worker processes (default: all cores; 1 runs in-process; at most 4 per core, and no more than "
-            "the chunks to compute).",
+            help=WORKERS_HELP,
             min=1,
         ),
     ] = None,

@@ -277,8 +277,9 @@ def test_compressed_fields_equal_the_plain_ones_and_are_smaller(tmp_path, refere
     assert max(sizes.values()) < reference.stat().st_size
 
 
-def test_a_compressed_sweep_resumes(tmp_path, reference):
-    out = tmp_path / "c.h5"
+def _failed_at_row_150(out: Path, compress: str | None, workers: int = 2):
+    """A case1 301 x 301 sweep into ``out`` whose chunks from row 150 on fail: its partial
+    file keeps the chunks before. Returns the robot."""
     real = sweep.evaluate_rows
 
     def failing(geom, xs, ys, r0, r1, out=None):
@@ -290,9 +291,15 @@ def test_a_compressed_sweep_resumes(tmp_path, reference):
     sweep.evaluate_rows = failing
     try:
         with pytest.raises(SweepError):
-            sweep.run_sweep(robot, out, workers=2, chunk_size=301 * 20, compress="gzip")
+            sweep.run_sweep(robot, out, workers=workers, chunk_size=301 * 20, compress=compress)
     finally:
         sweep.evaluate_rows = real
+    return robot
+
+
+def test_a_compressed_sweep_resumes(tmp_path, reference):
+    out = tmp_path / "c.h5"
+    robot = _failed_at_row_150(out, "gzip")
     sweep.run_sweep(robot, out, workers=2, resume=True)  # the file keeps its compression
     assert_same_results(out, reference)
     with h5py.File(out, "r") as f:
@@ -305,20 +312,7 @@ def test_a_resume_that_asks_for_another_compression_says_it_keeps_the_files(tmp_
     import sys
 
     out = tmp_path / "c.h5"
-    real = sweep.evaluate_rows
-
-    def failing(geom, xs, ys, r0, r1, out=None):
-        if r0 >= 150:
-            raise ValueError("injected failure")
-        return real(geom, xs, ys, r0, r1, out)
-
-    robot = load_robot(CONFIGS / "case1.yaml").with_grid(n=301)
-    sweep.evaluate_rows = failing
-    try:
-        with pytest.raises(SweepError):
-            sweep.run_sweep(robot, out, workers=1, chunk_size=301 * 20, compress=first)
-    finally:
-        sweep.evaluate_rows = real
+    _failed_at_row_150(out, first, workers=1)
     cli = Path(sys.executable).parent / "cdprstiff"
     extra = ["--compress", then] if then else []
     cmd = [str(cli), "sweep", "case1", "--n", "301", "-w", "2", "-o", str(out), "--resume", "-q", *extra]
