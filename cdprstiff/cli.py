@@ -414,7 +414,11 @@ def paper(
     workers: Annotated[
         int | None,
         typer.Option(
-            "--workers", "-w", metavar="W", help=f"Worker processes (default: all cores; at most {MAX_WORKERS_PER_CORE} per core).", min=1
+            "--workers",
+            "-w",
+            metavar="W",
+            help=f"Worker processes (default: all cores; at most {MAX_WORKERS_PER_CORE} per core).",
+            min=1,
         ),
     ] = None,
     force: Annotated[
