@@ -36,7 +36,9 @@ def _ratio(num, den, fallback):
 @njit(cache=True, error_model="numpy", inline="always")
 def _tri(f0, f1, f2):
     """Fraction of a triangle where the linear interpolant of its vertex values is > 0."""
-    k = (f0 > 0) + (f1 > 0) + (f2 > 0)
+    # counted with integers: numpy booleans would add as a logical or in plain Python
+    # (NUMBA_DISABLE_JIT=1) and as an integer sum compiled
+    k = (1 if f0 > 0 else 0) + (1 if f1 > 0 else 0) + (1 if f2 > 0 else 0)
     if k == 0:
         return 0.0
     if k == 3:
@@ -52,7 +54,7 @@ def _tri(f0, f1, f2):
 def _tet(f0, f1, f2, f3):
     """Fraction of a tetrahedron where the linear interpolant of its vertex values is > 0."""
     v = (f0, f1, f2, f3)
-    k = (f0 > 0) + (f1 > 0) + (f2 > 0) + (f3 > 0)
+    k = (1 if f0 > 0 else 0) + (1 if f1 > 0 else 0) + (1 if f2 > 0 else 0) + (1 if f3 > 0 else 0)  # integers: see _tri
     if k == 0:
         return 0.0
     if k == 4:
