@@ -477,3 +477,160 @@ def test_source_text_is_kept_byte_for_byte(tmp_path):
 def test_with_grid_rejects_a_huge_grid(case1):
     with pytest.raises(RobotFileError, match="at most"):
         case1.with_grid(n=100_000_000_000)
+
+
+# ---------------------------------------------------------------- every limit at its bound and one past it
+
+# The rigid body of configs/planar_rigid5.yaml, trimmed: the moment and orientation limits.
+RIGID_YAML = """\
+name: rigid
+points: {A1: [-2, 1.5], A2: [2, 1.5], A3: [2, -1.5], A4: [-2, -1.5]}
+platform: {B1: [-0.2, 0.15], B2: [0.2, 0.15], B3: [0.2, -0.15], B4: [-0.2, -0.15]}
+cables: [[A1, B1], [A2, B2], [A3, B3], [A4, B4]]
+moment: {radius: 1, center: 0}
+orientation: 0
+grid: {n: 5}
+"""
+
+
+def past(limit: float) -> str:
+    """The float next to ``limit`` away from zero, as YAML text (repr is exact)."""
+    return repr(math.nextafter(limit, math.copysign(math.inf, limit)))
+
+
+def below(limit: float) -> str:
+    """The float next to ``limit`` towards zero."""
+    return repr(math.nextafter(limit, 0.0))
+
+
+def _limit_cases():
+    """(text, old, new at the bound, new one past it, the key named) for every number limit."""
+    from cdprstiff.robot.schema import LIMITS
+
+    c, (m_lo, m_hi), (ea_lo, ea_hi) = LIMITS["coordinate"], LIMITS["modulus"], LIMITS["EA"]
+    t, f, m, a = LIMITS["tension"], LIMITS["force"], LIMITS["moment"], LIMITS["angle"]
+    assert (c, m_lo, m_hi, ea_lo, ea_hi, t, f, m, a) == (1e6, 1e-15, 1e15, 1e-15, 1e15, 1e12, 1e12, 1e12, 1e3)
+    hi = lambda x: (repr(x), past(x))  # noqa: E731  an upper bound (in magnitude) and the float beyond it
+    lo = lambda x: (repr(x), below(x))  # noqa: E731  a lower bound and the float below it
+    table = [  # (text, old, new with {} for the number, (at, beyond), key)
+        (MINIMAL_YAML, "B1: [0, 1]", "B1: [{}, 1]", hi(c), "points.B1[0]"),
+        (MINIMAL_YAML, "B2: [-1, -1]", "B2: [-1, {}]", hi(-c), "points.B2[1]"),
+        (MINIMAL_YAML, "grid: {n: 5}", "grid: {{x: [{}, 1], n: 5}}", hi(-c), "grid.x[0]"),
+        (MINIMAL_YAML, "grid: {n: 5}", "grid: {{y: [0, {}], n: 5}}", hi(c), "grid.y[1]"),
+        # E and A each within [1e-15, 1e15], E A inside its own range at both
+        (MINIMAL_YAML, "grid:", "cable: {{E: {}, A: 1e-15}}\ngrid:", hi(m_hi), "cable.E"),
+        (MINIMAL_YAML, "grid:", "cable: {{E: {}, A: 1}}\ngrid:", lo(m_lo), "cable.E"),
+        (MINIMAL_YAML, "grid:", "cable: {{A: {}, E: 1e-15}}\ngrid:", hi(m_hi), "cable.A"),
+        (MINIMAL_YAML, "grid:", "cable: {{A: {}, E: 1}}\ngrid:", lo(m_lo), "cable.A"),
+        (MINIMAL_YAML, "- [B3, P]", "- {{route: [B3, P], E: {}, A: 1e-15}}", hi(m_hi), "cables[2].E"),
+        (MINIMAL_YAML, "- [B3, P]", "- {{route: [B3, P], A: {}}}", lo(m_lo), "cables[2].A"),
+        # E A within [1e-15, 1e15] N: file-wide and per cable (E at the bound, A = 1 and the float next to it)
+        (MINIMAL_YAML, "grid:", f"cable: {{{{E: {ea_hi!r}, A: {{}}}}}}\ngrid:", hi(1.0), "cable"),
+        (MINIMAL_YAML, "grid:", f"cable: {{{{E: {ea_lo!r}, A: {{}}}}}}\ngrid:", lo(1.0), "cable"),
+        (MINIMAL_YAML, "- [B1, P]", f"- {{{{route: [B1, P], E: {ea_hi!r}, A: {{}}}}}}", hi(1.0), "cables[0]"),
+        (MINIMAL_YAML, "- [B2, P]", f"- {{{{route: [B2, P], E: {ea_lo!r}, A: {{}}}}}}", lo(1.0), "cables[1]"),
+        (MINIMAL_YAML, "grid:", "tension: {{max: {}}}\ngrid:", hi(t), "tension.max"),
+        (MINIMAL_YAML, "- [B1, P]", "- {{route: [B1, P], tension: {{max: {}}}}}", hi(t), "cables[0].tension.max"),
+        (MINIMAL_YAML, "grid:", "force: {{radius: {}}}\ngrid:", hi(f), "force.radius"),
+        (MINIMAL_YAML, "grid:", "force: {{center: [0, {}]}}\ngrid:", hi(-f), "force.center[1]"),
+        (RIGID_YAML, "moment: {radius: 1, center: 0}", "moment: {{radius: {}, center: 0}}", hi(m), "moment.radius"),
+        (RIGID_YAML, "moment: {radius: 1, center: 0}", "moment: {{radius: 1, center: {}}}", hi(-m), "moment.center"),
+        (RIGID_YAML, "orientation: 0", "orientation: {}", hi(a), "orientation"),
+        (RIGID_YAML, "orientation: 0\ngrid: {n: 5}", "grid: {{phi: [{}, 0], nphi: 3}}", hi(-a), "grid.phi[0]"),
+    ]
+    return [(text, old, new.format(at), new.format(beyond), key) for text, old, new, (at, beyond), key in table]
+
+
+@pytest.mark.parametrize(("text", "old", "at", "beyond", "key"), _limit_cases())
+def test_every_number_limit_at_its_bound_and_one_past_it(write_yaml, text, old, at, beyond, key):
+    load_robot(write_yaml(edit(old, at, text)))  # the bound itself is allowed
+    exc = error_of(write_yaml, edit(old, beyond, text))
+    assert_names_key(exc, key)
+    assert "range" in str(exc), str(exc)
+
+
+def test_per_cable_e_a_overrides_get_the_e_a_range_check(write_yaml):
+    # each of E and A within its own range, their product not: E A = 1e20 N and 1e-20 N
+    for item, ea in (
+        ("{route: [B2, P], E: 1e10, A: 1e10}", "1e+20"),
+        ("{route: [B2, P], E: 1e-10, A: 1e-10}", "1e-20"),
+    ):
+        exc = error_of(write_yaml, edit("  - [B2, P]", f"  - {item}"))
+        assert_names_key(exc, "cables[1]")
+        assert f"E A = {ea} N is out of range" in str(exc), str(exc)
+    # an override of E alone is checked with the file-wide A: 1e13 x 1e3 = 1e16 N
+    exc = error_of(
+        write_yaml, edit("  - [B3, P]", "  - {route: [B3, P], E: 1e13}", MINIMAL_YAML + "cable: {A: 1000}\n")
+    )
+    assert_names_key(exc, "cables[2]")
+
+
+@pytest.mark.parametrize("where", ["[{}]", "{{route: [{}]}}"])
+def test_max_route_at_its_bound_and_one_past_it(write_yaml, where):
+    from cdprstiff.robot.schema import MAX_ROUTE
+
+    assert MAX_ROUTE == 64
+
+    def route(k: int) -> str:  # B1, P, then a pulley B2 and P in turn: k points
+        return where.format(", ".join((["B1"] + ["P", "B2"] * MAX_ROUTE)[:k]))
+
+    robot = load_robot(write_yaml(edit("[B1, P]", route(MAX_ROUTE))))
+    assert len(robot.cables[0].route) == MAX_ROUTE
+    exc = error_of(write_yaml, edit("[B1, P]", route(MAX_ROUTE + 1)))
+    assert exc.key in ("cables[0]", "cables[0].route"), str(exc)
+    assert f"a route of {MAX_ROUTE + 1} points; at most {MAX_ROUTE}" in str(exc), str(exc)
+
+
+def test_yaml_nesting_at_its_bound_and_one_past_it(write_yaml):
+    from cdprstiff.robot.schema import MAX_DEPTH
+
+    assert MAX_DEPTH == 32
+    # the root mapping is level 0, the description's outermost list level 1
+    at = error_of(write_yaml, MINIMAL_YAML + "description: " + "[" * MAX_DEPTH + "]" * MAX_DEPTH + "\n")
+    assert "must be text" in str(at), str(at)  # read, then refused for what it is, not its depth
+    beyond = error_of(write_yaml, MINIMAL_YAML + "description: " + "[" * (MAX_DEPTH + 1) + "]" * (MAX_DEPTH + 1) + "\n")
+    assert f"nested more than {MAX_DEPTH} levels deep" in str(beyond), str(beyond)
+
+
+@pytest.mark.parametrize(
+    ("grid", "key", "words"),
+    [
+        ("{nx: 10000000, ny: 2}", None, ""),  # MAX_AXIS points along one axis
+        ("{nx: 10000001, ny: 2}", "grid.nx", "at most 10000000 points per axis, got 10000001"),
+        ("{n: 2, ny: 10000001}", "grid.ny", "at most 10000000 points per axis"),
+        ("{n: 10000001}", "grid.n", "at most 10000000 points per axis"),
+        ("{nx: 262144, ny: 262144}", None, ""),  # MAX_POINTS = 2^36 grid points
+        ("{nx: 262144, ny: 262145}", "grid", f"at most {2**36} grid points, got 262145 x 262144"),
+        ("{n: 262145}", "grid.n", f"at most {2**36} grid points"),
+        ("{nx: 2, ny: 2}", None, ""),  # at least 2 points per axis
+        ("{nx: 2, ny: 1}", "grid.ny", "at least 2 points per axis, got 1"),
+    ],
+)
+def test_grid_sizes_at_their_bounds_and_one_past_them(write_yaml, grid, key, words):
+    from cdprstiff.robot.schema import MAX_AXIS, MAX_POINTS
+
+    assert (MAX_AXIS, MAX_POINTS) == (10_000_000, 2**36)
+    text = edit("grid: {n: 5}", f"grid: {grid}")
+    if key is None:
+        g = load_robot(write_yaml(text)).grid
+        assert min(g.nx, g.ny) >= 2
+        assert max(g.nx, g.ny) <= MAX_AXIS
+        assert g.nx * g.ny <= MAX_POINTS
+        return
+    exc = error_of(write_yaml, text)
+    assert_names_key(exc, key)
+    assert words in str(exc), str(exc)
+
+
+def test_read_limit_at_its_bound_and_one_past_it(tmp_path, monkeypatch):
+    from cdprstiff.robot import schema
+
+    assert schema.READ_LIMIT == 16 * 2**20  # the real bound; a file of that size takes seconds to parse
+    text = MINIMAL_YAML + "# padding\n"
+    monkeypatch.setattr(schema, "READ_LIMIT", len(text.encode()))
+    at, beyond = tmp_path / "at.yaml", tmp_path / "beyond.yaml"
+    at.write_text(text)
+    beyond.write_text(text + "\n")
+    assert load_robot(at).source == text
+    with pytest.raises(RobotFileError, match="larger than 0 MB: not a robot file"):
+        load_robot(beyond)
