@@ -363,6 +363,11 @@ def _empty_summary(f):
 CRAFTS = {
     "format_version 'one'": (lambda f: f.attrs.__setitem__("format_version", "one"), "'format_version' is 'one'"),
     "format_version 99": (lambda f: f.attrs.__setitem__("format_version", 99), "newer than this cdprstiff reads"),
+    # a bool is an int in Python (True == 1): it must not pass for format 1
+    "format_version True": (lambda f: f.attrs.__setitem__("format_version", True), "'format_version' is True, not"),
+    "format_version 1.0": (lambda f: f.attrs.__setitem__("format_version", 1.0), "'format_version' is 1.0, not"),
+    "format_version 0": (lambda f: f.attrs.__setitem__("format_version", 0), "format_version 0 is not one this"),
+    "format_version 3": (lambda f: f.attrs.__setitem__("format_version", 3), "format_version 3 is newer than"),
     "empty summary": (_empty_summary, "summary: no 'mean_lambda_min'"),
     "no name": (lambda f: f.attrs.__delitem__("name"), "attribute 'name' is None"),
     "text mean": (lambda f: f["summary"].attrs.__setitem__("mean_ratio", "abc"), "summary.mean_ratio is 'abc'"),
