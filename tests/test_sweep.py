@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import zlib
 from datetime import datetime
 
 import h5py
@@ -252,3 +253,47 @@ def test_failed_sweep_keeps_an_older_file(case1, tmp_path):
     with pytest.raises(Interrupt):
         run_sweep(case1.with_grid(n=11), out, workers=1, progress=progress)
     assert out.read_bytes() == b"older result"
+
+
+# ---------------------------------------------------------------- a short last chunk
+
+
+def test_a_short_last_chunk_is_recorded_in_its_own_slot(case1, tmp_path):
+    from helpers import assert_same_results
+
+    from cdprstiff.kernels.fields import SPECS
+    from cdprstiff.run import interrupt, store
+    from cdprstiff.run.files import partial_path
+
+    robot = case1.with_grid(nx=7, ny=11)  # 11 rows of 7 points, 3 rows a chunk: 0:3, 3:6, 6:9 and 9:11
+    plan = [(0, 3), (3, 6), (6, 9), (9, 11)]
+    out = tmp_path / "short.h5"
+
+    def stop_when_all_are_in(count, total):  # Ctrl-C once the last chunk is recorded, before the finish
+        if count == total:
+            raise KeyboardInterrupt
+
+    with pytest.raises(interrupt.Interrupted) as info:
+        run_sweep(robot, out, workers=1, chunk_size=3 * 7, progress=stop_when_all_are_in)
+    tmp = partial_path(out)
+    assert info.value.note == f"the 4 finished chunks of 4 are kept in {tmp}"
+    with h5py.File(tmp, "r") as f:
+        g = f[store.CHUNKS]
+        assert int(g.attrs["rows_per_chunk"]) == 3
+        assert g["done"][...].tolist() == [1, 1, 1, 1]
+        crc = g["crc32"][...]
+        fields = {name: f[name][...] for name in SPECS}
+    assert crc.shape == (4, len(SPECS) + 1)
+    for i, (r0, r1) in enumerate(plan):  # each chunk's checksums, of its own rows, in its own slot
+        want = [zlib.crc32(np.ascontiguousarray(fields[name][r0:r1]).tobytes()) for name in SPECS]
+        assert crc[i, : len(SPECS)].tolist() == want, i
+    notes = []
+    run_sweep(robot, out, workers=1, chunk_size=3 * 7, resume=True, note=notes.append)
+    assert f"{tmp}: resuming: 4 of 4 chunks recovered" in notes
+    assert not any("failed their checksum" in n for n in notes), notes
+    fresh = tmp_path / "fresh.h5"
+    run_sweep(robot, fresh, workers=1, chunk_size=3 * 7)
+    assert_same_results(out, fresh)
+    with h5py.File(fresh, "r") as f:  # the complete file keeps the record: every chunk done
+        assert f[store.CHUNKS]["done"][...].tolist() == [1, 1, 1, 1]
+        assert np.array_equal(f[store.CHUNKS]["crc32"][...], crc)
