@@ -743,3 +743,68 @@ def test_study_converged_refuses_spatial_families(tmp_path):
     assert_one_error_line(result)
     assert "planar point masses" in result.output
     assert not out.exists()
+
+
+# ---------------------------------------------------------------- design 0 is a design
+
+
+TRIANGLE_FAMILY = {
+    "name": "tri",
+    "anchors": {"circle": {"count": 3, "radius": 1, "phase": 90}},
+    "cables": 3,
+    "shapes": ["classic", "two-segment"],
+    "symmetry": 3,
+    "grid": {"n": 11},
+}
+
+
+def test_a_case_that_is_design_0_is_in_the_family(tmp_path):
+    # two designs: 0 the classic triangle, 1 its two-segment cables; design 0's own robot file is
+    # a reference case (in the family, as design 0), case1 is not (its anchors are not these)
+    study_path = tmp_path / "tri.yaml"
+    study_path.write_text(yaml.safe_dump({**TRIANGLE_FAMILY, "cases": []}, sort_keys=False))
+    study = load_study(study_path)
+    designs = enumerate_designs(study)
+    assert [cable_shape(designs[0].key[0])] == ["classic"]
+    (tmp_path / "d0.yaml").write_text(design_yaml(study, designs[0], name="d0"))
+    study_path.write_text(yaml.safe_dump({**TRIANGLE_FAMILY, "cases": ["d0.yaml", "case1"]}, sort_keys=False))
+    out = tmp_path / "tri.h5"
+    run = ok("study", study_path, "-o", out, "-w", 1).stdout
+    assert "d0 = design 0, on the front" in run
+    assert "case1 not in the family" in run
+    data = read_study(out)
+    assert data["cases"]["design"].tolist() == [0, -1]  # -1: not in the family, in the file
+    d = data["designs"]
+    report = ok("study", "--report", out).stdout
+    cases = report.split("Reference cases:\n", 1)[1].splitlines()
+    d0 = [ln for ln in cases if ln.startswith("d0 ")]
+    assert len(d0) == 1
+    cells = d0[0].split()
+    assert cells[:5] == ["d0", "0", "on", "the", "front"], d0
+    assert cells[5:8] == [f"{d[k][0]:.4g}" for k in ("mean_lambda_min", "mean_lambda_max", "mean_ratio")]
+    assert cells[8:] == [f"{100 * d[k][0]:.2f}" for k in ("wcw_coverage", "wfw_coverage")]
+    (c1,) = [ln for ln in cases if ln.startswith("case1 ")]
+    assert c1.split()[:5] == ["case1", "not", "in", "the", "family:"]
+    as_json = strict_json(ok("study", "--report", out, "--format", "json").stdout)
+    j0, j1 = as_json["cases"]
+    assert (j0["case"], j0["design"], j0["on_front"], j0["dominated_by"]) == ("d0", 0, True, None)
+    assert j0["mean_lambda_min"] == d["mean_lambda_min"][0]
+    assert (j1["case"], j1["design"]) == ("case1", None)
+    assert "on_front" not in j1
+    front = {r["design"]: r for r in as_json["front"]}
+    assert front[0]["case"] == "d0"
+    md = ok("study", "--report", out, "--format", "markdown").stdout
+    assert "| d0 | 0 | on the front |" in md
+
+
+def test_a_study_file_with_format_version_true_is_refused(tmp_path):
+    study_path = tmp_path / "tri.yaml"
+    study_path.write_text(yaml.safe_dump({**TRIANGLE_FAMILY, "cases": []}, sort_keys=False))
+    out = tmp_path / "tri.h5"
+    ok("study", study_path, "-o", out, "-w", 1, "-q")
+    with h5py.File(out, "r+") as f:
+        assert f.attrs["format_version"] == 1
+        f.attrs["format_version"] = True  # a bool is an int in Python (True == 1), not format 1
+    result = invoke("study", "--report", out)
+    assert_one_error_line(result)
+    assert "attribute 'format_version' is True, not an integer" in result.output
