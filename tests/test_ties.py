@@ -81,6 +81,38 @@ def test_kernel_margin_with_repeated_and_cancelling_columns(cls):
 
 
 @pytest.mark.parametrize("cls", CLASSES)
+@pytest.mark.parametrize(
+    "order",
+    [(0, 0), (0, 1, 1), (1, 1, 0), (0, 0, 1, 1)],
+    ids=["column 1 twin of 0", "column 2 twin of 1", "twins first", "two pairs"],
+)
+def test_a_twin_next_to_its_column_counts_once(cls, order):
+    # the twin (the same cable again) right after its column, at the first columns: one
+    # direction counts once, so the margin is the robot's without the twin, in the kernel and
+    # in the reference rule; the rule without the twin is the reference of both
+    geom, spec = random_robot(cls, 11, differential=False)
+    n = geom.n_cables
+    cols = [*order, *(i for i in range(n) if i not in order)]
+    rigid = cls.endswith("rigid")
+    twin = make_geometry(
+        geom.ground, geom.mult[cols], body=geom.body if rigid else None, orientation=geom.orientation, rigid=rigid
+    )
+    assert twin.n_cables == len(cols) > n
+    rng = np.random.default_rng(11)
+    pts, poses = random_poses(geom, rng, 60, half=0.8)
+    rot = rg.rotation(spec)
+    W = np.array([-rg.jacobian(spec, p, rot).T for p in pts])  # (points, dof, n), the robot without twins
+    want = margins.wcw_margin(W)
+    assert (want > margins.DECISION_RTOL).any()  # points inside
+    assert (want < -margins.DECISION_RTOL).any()  # and outside
+    ref = margins.wcw_margin(W[:, :, cols])
+    assert np.max(np.abs(ref - want)) <= 1e-12
+    got = evaluate_points(twin, poses)["wcw_margin"]
+    assert np.max(np.abs(got - want)) <= 1e-12
+    assert np.max(np.abs(got - evaluate_points(geom, poses)["wcw_margin"])) <= 1e-12
+
+
+@pytest.mark.parametrize("cls", CLASSES)
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_kernel_margin_equals_the_reference(cls, seed):
     geom, spec = random_robot(cls, seed, differential=seed != 2)
