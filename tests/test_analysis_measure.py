@@ -163,3 +163,74 @@ def test_bad_input():
         grid_measure(np.zeros((3, 4)), [np.arange(3.0), np.arange(3.0)])
     with pytest.raises(ValueError, match="increasing"):
         grid_measure(np.zeros((3, 3)), [np.arange(3.0), np.array([0.0, 2.0, 1.0])])
+
+
+# ---------------------------------------------------------------- the bracket where a margin touches its bounds
+
+
+def bracket_by_cells(m, axes, tol):
+    """(inner, outer) by the documented rule, cell by cell: inner the cells whose corners are
+    all > tol, outer the cells with some corner >= -tol or NaN."""
+    widths = [np.diff(a) for a in axes]
+    inner = outer = 0.0
+    for cell in np.ndindex(*(w.size for w in widths)):
+        corners = m[tuple(slice(i, i + 2) for i in cell)].ravel()
+        vol = math.prod(w[i] for w, i in zip(widths, cell, strict=True))
+        nan = np.isnan(corners).any()
+        inner += vol if not nan and (corners > tol).all() else 0.0
+        outer += vol if nan or (corners >= -tol).any() else 0.0
+    return inner, outer
+
+
+def _touching_fields():
+    """Margins that reach a bound exactly at grid points, from below or above, on uneven grids."""
+    ys = np.array([0.0, 0.5, 1.5, 2.0, 3.5, 4.0, 5.0])
+    xs = np.array([0.0, 1.0, 1.25, 2.0, 4.0, 4.5])
+    Y, X = np.meshgrid(ys, xs, indexing="ij")
+    zs = np.array([0.0, 0.5, 2.0, 2.5, 3.0])
+    Z3, Y3, X3 = np.meshgrid(zs, ys[:5], xs[:5], indexing="ij")
+    return [
+        # a peak of height 0 at the grid point (x, y) = (2, 2): negative at every other point
+        (-((X - 2.0) ** 2 + (Y - 2.0) ** 2), [ys, xs]),
+        # 0 on the grid line x = 1.25, negative on both sides
+        (-((X - 1.25) ** 2) * (1 + Y), [ys, xs]),
+        # in space: a peak of 0 at (1.25, 1.5, 2)
+        (-((X3 - 1.25) ** 2 + (Y3 - 1.5) ** 2 + (Z3 - 2.0) ** 2), [zs, ys[:5], xs[:5]]),
+    ]
+
+
+@pytest.mark.parametrize("k", range(3), ids=["peak", "line", "peak in space"])
+@pytest.mark.parametrize("tol", [0.0, 0.0625, 0.25, 1.0])
+def test_the_outer_bound_where_a_margin_touches_zero_from_below(k, tol):
+    from cdprstiff.analysis.fast_measure import region_measure
+
+    m, axes = _touching_fields()[k]
+    assert m.max() == 0.0  # reached at grid points only: the region itself is empty
+    outer = bracket_by_cells(m, axes, tol)[1]
+    assert outer > 0.0
+    touching = bracket_by_cells(m, axes, 0.0)[1]  # the cells with a corner at 0
+    assert outer >= touching
+    for got in (grid_measure(m, axes, tol=tol), region_measure(m, axes, tol)):
+        get = got.__getitem__ if isinstance(got, dict) else lambda key, g=got: getattr(g, key)
+        assert (get("measure"), get("inner"), get("undefined")) == (0.0, 0.0, 0.0)
+        assert get("outer") == pytest.approx(outer, rel=1e-15), (tol, get("outer"), outer)
+    # the corners exactly at -tol count: 0.25 and 1 are differences of the peak's squares
+    if k == 0 and tol == 1.0:
+        assert outer > bracket_by_cells(m, axes, 0.99)[1]
+
+
+@pytest.mark.parametrize("tol", [0.0, 0.25, 1.0])
+def test_the_inner_bound_where_a_margin_touches_tol_from_above(tol):
+    from cdprstiff.analysis.fast_measure import region_measure
+
+    m, axes = _touching_fields()[0]
+    m = tol - m  # its least value, tol, at the grid point (2, 2): those four cells are not inner
+    inner, outer = bracket_by_cells(m, axes, tol)
+    box = math.prod(float(a[-1] - a[0]) for a in axes)
+    assert 0.0 < inner < box
+    assert outer == box
+    for got in (grid_measure(m, axes, tol=tol), region_measure(m, axes, tol)):
+        get = got.__getitem__ if isinstance(got, dict) else lambda key, g=got: getattr(g, key)
+        assert get("inner") == pytest.approx(inner, rel=1e-15)
+        assert get("outer") == pytest.approx(box, rel=1e-15)
+        assert get("measure") == pytest.approx(box, rel=1e-15)  # {m > 0}: all but a point
