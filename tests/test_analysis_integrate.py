@@ -221,3 +221,77 @@ def case_spatial():
     from cdprstiff.robot import load_robot
 
     return load_robot(CONFIGS / "spatial_point8.yaml")
+
+
+# ---------------------------------------------------------------- the promises on every closed form
+
+# An ellipse off the centre of the square [-1, 1]^2, (x - 0.1)^2 / 0.6^2 + (y + 0.2)^2 / 0.4^2 < 1:
+# area pi a b; over it the mean of x is 0.1, of y -0.2, of x^2 0.1^2 + a^2 / 4.
+ELLIPSE = (0.1, -0.2, 0.6, 0.4)
+
+
+def ellipse_fields(points):
+    cx, cy, a, b = ELLIPSE
+    x, y = points[:, 0], points[:, 1]
+    return {"margin": 1 - ((x - cx) / a) ** 2 - ((y - cy) / b) ** 2, "x": x, "y": y, "x2": x * x}
+
+
+def ellipse_exact() -> dict[str, float]:
+    cx, cy, a, b = ELLIPSE
+    return {"e_coverage": math.pi * a * b / 4, "mean_x": cx, "mean_y": cy, "mean_x2": cx * cx + a * a / 4}
+
+
+def meets(res, rtol: float, atol: float) -> dict[str, bool]:
+    """Whether each statistic is within the tolerance ``integrate`` was given: rtol x |value|
+    (and at least atol for a coverage)."""
+    out = {}
+    for key, e in res.stats.items():
+        target = max(rtol * abs(e.value), atol) if key.endswith("_coverage") else rtol * abs(e.value)
+        out[key] = e.error <= target
+    return out
+
+
+@pytest.mark.parametrize("rtol", [1e-2, 1e-3, 3e-4])
+def test_ellipse_error_bars_contain_its_exact_statistics(rtol):
+    res = integrate(ellipse_fields, [(-1, 1), (-1, 1)], regions={"e": "margin"}, means=("x", "y", "x2"), over="e",
+                    rtol=rtol)  # fmt: skip
+    exact = ellipse_exact()
+    assert set(res.stats) == set(exact)
+    assert res.converged
+    assert all(meets(res, rtol, 1e-9).values()), (meets(res, rtol, 1e-9), res.stats)
+    for key, value in exact.items():
+        assert res.stats[key].contains(value), (key, res.stats[key], value)
+        assert res.stats[key].error > 0, key
+
+
+@pytest.mark.parametrize("name", ["case3", "case6"])  # congruent triangles of anchors: 3 sqrt(3)/16 of the square
+@pytest.mark.parametrize("rtol", [1e-2, 1e-3])
+def test_case_triangles_are_contained_and_converged_means_meet_rtol(name, rtol):
+    res = integrate_robot(case(name), rtol)
+    assert res.converged
+    assert res.rtol == rtol
+    assert all(meets(res, rtol, 1e-9).values()), (meets(res, rtol, 1e-9), res.stats)
+    assert res.stats["wcw_coverage"].contains(TRIANGLE_COVERAGE), res.stats["wcw_coverage"]
+
+
+def test_converged_means_every_tolerance_is_met_and_only_then():
+    # a tiny disc (area 1e-4 of the box) with an absolute floor atol = 1e-6 on its coverage
+    def disc(points):
+        r2 = np.sum((points - 0.3) ** 2, axis=1)
+        return {"margin": 0.0113**2 - r2, "x": points[:, 0]}
+
+    exact = math.pi * 0.0113**2 / 4
+    for atol in (1e-6, 1e-7):
+        res = integrate(disc, [(-1, 1), (-1, 1)], regions={"d": "margin"}, means=("x",), over="d", rtol=1e-2,
+                        atol=atol)  # fmt: skip
+        assert res.converged
+        assert all(meets(res, 1e-2, atol).values()), res.stats
+        assert res.stats["d_coverage"].contains(exact), (res.stats["d_coverage"], exact)
+        assert res.stats["mean_x"].contains(0.3), res.stats["mean_x"]
+    # out of budget: not converged, and then some statistic is outside its tolerance
+    res = integrate(ellipse_fields, [(-1, 1), (-1, 1)], regions={"e": "margin"}, means=("x",), over="e", rtol=1e-6,
+                    max_points=20_000)  # fmt: skip
+    assert not res.converged
+    assert not all(meets(res, 1e-6, 1e-9).values())
+    assert res.stats["e_coverage"].contains(ellipse_exact()["e_coverage"])  # still honest error bars
+    assert res.stats["mean_x"].contains(ELLIPSE[0])
