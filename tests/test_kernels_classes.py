@@ -338,3 +338,47 @@ def test_the_planar_options_entry_names_the_general_ones(cls):
     geom, _ = random_robot(cls, 40)
     with pytest.raises(CdprError, match="evaluate_options_rows or evaluate_options_points"):
         evaluate_options(geom, np.zeros(1), np.zeros(1), Options(model="full"), None, {})
+
+
+# ---------------------------------------------------------------- the WFW decision tolerance, written out
+
+
+def wfw_tolerance_by_hand(robot) -> float:
+    """1e-12 (the decision's relative tolerance, the file's wcw_tolerance) x the size of the
+    terms of the WFW margin, from the robot file: for each cable its tmax x the bound
+    sqrt(1 + |b|^2) of |w| over each of its active segments (ground to platform point b: a
+    unit force and a moment |R b x u| <= |b|; b = 0 for a point mass), plus |f0| + r_f, plus
+    |m0| + r_m for a rigid body."""
+    from itertools import pairwise
+
+    moving = robot.platform or {"P": (0.0,) * robot.dim}
+    scale = 0.0
+    for cable in robot.cables:
+        for a, b in pairwise(cable.route):
+            if (a in moving) != (b in moving):
+                body = moving[a] if a in moving else moving[b]
+                scale += cable.tmax * math.sqrt(1.0 + sum(v * v for v in body))
+    scale += math.hypot(*robot.force_center) + robot.force_radius
+    if robot.platform:
+        scale += math.hypot(*robot.moment_center) + robot.moment_radius
+    return 1e-12 * scale
+
+
+@pytest.mark.parametrize("name", ["planar_rigid5", "spatial_rigid8", "case1", "spatial_point8"])
+def test_the_wfw_tolerance_in_the_file_is_the_formula_written_out(name, tmp_path):
+    import h5py
+
+    from cdprstiff.robot import load_robot
+    from cdprstiff.robot.bundled import resolve
+    from cdprstiff.run.sweep import run_sweep
+
+    robot = load_robot(resolve(name)).with_grid(n=3)
+    summary = run_sweep(robot, tmp_path / "r.h5", workers=1)
+    want = wfw_tolerance_by_hand(robot)
+    with h5py.File(tmp_path / "r.h5", "r") as f:
+        assert f.attrs["wcw_tolerance"] == 1e-12
+        tol = float(f.attrs["wfw_tolerance"])
+        margin, wfw = f["wfw_margin"][...], f["wfw"][...].astype(bool)
+    assert tol == pytest.approx(want, rel=1e-13, abs=0.0)
+    assert np.array_equal(wfw, margin > want)  # the decision is the margin against this tolerance
+    assert summary["n_wfw_boundary"] == np.count_nonzero(np.abs(margin) <= want)
