@@ -40,7 +40,7 @@ lint: $(STAMP)  ## ruff check and format check
 bench: $(STAMP)  ## kernel and end-to-end benchmarks (prints a table; about 16 minutes, 3.4 GB at its peak)
 	$(BIN)/python scripts/bench.py
 
-mutants: $(STAMP)  ## mutation testing of the planar kernel with cosmic-ray (40 to 50 minutes, one worker; not part of test)
+mutants: $(STAMP)  ## mutation testing with cosmic-ray, every campaign of cosmic-ray.toml, survivors by module (hours; the kernel alone 40 to 50 minutes; not part of test)
 	$(BIN)/python -c 'import cosmic_ray' 2>/dev/null || $(BIN)/python -m pip install -q -e '.[mutation]'
 	nice -n 10 $(BIN)/python scripts/mutants.py run $(MUTANTS_ARGS)
 
