@@ -234,3 +234,65 @@ def test_the_inner_bound_where_a_margin_touches_tol_from_above(tol):
         assert get("inner") == pytest.approx(inner, rel=1e-15)
         assert get("outer") == pytest.approx(box, rel=1e-15)
         assert get("measure") == pytest.approx(box, rel=1e-15)  # {m > 0}: all but a point
+
+
+def test_the_compiled_measure_counts_corners_the_same_in_plain_python():
+    # numpy booleans add as a logical or in plain Python (NUMBA_DISABLE_JIT=1) and as integers
+    # compiled: the corner counts must be integers both ways. References: the closed forms of
+    # fast_measure's docstring, e.g. a square's triangle (1, 1, -1) keeps 1 - 1 / 4, a tetrahedron
+    # (1, 1, -1, -1) half of itself (symmetry), (2, -1, -1, -1) 8 / 27
+    from cdprstiff.analysis import fast_measure
+
+    f = np.float64
+    cases = [
+        (fast_measure._tri, (f(1.0), f(1.0), f(-1.0)), 0.75),
+        (fast_measure._tri, (f(-1.0), f(2.0), f(2.0)), 1.0 - 1.0 / 9.0),
+        (fast_measure._tri, (f(1.0), f(-1.0), f(-1.0)), 0.25),
+        (fast_measure._tet, (f(1.0), f(1.0), f(-1.0), f(-1.0)), 0.5),
+        (fast_measure._tet, (f(-1.0), f(1.0), f(-1.0), f(1.0)), 0.5),
+        (fast_measure._tet, (f(2.0), f(-1.0), f(-1.0), f(-1.0)), 8.0 / 27.0),
+        (fast_measure._tet, (f(1.0), f(1.0), f(1.0), f(-2.0)), 1.0 - 8.0 / 27.0),
+    ]
+    for fn, args, want in cases:
+        for call in {fn, getattr(fn, "py_func", fn)}:  # compiled (unless the JIT is off) and plain Python
+            assert call(*args) == pytest.approx(want, rel=1e-15), (fn.__name__, args)
+
+
+@pytest.mark.parametrize("d", [2, 3])
+def test_the_sweeps_compiled_measure_is_grid_measure(d):
+    # fast_measure.region_measure (the sweep's summary: wcw_area, wfw_area and their bracket) is
+    # grid_measure without the integrals: the same Kuhn simplices, the same closed forms
+    from cdprstiff.analysis.fast_measure import region_measure
+
+    rng = np.random.default_rng(40 + d)
+    axes = [np.sort(np.concatenate([[-1.0, 1.0], rng.uniform(-1, 1, 9 - d)])) for _ in range(d)]
+    grids = np.meshgrid(*axes, indexing="ij")
+    # a smooth margin with every sign pattern of a simplex's corners, and a NaN corner
+    m = 0.6 - sum(g * g for g in grids) + 0.3 * np.sin(3 * grids[0]) * np.cos(2 * grids[-1])
+    m.ravel()[7] = np.nan
+    want = grid_measure(m, axes, tol=0.01)
+    got = region_measure(m, axes, 0.01)
+    for key in ("measure", "inner", "outer", "undefined", "box"):
+        assert got[key] == pytest.approx(getattr(want, key), rel=1e-13, abs=1e-15), key
+    assert 0 < got["inner"] < got["measure"] < got["outer"] < got["box"]
+
+
+def test_a_spatial_sweeps_area_is_the_measure_of_its_field():
+    # a spatial point mass hung from four anchors: its WCW is their tetrahedron (closed form, in
+    # the bracket); the sweep's boundary-accurate volume is grid_measure of its own margin field
+    from helpers import robot_from
+
+    from cdprstiff import api
+
+    robot = robot_from({
+        "name": "tetra", "points": {f"A{i}": list(map(float, a)) for i, a in enumerate(TETRAHEDRON)},
+        "cables": [[f"A{i}", "P"] for i in range(4)], "force": {"radius": 0.0}, "grid": {"n": 13},
+    })  # fmt: skip
+    ds = api.sweep(robot)
+    s = ds.attrs
+    gm = grid_measure(ds["wcw_margin"].values, [a for _, a in robot.grid.axes], tol=s["wcw_tolerance"])
+    assert s["wcw_area"] == pytest.approx(gm.measure / gm.box, rel=1e-13)
+    assert s["wcw_area_inner"] == pytest.approx(gm.inner / gm.box, rel=1e-13)
+    assert s["wcw_area_outer"] == pytest.approx(gm.outer / gm.box, rel=1e-13)
+    exact = tetrahedron_volume(TETRAHEDRON) / 8  # of the box [-1, 1]^3
+    assert s["wcw_area_inner"] <= exact <= s["wcw_area_outer"]

@@ -74,8 +74,8 @@ def _tet(f0, f1, f2, f3):
         p = pos[0]
         return _ratio(p * p * p, (p - neg[0]) * (p - neg[1]) * (p - neg[2]), 0.25)
     if k == 3:
-        n = neg[0]
-        return 1.0 - _ratio(n * n * n, (n - pos[0]) * (n - pos[1]) * (n - pos[2]), 0.25)
+        m = -neg[0]  # >= 0: n^3 / prod(n - p_i) with both signs turned, so that _ratio sees den > 0
+        return 1.0 - _ratio(m * m * m, (m + pos[0]) * (m + pos[1]) * (m + pos[2]), 0.25)
     a, b, c, e = pos[0], pos[1], -neg[0], -neg[1]
     num = a * a * b * b + a * b * (a + b) * (c + e) + c * e * (a * a + a * b + b * b)
     return _ratio(num, (a + c) * (a + e) * (b + c) * (b + e), 0.5)
