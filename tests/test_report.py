@@ -163,3 +163,20 @@ def test_json_and_csv_read_back_the_grid_and_the_wfw_method(results):
         s = summary_of(path)
         assert float(r["wcw_area"]) == s["wcw_area"]
         assert float(r["wfw_area"]) == s["wfw_area"]
+
+
+def test_the_full_model_and_its_options_through_every_reader(tmp_path):
+    out = tmp_path / "full.h5"
+    ok("sweep", "case1", "--n", 11, "--model", "full", "-o", out, "-w", 1, "-q")
+    s = summary_of(out)
+    t3, t4 = text_tables(ok("table", out).stdout)
+    assert list(t3) == list(t4) == ["case1 (full)|full.h5"]
+    for column, key in TABLE3_FORMATS.items():
+        assert t3["case1 (full)|full.h5"][column] == formatted(key, s[key]), column
+    (row,) = strict_json(ok("table", out, "-f", "json").stdout)
+    assert (row["model"], row["wfw_method"], row["grid"]) == ("full", "exact", [11, 11])
+    (line,) = list(csv.DictReader(io.StringIO(ok("table", out, "-f", "csv").stdout)))
+    assert (line["model"], line["wfw_method"], line["grid"]) == ("full", "exact", "11 11")
+    assert int(line["n_mean"]) == row["n_mean"]
+    note = f"case1 (full): means over the {row['n_mean']} WCW points with feasible tensions"
+    assert note in ok("table", out).stdout
