@@ -98,3 +98,68 @@ def test_without_install_shields_defer_nothing():
     with pytest.raises(KeyboardInterrupt), interrupt.shielded():
         raise KeyboardInterrupt
     assert interrupt._state.depth == 0
+
+
+def test_check_raises_a_pending_signal_outside_a_shield_only(installed):
+    with interrupt.shielded():
+        send(signal.SIGTERM)
+        interrupt.check()  # inside: held
+        interrupt._state.depth -= 1  # as if the shield had ended without raising (check's own case)
+        try:
+            with pytest.raises(interrupt.Interrupted) as info:
+                interrupt.check()
+        finally:
+            interrupt._state.depth += 1
+    assert info.value.signum == signal.SIGTERM
+    interrupt.check()  # raised once: nothing pending
+
+
+def test_absorbed_signals_are_noted_not_raised_and_release_forgets_them(installed):
+    interrupt.absorb()
+    send(signal.SIGINT)
+    with interrupt.shielded():
+        send(signal.SIGTERM)
+    interrupt.check()
+    assert interrupt.received() == signal.SIGINT  # the first one, noted
+    assert interrupt.signal_name() == "SIGINT"
+    interrupt.release()
+    interrupt.check()  # the absorbed signal came too late: not raised after release either
+    with pytest.raises(interrupt.Interrupted):
+        send(signal.SIGTERM)  # released: signals raise again
+
+
+def test_reset_forgets_every_signal(installed):
+    with pytest.raises(interrupt.Interrupted):
+        send(signal.SIGINT)
+    assert interrupt.received() == signal.SIGINT
+    interrupt.reset()
+    assert (interrupt.received(), interrupt.signal_name()) == (None, "")
+    with pytest.raises(interrupt.Interrupted):  # a new first signal raises again at once
+        send(signal.SIGTERM)
+    assert interrupt.received() == signal.SIGTERM
+
+
+def test_a_second_signal_soon_is_noted_and_a_late_one_ends_the_process(tmp_path):
+    import subprocess
+    import sys
+
+    script = tmp_path / "hard.py"
+    script.write_text(
+        "import os, signal, sys, time\n"
+        "from cdprstiff.run import interrupt\n"
+        "interrupt.HARD_EXIT_AFTER = 0.3\n"
+        "interrupt.install()\n"
+        "try:\n"
+        "    os.kill(os.getpid(), signal.SIGINT); time.sleep(0.05)\n"
+        "except interrupt.Interrupted:\n"
+        "    print('raised', flush=True)\n"
+        "os.kill(os.getpid(), signal.SIGINT); time.sleep(0.05)\n"  # soon after the first: only noted
+        "print('noted', flush=True)\n"
+        "time.sleep(0.5)\n"
+        "os.kill(os.getpid(), signal.SIGTERM); time.sleep(2)\n"  # late: the process ends at once
+        "print('not reached', flush=True)\n"
+    )
+    run = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=60)
+    assert run.stdout.split() == ["raised", "noted"], run
+    assert run.returncode == 128 + signal.SIGTERM, run
+    assert "interrupted again: stopping at once" in run.stderr
