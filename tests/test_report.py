@@ -180,3 +180,39 @@ def test_the_full_model_and_its_options_through_every_reader(tmp_path):
     assert int(line["n_mean"]) == row["n_mean"]
     note = f"case1 (full): means over the {row['n_mean']} WCW points with feasible tensions"
     assert note in ok("table", out).stdout
+
+
+def test_the_columns_of_the_other_classes(tmp_path):
+    # lambda_mid (spatial), the rotational stiffness (rigid bodies) and the coverage for every
+    # phi of an orientation sweep: each column with its format, on small grids of every class
+    text = (CONFIGS / "planar_rigid5.yaml").read_text()
+    text = re.sub(r"(?m)^orientation:.*$", "", text)
+    text = re.sub(r"(?m)^grid:.*$", "grid: {x: [-1.6, 1.6], y: [-1.2, 1.2], n: 5, phi: [-0.2, 0.2], nphi: 3}", text)
+    (tmp_path / "phi.yaml").write_text(text)
+    runs = {"phi.h5": (tmp_path / "phi.yaml",), "sp.h5": ("spatial_point8", "--n", 3),
+            "sr.h5": ("spatial_rigid8", "--n", 3)}  # fmt: skip
+    for name, args in runs.items():
+        ok("sweep", *args, "-o", tmp_path / name, "-w", 1, "-q")
+    files = [tmp_path / name for name in runs]
+    t3, t4 = text_tables(ok("table", *files).stdout)
+    columns3 = {**TABLE3_FORMATS, "mid (N/m)": "mean_lambda_mid", "rot (N m/rad)": "mean_rot",
+                "rot min (N m/rad)": "mean_rot_min", "rot max (N m/rad)": "mean_rot_max"}  # fmt: skip
+    columns4 = {**TABLE4_FORMATS, "WCW all phi (%)": "wcw_total_coverage", "WFW all phi (%)": "wfw_total_coverage"}
+    seen = set()
+    for path in files:
+        s = summary_of(path)
+        label = next(k for k in t3 if k.endswith(f"|{path.name}"))
+        for table, columns in ((t3, columns3), (t4, columns4)):
+            for column, key in columns.items():
+                cell = table[label][column]
+                if key in s:
+                    assert cell == formatted(key, s[key]), (path.name, column)
+                    seen.add(column)
+                else:
+                    assert cell == "n/a", (path.name, column)
+    assert seen == set(columns3) | set(columns4)  # every column met a value
+    assert t4[next(k for k in t4 if k.endswith("|phi.h5"))]["grid"] == "5 x 5 x 3"  # x, y, phi: x first
+    line = ok("sweep", tmp_path / "phi.yaml", "-o", tmp_path / "phi2.h5", "-w", 1).stdout
+    s = summary_of(tmp_path / "phi2.h5")
+    assert f"WCW for every phi {100 * s['wcw_total_coverage']:.2f} %" in line
+    assert f"mean rot {s['mean_rot']:.4g} N m/rad" in line
