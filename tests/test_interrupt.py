@@ -163,3 +163,14 @@ def test_a_second_signal_soon_is_noted_and_a_late_one_ends_the_process(tmp_path)
     assert run.stdout.split() == ["raised", "noted"], run
     assert run.returncode == 128 + signal.SIGTERM, run
     assert "interrupted again: stopping at once" in run.stderr
+
+
+def test_the_interrupt_and_its_documented_constants():
+    # README (Ctrl-C and SIGTERM): a second signal more than 3 s after the first ends the process at once
+    assert interrupt.HARD_EXIT_AFTER == 3.0
+    plain = interrupt.Interrupted()
+    assert (plain.signum, plain.note, plain.resumable, plain.exit_code) == (signal.SIGINT, "", False, 130)
+    assert isinstance(plain, KeyboardInterrupt)
+    assert str(plain) == "SIGINT"
+    term = interrupt.Interrupted(signal.SIGTERM, "kept", resumable=True)
+    assert (term.exit_code, term.note, term.resumable, str(term)) == (143, "kept", True, "SIGTERM")
