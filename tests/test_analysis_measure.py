@@ -163,3 +163,136 @@ def test_bad_input():
         grid_measure(np.zeros((3, 4)), [np.arange(3.0), np.arange(3.0)])
     with pytest.raises(ValueError, match="increasing"):
         grid_measure(np.zeros((3, 3)), [np.arange(3.0), np.array([0.0, 2.0, 1.0])])
+
+
+# ---------------------------------------------------------------- the bracket where a margin touches its bounds
+
+
+def bracket_by_cells(m, axes, tol):
+    """(inner, outer) by the documented rule, cell by cell: inner the cells whose corners are
+    all > tol, outer the cells with some corner >= -tol or NaN."""
+    widths = [np.diff(a) for a in axes]
+    inner = outer = 0.0
+    for cell in np.ndindex(*(w.size for w in widths)):
+        corners = m[tuple(slice(i, i + 2) for i in cell)].ravel()
+        vol = math.prod(w[i] for w, i in zip(widths, cell, strict=True))
+        nan = np.isnan(corners).any()
+        inner += vol if not nan and (corners > tol).all() else 0.0
+        outer += vol if nan or (corners >= -tol).any() else 0.0
+    return inner, outer
+
+
+def _touching_fields():
+    """Margins that reach a bound exactly at grid points, from below or above, on uneven grids."""
+    ys = np.array([0.0, 0.5, 1.5, 2.0, 3.5, 4.0, 5.0])
+    xs = np.array([0.0, 1.0, 1.25, 2.0, 4.0, 4.5])
+    Y, X = np.meshgrid(ys, xs, indexing="ij")
+    zs = np.array([0.0, 0.5, 2.0, 2.5, 3.0])
+    Z3, Y3, X3 = np.meshgrid(zs, ys[:5], xs[:5], indexing="ij")
+    return [
+        # a peak of height 0 at the grid point (x, y) = (2, 2): negative at every other point
+        (-((X - 2.0) ** 2 + (Y - 2.0) ** 2), [ys, xs]),
+        # 0 on the grid line x = 1.25, negative on both sides
+        (-((X - 1.25) ** 2) * (1 + Y), [ys, xs]),
+        # in space: a peak of 0 at (1.25, 1.5, 2)
+        (-((X3 - 1.25) ** 2 + (Y3 - 1.5) ** 2 + (Z3 - 2.0) ** 2), [zs, ys[:5], xs[:5]]),
+    ]
+
+
+@pytest.mark.parametrize("k", range(3), ids=["peak", "line", "peak in space"])
+@pytest.mark.parametrize("tol", [0.0, 0.0625, 0.25, 1.0])
+def test_the_outer_bound_where_a_margin_touches_zero_from_below(k, tol):
+    from cdprstiff.analysis.fast_measure import region_measure
+
+    m, axes = _touching_fields()[k]
+    assert m.max() == 0.0  # reached at grid points only: the region itself is empty
+    outer = bracket_by_cells(m, axes, tol)[1]
+    assert outer > 0.0
+    touching = bracket_by_cells(m, axes, 0.0)[1]  # the cells with a corner at 0
+    assert outer >= touching
+    for got in (grid_measure(m, axes, tol=tol), region_measure(m, axes, tol)):
+        get = got.__getitem__ if isinstance(got, dict) else lambda key, g=got: getattr(g, key)
+        assert (get("measure"), get("inner"), get("undefined")) == (0.0, 0.0, 0.0)
+        assert get("outer") == pytest.approx(outer, rel=1e-15), (tol, get("outer"), outer)
+    # the corners exactly at -tol count: 0.25 and 1 are differences of the peak's squares
+    if k == 0 and tol == 1.0:
+        assert outer > bracket_by_cells(m, axes, 0.99)[1]
+
+
+@pytest.mark.parametrize("tol", [0.0, 0.25, 1.0])
+def test_the_inner_bound_where_a_margin_touches_tol_from_above(tol):
+    from cdprstiff.analysis.fast_measure import region_measure
+
+    m, axes = _touching_fields()[0]
+    m = tol - m  # its least value, tol, at the grid point (2, 2): those four cells are not inner
+    inner, outer = bracket_by_cells(m, axes, tol)
+    box = math.prod(float(a[-1] - a[0]) for a in axes)
+    assert 0.0 < inner < box
+    assert outer == box
+    for got in (grid_measure(m, axes, tol=tol), region_measure(m, axes, tol)):
+        get = got.__getitem__ if isinstance(got, dict) else lambda key, g=got: getattr(g, key)
+        assert get("inner") == pytest.approx(inner, rel=1e-15)
+        assert get("outer") == pytest.approx(box, rel=1e-15)
+        assert get("measure") == pytest.approx(box, rel=1e-15)  # {m > 0}: all but a point
+
+
+def test_the_compiled_measure_counts_corners_the_same_in_plain_python():
+    # numpy booleans add as a logical or in plain Python (NUMBA_DISABLE_JIT=1) and as integers
+    # compiled: the corner counts must be integers both ways. References: the closed forms of
+    # fast_measure's docstring, e.g. a square's triangle (1, 1, -1) keeps 1 - 1 / 4, a tetrahedron
+    # (1, 1, -1, -1) half of itself (symmetry), (2, -1, -1, -1) 8 / 27
+    from cdprstiff.analysis import fast_measure
+
+    f = np.float64
+    cases = [
+        (fast_measure._tri, (f(1.0), f(1.0), f(-1.0)), 0.75),
+        (fast_measure._tri, (f(-1.0), f(2.0), f(2.0)), 1.0 - 1.0 / 9.0),
+        (fast_measure._tri, (f(1.0), f(-1.0), f(-1.0)), 0.25),
+        (fast_measure._tet, (f(1.0), f(1.0), f(-1.0), f(-1.0)), 0.5),
+        (fast_measure._tet, (f(-1.0), f(1.0), f(-1.0), f(1.0)), 0.5),
+        (fast_measure._tet, (f(2.0), f(-1.0), f(-1.0), f(-1.0)), 8.0 / 27.0),
+        (fast_measure._tet, (f(1.0), f(1.0), f(1.0), f(-2.0)), 1.0 - 8.0 / 27.0),
+    ]
+    for fn, args, want in cases:
+        for call in {fn, getattr(fn, "py_func", fn)}:  # compiled (unless the JIT is off) and plain Python
+            assert call(*args) == pytest.approx(want, rel=1e-15), (fn.__name__, args)
+
+
+@pytest.mark.parametrize("d", [2, 3])
+def test_the_sweeps_compiled_measure_is_grid_measure(d):
+    # fast_measure.region_measure (the sweep's summary: wcw_area, wfw_area and their bracket) is
+    # grid_measure without the integrals: the same Kuhn simplices, the same closed forms
+    from cdprstiff.analysis.fast_measure import region_measure
+
+    rng = np.random.default_rng(40 + d)
+    axes = [np.sort(np.concatenate([[-1.0, 1.0], rng.uniform(-1, 1, 9 - d)])) for _ in range(d)]
+    grids = np.meshgrid(*axes, indexing="ij")
+    # a smooth margin with every sign pattern of a simplex's corners, and a NaN corner
+    m = 0.6 - sum(g * g for g in grids) + 0.3 * np.sin(3 * grids[0]) * np.cos(2 * grids[-1])
+    m.ravel()[7] = np.nan
+    want = grid_measure(m, axes, tol=0.01)
+    got = region_measure(m, axes, 0.01)
+    for key in ("measure", "inner", "outer", "undefined", "box"):
+        assert got[key] == pytest.approx(getattr(want, key), rel=1e-13, abs=1e-15), key
+    assert 0 < got["inner"] < got["measure"] < got["outer"] < got["box"]
+
+
+def test_a_spatial_sweeps_area_is_the_measure_of_its_field():
+    # a spatial point mass hung from four anchors: its WCW is their tetrahedron (closed form, in
+    # the bracket); the sweep's boundary-accurate volume is grid_measure of its own margin field
+    from helpers import robot_from
+
+    from cdprstiff import api
+
+    robot = robot_from({
+        "name": "tetra", "points": {f"A{i}": list(map(float, a)) for i, a in enumerate(TETRAHEDRON)},
+        "cables": [[f"A{i}", "P"] for i in range(4)], "force": {"radius": 0.0}, "grid": {"n": 13},
+    })  # fmt: skip
+    ds = api.sweep(robot)
+    s = ds.attrs
+    gm = grid_measure(ds["wcw_margin"].values, [a for _, a in robot.grid.axes], tol=s["wcw_tolerance"])
+    assert s["wcw_area"] == pytest.approx(gm.measure / gm.box, rel=1e-13)
+    assert s["wcw_area_inner"] == pytest.approx(gm.inner / gm.box, rel=1e-13)
+    assert s["wcw_area_outer"] == pytest.approx(gm.outer / gm.box, rel=1e-13)
+    exact = tetrahedron_volume(TETRAHEDRON) / 8  # of the box [-1, 1]^3
+    assert s["wcw_area_inner"] <= exact <= s["wcw_area_outer"]

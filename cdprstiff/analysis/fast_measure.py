@@ -36,7 +36,9 @@ def _ratio(num, den, fallback):
 @njit(cache=True, error_model="numpy", inline="always")
 def _tri(f0, f1, f2):
     """Fraction of a triangle where the linear interpolant of its vertex values is > 0."""
-    k = (f0 > 0) + (f1 > 0) + (f2 > 0)
+    # counted with integers: numpy booleans would add as a logical or in plain Python
+    # (NUMBA_DISABLE_JIT=1) and as an integer sum compiled
+    k = (1 if f0 > 0 else 0) + (1 if f1 > 0 else 0) + (1 if f2 > 0 else 0)
     if k == 0:
         return 0.0
     if k == 3:
@@ -52,7 +54,7 @@ def _tri(f0, f1, f2):
 def _tet(f0, f1, f2, f3):
     """Fraction of a tetrahedron where the linear interpolant of its vertex values is > 0."""
     v = (f0, f1, f2, f3)
-    k = (f0 > 0) + (f1 > 0) + (f2 > 0) + (f3 > 0)
+    k = (1 if f0 > 0 else 0) + (1 if f1 > 0 else 0) + (1 if f2 > 0 else 0) + (1 if f3 > 0 else 0)  # integers: see _tri
     if k == 0:
         return 0.0
     if k == 4:
@@ -72,8 +74,8 @@ def _tet(f0, f1, f2, f3):
         p = pos[0]
         return _ratio(p * p * p, (p - neg[0]) * (p - neg[1]) * (p - neg[2]), 0.25)
     if k == 3:
-        n = neg[0]
-        return 1.0 - _ratio(n * n * n, (n - pos[0]) * (n - pos[1]) * (n - pos[2]), 0.25)
+        m = -neg[0]  # >= 0: n^3 / prod(n - p_i) with both signs turned, so that _ratio sees den > 0
+        return 1.0 - _ratio(m * m * m, (m + pos[0]) * (m + pos[1]) * (m + pos[2]), 0.25)
     a, b, c, e = pos[0], pos[1], -neg[0], -neg[1]
     num = a * a * b * b + a * b * (a + b) * (c + e) + c * e * (a * a + a * b + b * b)
     return _ratio(num, (a + c) * (a + e) * (b + c) * (b + e), 0.5)
