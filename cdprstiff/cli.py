@@ -677,8 +677,14 @@ def point(
     from .robot.expr import ExpressionError, evaluate
 
     def value(text: str | None, name: str) -> float | None:
+        if text is None:
+            return None
         try:
-            return None if text is None else evaluate(text)
+            return float(text)  # a number as typed (nan and inf too: refused below as not finite)
+        except ValueError:
+            pass
+        try:
+            return evaluate(text)
         except ExpressionError as exc:
             raise CdprError(f"{name}: {exc}") from None
 
