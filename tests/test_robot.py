@@ -679,3 +679,40 @@ def test_read_limit_at_its_bound_and_one_past_it(tmp_path, monkeypatch):
     assert load_robot(at).source == text
     with pytest.raises(RobotFileError, match="larger than 0 MB: not a robot file"):
         load_robot(beyond)
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "key", "digits"),
+    [
+        ("grid: {n: 5}", "cable: {E: 0x" + "f" * 5000 + ", A: 1}\ngrid: {n: 5}", "cable.E", 6021),
+        ("grid: {n: 5}", "cable: {E: 0b" + "1" * 20000 + ", A: 1}\ngrid: {n: 5}", "cable.E", 6021),
+        ("grid: {n: 5}", "grid: {n: 0x" + "f" * 5000 + "}", "grid.n", 6021),
+    ],
+)
+def test_a_huge_hexadecimal_or_binary_integer_is_one_error(write_yaml, old, new, key, digits):
+    # int() of a hex or binary text has no digit limit; float() and str() of the result fail
+    with pytest.raises(RobotFileError, match=rf"{key}: an integer of {digits} digits is too large|{key}: a number of "):
+        load_robot(write_yaml(MINIMAL_YAML.replace(old, new)))
+
+
+@pytest.mark.parametrize(("key", "value"), [("cable", {"E": 10**5000, "A": 1e-3}), ("grid", {"n": 10**5000})])
+def test_a_huge_python_integer_in_a_mapping_is_one_error(key, value):
+    import yaml
+
+    import cdprstiff
+
+    data = yaml.safe_load(MINIMAL_YAML)
+    data[key] = value
+    with pytest.raises(RobotFileError, match=r"an integer of 5001 digits is too large"):
+        cdprstiff.load_robot(data)
+
+
+@pytest.mark.parametrize("name", ["case1", "planar_rigid5", "spatial_point8", "spatial_rigid8", "spatial_differential"])
+def test_replacing_anything_with_what_the_robot_has_gives_the_same_robot(name):
+    import cdprstiff
+
+    robot = cdprstiff.load_robot(name)
+    for key in ("points", "platform", "cables", "orientation", "grid"):
+        assert robot.replace(**{key: getattr(robot, key)}).to_yaml() == robot.to_yaml(), key
+    swapped = robot.replace(cables={0: robot.cables[1]})  # a Cable given for one cable
+    assert swapped.cables[0] == robot.cables[1]

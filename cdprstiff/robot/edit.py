@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any
 import yaml
 
 if TYPE_CHECKING:
-    from .model import Grid, Robot
+    from .model import Cable, Grid, Robot
 
 CHANGES = (
     "name",
@@ -103,6 +103,20 @@ def to_mapping(robot: Robot) -> dict[str, Any]:
     return out
 
 
+def cable_mapping(cable: Cable) -> dict[str, Any]:
+    """One cable as the mapping of a robot file's ``cables:`` entry, every value explicit."""
+    return {
+        "route": list(cable.route),
+        "E": float(cable.E),
+        "A": float(cable.A),
+        "tension": {"min": float(cable.tmin), "max": float(cable.tmax)},
+    }
+
+
+def _empty(value: Any) -> bool:
+    return isinstance(value, Sequence) and not isinstance(value, str) and len(value) == 0
+
+
 def dump(mapping: Mapping[str, Any], path: str = "<mapping>") -> str:
     """A robot mapping as YAML text (keys in order, short lists inline); ``path`` names the
     mapping in a RobotFileError for a value YAML cannot hold (an object, a mapping inside itself)."""
@@ -126,6 +140,10 @@ def _plain(value: Any, path: str, key: str, depth: int) -> Any:
         raise RobotFileError(path, top or None, f"nested more than {MAX_DEPTH} levels deep (a mapping inside itself?)")
     if hasattr(value, "tolist") and type(value) not in _SCALARS:  # a numpy array or scalar (np.float64 too)
         value = value.tolist()
+    if isinstance(value, int) and not isinstance(value, bool) and abs(value).bit_length() > 1100:
+        from .schema import _digits  # beyond any float, and beyond what str() may convert
+
+        raise RobotFileError(path, key or None, f"an integer of {_digits(value)} digits is too large")
     if isinstance(value, Mapping):
         return {str(k): _plain(v, path, f"{key}.{k}" if key else str(k), depth + 1) for k, v in value.items()}
     if isinstance(value, _SCALARS):  # a subclass (an IntEnum, a str Enum) as its plain value
@@ -185,7 +203,7 @@ def _folded(cables: list[dict[str, Any]]) -> dict[str, Any]:
 def replaced(robot: Robot, **changes: Any) -> Robot:
     """A validated copy of ``robot`` with ``changes`` (see ``Robot.replace``)."""
     from ..errors import RobotFileError
-    from .model import Grid
+    from .model import Cable, Grid
     from .schema import parse_robot
 
     unknown = sorted(set(changes) - set(CHANGES))
@@ -198,7 +216,9 @@ def replaced(robot: Robot, **changes: Any) -> Robot:
             data[key] = changes[key]
     for key in ("points", "platform"):
         if changes.get(key) is not None:
-            data[key] = {**data.get(key, {}), **dict(changes[key])}
+            merged = {**data.get(key, {}), **dict(changes[key])}
+            if merged or key in data:  # a point mass's empty platform (robot.platform) stays absent
+                data[key] = merged
     if changes.get("cables") is not None:
         new = changes["cables"]
         if isinstance(new, Mapping):  # {index: changes of that cable}
@@ -208,12 +228,17 @@ def replaced(robot: Robot, **changes: Any) -> Robot:
                         f"{robot.name}.replace()", "cables", f"no cable {index!r}; cables are 0 ... {len(cables) - 1}"
                     )
                 c = cables[index]
-                if not isinstance(change, Mapping):
+                if isinstance(change, Cable):
+                    change = cable_mapping(change)
+                elif not isinstance(change, Mapping):
                     change = {"route": change}
                 for k, v in change.items():
                     c[k] = _merged(c["tension"], _pair(v, "min", "max")) if k == "tension" else v
         else:  # a whole new list of cables
-            cables = [dict(c) if isinstance(c, Mapping) else {"route": c} for c in new]
+            cables = [
+                cable_mapping(c) if isinstance(c, Cable) else dict(c) if isinstance(c, Mapping) else {"route": c}
+                for c in new
+            ]
             for c in cables:
                 c.setdefault("E", robot.cables[0].E)
                 c.setdefault("A", robot.cables[0].A)
@@ -230,8 +255,9 @@ def replaced(robot: Robot, **changes: Any) -> Robot:
         if changes.get(key) is not None:
             new = changes[key]
             data[key] = _merged(data.get(key, {}), new if isinstance(new, Mapping) else {"radius": new})
-    if changes.get("orientation") is not None:
-        data["orientation"] = changes["orientation"]
+    orientation = changes.get("orientation")
+    if orientation is not None and (robot.rigid or not _empty(orientation)):  # a point mass's () stays absent
+        data["orientation"] = orientation
     if changes.get("grid") is not None:
         new = changes["grid"]
         if isinstance(new, Grid):

@@ -173,6 +173,12 @@ def _construct(loader: yaml.SafeLoader, node: yaml.Node, path: str, key: str, do
 # ---------------------------------------------------------------- validation
 
 
+def _digits(value: int) -> int:
+    """Decimal digits of an integer, without converting it to text (which Python refuses
+    beyond ``sys.get_int_max_str_digits`` digits): exact to within one."""
+    return max(1, math.ceil(abs(value).bit_length() * math.log10(2)))
+
+
 class _Checker:
     """Validation helpers that raise RobotFileError with the file, the key and the line."""
 
@@ -213,7 +219,7 @@ class _Checker:
             try:
                 result = float(value)
             except OverflowError:
-                self.fail(key, f"a number of {len(str(abs(value)))} digits is too large", line)
+                self.fail(key, f"a number of {_digits(value)} digits is too large", line)
         elif isinstance(value, str):
             try:
                 result = evaluate(value)
@@ -229,7 +235,9 @@ class _Checker:
 
     def integer(self, value: Any, key: str, line: int | None) -> int:
         if isinstance(value, bool) or not isinstance(value, int):
-            self.fail(key, f"expected an integer, got {value!r}", line)
+            self.fail(key, f"expected an integer, got {value!r:.80}", line)
+        if abs(value) >= 2**63:  # no count is that large; and str() of a huge int raises
+            self.fail(key, f"an integer of {_digits(value)} digits is too large", line)
         return value
 
     def vector(
