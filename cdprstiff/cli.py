@@ -99,6 +99,15 @@ def _plain_help(command) -> None:
         _plain_param(param)
 
 
+class _Stopped(Exception):
+    """A KeyboardInterrupt (``interrupt.Interrupted``) that came while click parsed the command
+    line, carried past typer (which turns it into a silent exit code 130)."""
+
+    def __init__(self, interrupt: KeyboardInterrupt):
+        super().__init__(str(interrupt))
+        self.interrupt = interrupt
+
+
 class _OneLineErrors(TyperGroup):
     """Usage errors (a value out of range, an unknown option) as one ``error:`` line with
     exit code 2, like every other error, instead of click's boxed panel; and help texts that
@@ -118,9 +127,18 @@ class _OneLineErrors(TyperGroup):
         _plain_help(self)
         return super().get_params(ctx)
 
+    def make_context(self, *args, **kwargs):
+        try:
+            return super().make_context(*args, **kwargs)
+        except KeyboardInterrupt as exc:  # typer would make it a silent exit code 130
+            raise _Stopped(exc) from None
+
     def main(self, *args, standalone_mode: bool = True, **kwargs):
         try:
             code = super().main(*args, standalone_mode=False, **kwargs)
+        except _Stopped as exc:  # a Ctrl-C or SIGTERM while the command line was parsed
+            typer.echo("interrupted: nothing was written", err=True)
+            code = getattr(exc.interrupt, "exit_code", 130)
         except NoArgsIsHelpError as exc:
             text = exc.ctx.get_help() if exc.ctx is not None else ""  # rich prints it and returns ""
             if text:
@@ -133,8 +151,13 @@ class _OneLineErrors(TyperGroup):
         except ClickException as exc:
             typer.echo(f"error: {exc.format_message()}", err=True)
             code = exc.exit_code
-        except typer.Abort:
-            code = 1
+        except typer.Abort as exc:
+            stop = exc.__cause__ or exc.__context__  # click turns a Ctrl-C or SIGTERM into Abort
+            if not isinstance(stop, KeyboardInterrupt):
+                code = 1
+            else:  # it came while the command line was parsed: nothing was written
+                typer.echo(f"interrupted: {getattr(stop, 'note', '') or 'nothing was written'}", err=True)
+                code = getattr(stop, "exit_code", 130)
         if not standalone_mode:
             return code
         sys.exit(code if isinstance(code, int) else 0)
@@ -833,7 +856,11 @@ def run() -> None:
     and 143, the finished chunks kept)."""
     interrupt.install()
     sys.unraisablehook = _unraisable
-    app()
+    try:
+        app()
+    except KeyboardInterrupt as exc:  # while typer builds the command, before click runs it
+        sys.stderr.write("interrupted: nothing was written\n")
+        sys.exit(getattr(exc, "exit_code", 130))
 
 
 @app.command()

@@ -583,6 +583,29 @@ def test_a_partial_file_that_cannot_be_resumed_says_the_command_that_starts_over
     assert not partial_path(out).exists()
 
 
+def test_sigterm_at_any_moment_of_start_up_is_one_line_and_exit_code_143(tmp_path):
+    # typer turns a KeyboardInterrupt while it parses the command line into a silent exit
+    # code 130; a SIGTERM then must still say so and exit with 143
+    rng = random.Random(3)
+    seen = set()
+    for i in range(24):
+        proc = subprocess.Popen(
+            [str(CLI), "show", "case1"], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, cwd=tmp_path
+        )
+        time.sleep(0.02 * i + rng.uniform(0, 0.02))  # 0 to 0.5 s: imports, typer, click, the command
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=60)
+        text = err.decode()
+        assert "Traceback" not in text, text
+        # 143 with its line, or the default action before the handler is installed or after the
+        # interpreter has put it back (-15), or the command was done (0)
+        assert proc.returncode in (143, -signal.SIGTERM, 0), (i, proc.returncode, text)
+        if proc.returncode == 143:
+            assert one_line(text).startswith("interrupted: "), text
+        seen.add(proc.returncode)
+    assert 143 in seen
+
+
 # ---------------------------------------------------------------- two writers
 
 
