@@ -145,7 +145,10 @@ def describe(exc: BaseException) -> str:
     """A short reason for an OS error: its strerror, else its message."""
     if disk_full(exc):
         return "the disk is full"
-    return getattr(exc, "strerror", None) or str(exc) or type(exc).__name__
+    text = str(exc)
+    if "error message = '" in text:  # h5py's: the system's reason inside HDF5's own text
+        return text.split("error message = '", 1)[1].split("'", 1)[0]
+    return getattr(exc, "strerror", None) or text or type(exc).__name__
 
 
 def why_missing(path: str | os.PathLike) -> str | None:

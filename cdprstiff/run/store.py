@@ -1019,10 +1019,12 @@ def write_study(
     length N (``routes`` is (N, n) text, one route per cable); ``front`` (M,) the front's
     design numbers, stiffest first; group ``cases``, one dataset per column.
     """
+    from .files import describe
+
     out = Path(out)
     tmp = partial_path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
     try:
+        out.parent.mkdir(parents=True, exist_ok=True)
         with h5py.File(tmp, "w") as f:
             f.attrs.update(
                 format=STUDY_FORMAT,
@@ -1044,8 +1046,13 @@ def write_study(
             for name, column in cases.items():
                 g.create_dataset(name, data=_stored(np.asarray(column)))
         os.replace(tmp, out)
+    except OSError as exc:
+        with suppress(OSError):  # a directory in its way, a read-only directory
+            tmp.unlink(missing_ok=True)
+        raise ResultFileError(f"{out}: cannot write: {describe(exc)}") from None
     except BaseException:
-        tmp.unlink(missing_ok=True)
+        with suppress(OSError):
+            tmp.unlink(missing_ok=True)
         raise
 
 

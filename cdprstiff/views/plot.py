@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 import os
 import textwrap
+from contextlib import suppress
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -374,15 +375,16 @@ def save_figure(fig: Figure, out: Path, fmt: str, dpi: float = DPI) -> Path:
     out = Path(out)
     if out.is_dir():
         raise CdprError(f"{out}: is a directory; give a file name")
-    out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_name(out.name + ".partial")
     try:
+        out.parent.mkdir(parents=True, exist_ok=True)
         fig.savefig(tmp, format=fmt, dpi=dpi, metadata=_metadata(fmt))
         os.replace(tmp, out)
     except OSError as exc:
         raise CdprError(f"{out}: cannot write: {exc.strerror or exc}") from None
     finally:
-        tmp.unlink(missing_ok=True)
+        with suppress(OSError):  # a directory in its way, a read-only directory: said above
+            tmp.unlink(missing_ok=True)
     return out
 
 
