@@ -197,7 +197,7 @@ def _differs(out: Path, robot: Robot, options: SweepOptions) -> str | None:
 def _guard(robot: Robot, options: SweepOptions, force: bool, note: Callable[[str], None], hint: str | None = None):
     """The check ``run_sweep`` makes once it holds the output's lock (``sweep_grid``)."""
 
-    def check(out: Path, resume: bool) -> None:
+    def check(out: Path, resume: bool, unresumable: str | None = None) -> None:
         from .run import store
         from .run.files import partial_path
 
@@ -205,6 +205,14 @@ def _guard(robot: Robot, options: SweepOptions, force: bool, note: Callable[[str
         if not resume and tmp.exists():
             record = store.partial_record(out)
             what = f"{record[0]} of {record[1]} chunks done" if record else "its record of chunks cannot be read"
+            if record is None:
+                unresumable = unresumable or "its record of chunks cannot be read"
+            if not force and unresumable:  # --resume would be refused: say what works
+                done = f" ({what})" if record else ""
+                raise CdprError(
+                    f"{tmp}: an interrupted sweep is there{done} that this one cannot continue ({unresumable}); "
+                    "run the same command with --force to start over"
+                )
             if not force:
                 raise CdprError(
                     f"{tmp}: an interrupted sweep is there ({what}); run the same command with --resume to "

@@ -102,6 +102,14 @@ def test_resume_refuses_a_different_robot_grid_or_model(tmp_path, monkeypatch):
         assert result.exit_code == 2, result.output
         assert reason in result.output
         assert str(partial_path(out)) in result.output
+    # the same model, another WFW method: named as such (its fields differ too)
+    result = runner.invoke(
+        cli.app, ["sweep", "case1", "--n", "301", "-o", str(out), "--resume", "-w", "1", "--wfw-method", "lp"]
+    )
+    assert result.exit_code == 2, result.output
+    assert "cannot resume: it was made with wfw_method exact, not 'lp'; run the same command with --force" in (
+        result.output
+    )
     with h5py.File(partial_path(out), "r+") as f:
         f.attrs["model"] = "full"
     result = runner.invoke(cli.app, ["sweep", "case1", "--n", "301", "-o", str(out), "--resume", "-w", "1"])

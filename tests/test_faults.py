@@ -564,6 +564,8 @@ def test_a_partial_file_that_cannot_be_resumed_says_the_command_that_starts_over
     run.wait_for_chunks(2)
     run.signal(signal.SIGKILL)
     run.wait()
+    with h5py.File(partial_path(out), "r") as f:
+        done_at_kill = int(f[CHUNKS]["done"][...].sum())
     robot.write_text(robot.read_text().replace("name: case1", "name: changed"))
     base = [str(CLI), "sweep", str(robot), "--n", str(N), "-w", "2", "-o", str(out), "-q"]
     refused = subprocess.run([*base, "--resume"], capture_output=True, text=True, timeout=60, cwd=tmp_path)
@@ -576,7 +578,10 @@ def test_a_partial_file_that_cannot_be_resumed_says_the_command_that_starts_over
     # what it says works (and a run without either flag is refused, naming --force too)
     plain = subprocess.run(base, capture_output=True, text=True, timeout=60, cwd=tmp_path)
     assert plain.returncode == 2
-    assert "--force to start over" in one_line(plain.stderr)
+    assert one_line(plain.stderr) == (
+        f"error: {partial_path(out)}: an interrupted sweep is there ({done_at_kill} of 38 chunks done) that this one "
+        "cannot continue (it was made from a different robot file); run the same command with --force to start over"
+    )
     forced = subprocess.run([*base, "--force"], capture_output=True, text=True, timeout=120, cwd=tmp_path)
     assert forced.returncode == 0, forced.stderr
     assert out.is_file()

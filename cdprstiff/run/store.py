@@ -356,15 +356,35 @@ def _problem(f: h5py.File, layout: Layout, attrs: dict[str, Any]) -> str | None:
     if names != list(layout.names) or not all(n in f and np.array_equal(f[n][...], v) for n, v in layout.axes):
         sizes = " x ".join(str(f[n].size) if n in f else "?" for n in reversed(names or layout.names))
         return f"it was made on a different grid ({sizes})"
-    if _plain(f.attrs.get("model")) != attrs.get("model") or set(layout.specs) - set(f):
+    if _plain(f.attrs.get("model")) != attrs.get("model"):
         return f"it was made with a different model ({_plain(f.attrs.get('model'))})"
+    # the options before the fields: an LP sweep's fields differ by its WFW method, not its model
     if differs := [k for k in OPTION_ATTRS if _plain(f.attrs.get(k)) != attrs.get(k)]:
-        return f"its {differs[0]} is {_plain(f.attrs.get(differs[0]))!r}, not {attrs.get(differs[0])!r}"
+        key = differs[0]
+        default = {"wfw_method": "exact"}.get(key, "none")  # what a plain sweep leaves out
+
+        def shown(value: Any) -> str:
+            return default if value is None else repr(value)
+
+        return f"it was made with {key} {shown(_plain(f.attrs.get(key)))}, not {shown(attrs.get(key))}"
+    if set(layout.specs) - set(f):
+        return f"it lacks the fields {', '.join(sorted(set(layout.specs) - set(f)))} of this sweep"
     if set(layout.row_keys()) - set(f[CHUNKS]):
         return "it has no record of the solver counts"
     if _plain(f.attrs.get("cdprstiff_version")) != __version__:
         return f"it was made by cdprstiff {_plain(f.attrs.get('cdprstiff_version'))}"
     return None
+
+
+def resume_problem(out: Path, layout: Layout, attrs: dict[str, Any]) -> str | None:
+    """Why ``out.partial`` cannot be continued by this sweep (a different robot file, grid,
+    model, options, version; a record that cannot be read), or None: a quick look at its
+    attributes and axes, the chunks' checksums unchecked."""
+    try:
+        with h5py.File(partial_path(out), "r") as f:
+            return _problem(f, layout, attrs)
+    except (OSError, KeyError, ValueError, TypeError) as exc:
+        return f"it cannot be read ({_reason(exc)})"
 
 
 def _box_shape(box: tuple[slice, ...], leading: tuple[int, ...]) -> tuple[int, ...]:

@@ -480,7 +480,7 @@ def sweep_grid(
     note: Callable[[str], None] | None = None,
     stats: tuple[str, ...] = STAT_FIELDS,
     totals: bool = False,
-    guard: Callable[[Path, bool], None] | None = None,
+    guard: Callable[[Path, bool, str | None], None] | None = None,
     check_space: bool = True,
 ) -> dict[str, float | int]:
     """Sweep a grid given as named ``axes`` (slowest to fastest) into the result file ``out``
@@ -497,9 +497,11 @@ def sweep_grid(
     partial file; stream the chunks into it (the local pool's workers write their own
     fields); finish (summary, rename); release the lock. ``note`` is told what the user
     should know (a stale lock taken over, damaged chunks computed again, the chunks a resumed
-    file gives back). ``guard(out, resume)``, called once the lock is held and before
-    anything is read or written, may refuse the output by raising CdprError (an existing
-    result of another robot, a partial file that a run without ``resume`` would discard).
+    file gives back). ``guard(out, resume, unresumable)``, called once the lock is held and
+    before anything is written, may refuse the output by raising CdprError (an existing
+    result of another robot, a partial file that a run without ``resume`` would discard);
+    ``unresumable`` says why a partial file there could not be resumed (None: it could, or
+    there is none, or this run resumes).
     ``check_space``: refuse an uncompressed result larger than the free space (``--force``
     goes on anyway; a compressed one's size is not known in advance: a full disk stops it
     with its partial file kept).
@@ -528,7 +530,8 @@ def sweep_grid(
     try:
         with files.OutputLock(out, note) as lock:
             if guard is not None:
-                guard(out, resume)
+                unresumable = None if resume or not tmp.exists() else store.resume_problem(out, layout, attrs)
+                guard(out, resume, unresumable)
             if resume:
                 state = store.inspect_partial(out, layout, attrs)
                 if state.compress != compress and note:
@@ -687,7 +690,7 @@ def run_sweep(
     model: str = "elastic",
     compress: str | None = None,
     note: Callable[[str], None] | None = None,
-    guard: Callable[[Path, bool], None] | None = None,
+    guard: Callable[[Path, bool, str | None], None] | None = None,
     solver: str | None = None,
     check_space: bool = True,
 ) -> dict[str, float | int]:
