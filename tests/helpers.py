@@ -102,12 +102,12 @@ def assert_same_results(got_path, want_path) -> None:
 
 
 def reseal(path) -> None:
-    """Record the CRC-32s of a result file's fields as they are now: for tests that change a
-    finished file's fields on purpose (the readers check them)."""
+    """Record the CRC-32s of a result file's fields, summary and axes as they are now: for
+    tests that change a finished file on purpose (the readers check them)."""
     import h5py
     import numpy as np
 
-    from cdprstiff.run.store import CHUNKS, checksum
+    from cdprstiff.run.store import CHUNKS, axes_crc, checksum, summary_crc
 
     with h5py.File(path, "r+") as f:
         g = f[CHUNKS]
@@ -123,3 +123,7 @@ def reseal(path) -> None:
             for i, r0 in enumerate(range(0, n_rows, step)):
                 crc[i, j] = checksum(flat[r0 : r0 + step])
         g["crc32"][...] = crc
+        if "summary_crc32" in g.attrs:
+            g.attrs["summary_crc32"] = np.uint32(summary_crc(f["summary"].attrs))
+        if "axes_crc32" in g.attrs:
+            g.attrs["axes_crc32"] = np.uint32(axes_crc([f[a][...] for a in axes]))

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 import os
 import shutil
 from dataclasses import dataclass
@@ -461,6 +462,31 @@ def test_a_flipped_byte_in_a_finished_file_is_found_by_every_reader(tmp_path, fi
     assert (
         np.count_nonzero((damaged != clean["open_result"]) & ~(np.isnan(damaged) & np.isnan(clean["open_result"]))) == 1
     )
+
+
+@pytest.mark.parametrize("where", ["summary", "axis"])
+def test_a_changed_summary_value_or_axis_in_a_finished_file_is_found(tmp_path, small, where):
+    import cdprstiff
+
+    path = tmp_path / "s.h5"
+    shutil.copy(small, path)
+    with h5py.File(path, "r+") as f:
+        if where == "summary":  # one bit of a mean: the table would print another number
+            value = np.float64(f["summary"].attrs["mean_lambda_min"])
+            f["summary"].attrs.modify("mean_lambda_min", (value.view(np.uint64) ^ np.uint64(1 << 52)).view(np.float64))
+        else:
+            x = f["x"][...]
+            x[5] = 8.6e-78
+            f["x"][...] = x
+    what = "the summary" if where == "summary" else "the grid axes"
+    message = f"{path}: damaged: {what} (its CRC-32 no longer matches); sweep it again"
+    for args in (["table", path], ["plot", path, "-o", tmp_path / "p.png"]):
+        result = invoke(*args)
+        assert_one_error_line(result)
+        assert result.output.strip() == f"error: {message}"
+    assert not (tmp_path / "p.png").exists()
+    with pytest.raises(ResultFileError, match=re.escape(message)):
+        cdprstiff.open_result(path)
 
 
 def test_a_damaged_global_heap_is_one_error_line(tmp_path, small):

@@ -107,6 +107,37 @@ def checksums(fields: list[np.ndarray], rows: list[np.ndarray]) -> np.ndarray:
     return np.array([*(checksum(a) for a in fields), crc], dtype=np.uint32)
 
 
+def summary_crc(attrs) -> int:
+    """CRC-32 of a summary's keys and stored values (in key order)."""
+    crc = 0
+    for key in sorted(attrs):
+        crc = zlib.crc32(str(key).encode(), crc)
+        crc = zlib.crc32(np.asarray(attrs[key]).tobytes(), crc)
+    return crc
+
+
+def axes_crc(axes: list[np.ndarray]) -> int:
+    """CRC-32 of the grid axes' values, slowest first."""
+    crc = 0
+    for a in axes:
+        crc = zlib.crc32(memoryview(np.ascontiguousarray(a)).cast("B"), crc)
+    return crc
+
+
+def _record_problem(f: h5py.File, axes: list[str]) -> str | None:
+    """What of a finished file's summary and grid axes no longer matches the CRC-32s its
+    chunk record holds ("the summary", "the grid axes"), or None (files before these
+    checksums have none)."""
+    g = f.get(CHUNKS)
+    if not isinstance(g, h5py.Group):
+        return None
+    if "summary_crc32" in g.attrs and int(g.attrs["summary_crc32"]) != summary_crc(f["summary"].attrs):
+        return "the summary"
+    if "axes_crc32" in g.attrs and int(g.attrs["axes_crc32"]) != axes_crc([f[a][...] for a in axes]):
+        return "the grid axes"
+    return None
+
+
 def row_boxes(leading: tuple[int, ...], r0: int, r1: int) -> list[tuple[tuple[slice, ...], int, int]]:
     """Flat rows r0:r1 of a grid with leading axes of sizes ``leading`` as boxes of its index
     space: (a slice per leading axis, first and last flat row of the box). At most
@@ -695,6 +726,9 @@ class SweepWriter:
             s = self.file["summary"]
             for key in self.layout.summary_keys():
                 s.attrs.modify(key, summary[key])
+            g = self.file[CHUNKS]  # what the chunks' CRC-32s do not cover: the summary and the axes
+            g.attrs["summary_crc32"] = np.uint32(summary_crc(s.attrs))
+            g.attrs["axes_crc32"] = np.uint32(axes_crc([self.file[name][...] for name in self.layout.names]))
             self.file.attrs.modify("complete", np.uint8(1))
             self.file.flush()
             self.file.close()
@@ -885,6 +919,7 @@ def read_summary(path: Path) -> dict[str, Any]:
         if "summary" not in f:
             raise ResultFileError(f"{path}: has no summary group (incomplete file?)")
         summary = {k: _plain(v) for k, v in f["summary"].attrs.items()}
+        damaged = _record_problem(f, axes)  # said after the checks that name a crafted value
     if not isinstance(out.get("name"), str) or not out["name"]:
         raise ResultFileError(f"{path}: attribute 'name' is {out.get('name')!r}, not a robot name")
     for key in ("model", "wfw_method"):
@@ -897,6 +932,8 @@ def read_summary(path: Path) -> dict[str, Any]:
         raise ResultFileError(f"{path}: summary: no {missing[0]!r} (an incomplete or damaged file)")
     for key in summary:
         summary[key] = _number(path, "summary.", key, summary[key], integer=key.startswith("n_"))
+    if damaged:
+        raise ResultFileError(f"{path}: damaged: {damaged} (its CRC-32 no longer matches); sweep it again")
     out.setdefault("robot_class", "planar_point")  # files before the four classes
     out.update(summary)
     out["file"] = str(path)
@@ -923,6 +960,9 @@ def read_fields(path: Path, names: tuple[str, ...] = FIELDS) -> dict[str, np.nda
             if n not in f or not isinstance(f[n], h5py.Dataset) or f[n].dtype.kind not in "biuf":
                 raise ResultFileError(f"{path}: {n!r} is missing or not numeric")
             out[n] = f[n][...]
+        damaged = _record_problem(f, axes)
+        if damaged:
+            raise ResultFileError(f"{path}: damaged: {damaged} (its CRC-32 no longer matches); sweep it again")
         record = _crc_record(f)
         if record is not None:  # what is read is what the sweep wrote
             n_rows = math.prod(int(out[a].size) for a in axes[:-1])
