@@ -346,6 +346,33 @@ def family_run(tmp_path_factory):
     return study, out, result
 
 
+@pytest.mark.parametrize(("where", "index"), [("front", 0), ("cases/design", 2), ("designs/mean_lambda_min", 7)])
+def test_a_flipped_byte_in_a_study_file_is_one_error_line(family_run, tmp_path, where, index):
+    import shutil
+
+    _, out, _ = family_run
+    path = tmp_path / "s.h5"
+    shutil.copy(out, path)
+    with h5py.File(path, "r+") as f:
+        ds = f[where]
+        at = ds.id.get_offset() + index * ds.dtype.itemsize + ds.dtype.itemsize - 2
+    with open(path, "r+b") as fh:  # a high byte: a design number out of range, a mean far off
+        fh.seek(at)
+        byte = fh.read(1)
+        fh.seek(at)
+        fh.write(bytes([byte[0] ^ 0x40]))
+    result = invoke("study", "--report", path)
+    assert_one_error_line(result)
+    assert result.output.strip() == f"error: {path}: damaged: its CRC-32 no longer matches; run the study again"
+    # a file of before the CRC-32 (none recorded): design numbers out of range are still refused
+    with h5py.File(path, "r+") as f:
+        del f.attrs["crc32"]
+    if where != "designs/mean_lambda_min":
+        result = invoke("study", "--report", path)
+        assert_one_error_line(result)
+        assert f"damaged: {where} holds design numbers outside 0 ... " in result.output
+
+
 def test_study_file_contents(family_run, family_designs):
     study, out, result = family_run
     data = read_study(out)

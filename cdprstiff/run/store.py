@@ -1105,6 +1105,7 @@ def write_study(
             g = f.create_group("cases")
             for name, column in cases.items():
                 g.create_dataset(name, data=_stored(np.asarray(column)))
+            f.attrs["crc32"] = np.uint32(_study_crc(f))  # read back: what a reader will see
         os.replace(tmp, out)
     except OSError as exc:
         with suppress(OSError):  # a directory in its way, a read-only directory
@@ -1118,6 +1119,28 @@ def write_study(
 
 def _read(ds: h5py.Dataset) -> np.ndarray:
     return ds.asstr()[...] if h5py.check_string_dtype(ds.dtype) else ds[...]
+
+
+def _study_crc(f: h5py.File) -> int:
+    """CRC-32 of a study file's root attributes (but ``crc32``) and datasets, by name."""
+    crc = 0
+
+    def add(name: str, value: Any) -> None:
+        nonlocal crc
+        crc = zlib.crc32(name.encode(), crc)
+        a = np.asarray(value)
+        if a.dtype.kind in "OUS":  # text: its characters, not the pointers of an object array
+            crc = zlib.crc32("\0".join(map(str, a.ravel().tolist())).encode(), crc)
+        else:
+            crc = zlib.crc32(memoryview(np.ascontiguousarray(a)).cast("B"), crc)
+
+    for key in sorted(k for k in f.attrs if k != "crc32"):
+        add(key, _plain(f.attrs[key]) if not isinstance(f.attrs[key], np.ndarray) else f.attrs[key])
+    names: list[str] = []
+    f.visit(lambda name: names.append(name) if isinstance(f[name], h5py.Dataset) else None)
+    for name in sorted(names):
+        add(name, _read(f[name]))
+    return crc
 
 
 def read_study(path: Path) -> dict[str, Any]:
@@ -1139,5 +1162,12 @@ def read_study(path: Path) -> dict[str, Any]:
             }
         except KeyError as exc:
             raise ResultFileError(f"{path}: incomplete study file ({exc})") from None
+        if "crc32" in f.attrs and int(f.attrs["crc32"]) != _study_crc(f):  # files before it have none
+            raise ResultFileError(f"{path}: damaged: its CRC-32 no longer matches; run the study again")
+    n = next((len(c) for c in out["designs"].values()), 0)
+    for where, column in (("front", out["front"]), ("cases/design", out["cases"].get("design", ()))):
+        values = np.asarray(column)
+        if values.size and (values.dtype.kind not in "iu" or values.min() < -1 or values.max() >= n):
+            raise ResultFileError(f"{path}: damaged: {where} holds design numbers outside 0 ... {n - 1}")
     out["file"] = str(path)
     return out
