@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import signal
 import sys
 from collections.abc import Callable
@@ -20,6 +21,14 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))  # helpers.py and refer
 from helpers import CASES, case
 
 from cdprstiff.robot import Robot
+
+
+def pytest_configure(config):
+    # With NUMBA_DISABLE_JIT=1 (the mutation campaigns) the kernels run as plain Python, where
+    # numpy scalars warn on a division by zero that compiled code (error_model="numpy") does
+    # silently; the values are the same, so the warnings are not errors there.
+    if os.environ.get("NUMBA_DISABLE_JIT") == "1":
+        config.addinivalue_line("filterwarnings", "ignore::RuntimeWarning")
 
 
 @pytest.fixture(scope="session")
