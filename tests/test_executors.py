@@ -107,7 +107,7 @@ def test_resume_refuses_a_different_robot_grid_or_model(tmp_path, monkeypatch):
         cli.app, ["sweep", "case1", "--n", "301", "-o", str(out), "--resume", "-w", "1", "--wfw-method", "lp"]
     )
     assert result.exit_code == 2, result.output
-    assert "cannot resume: it was made with wfw_method exact, not 'lp'; run the same command with --force" in (
+    assert "cannot resume: it was made with wfw_method exact, not lp; run the same command with --force" in (
         result.output
     )
     with h5py.File(partial_path(out), "r+") as f:

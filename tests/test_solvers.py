@@ -328,9 +328,9 @@ def test_resuming_with_other_options_is_refused(tmp_path):
     layout = store.Layout(grid_axes(robot.grid), specs, 2, count_keys(options))
     with store.SweepWriter(out, layout, store.run_attrs(robot, "elastic", attrs)):
         pass
-    with pytest.raises(CdprError, match="polygon is 8, not 16"):
+    with pytest.raises(CdprError, match="it was made with polygon 8, not 16"):
         run_sweep(robot, out, workers=1, wfw_method="lp", polygon=16, resume=True)
-    with pytest.raises(CdprError, match="wfw_method is 'lp', not None"):
+    with pytest.raises(CdprError, match="it was made with wfw_method lp, not exact"):
         run_sweep(robot, out, workers=1, resume=True)
     summary = run_sweep(robot, out, workers=1, wfw_method="lp", polygon=8, resume=True)
     assert summary == read_summary_plain(tmp_path / "lp.h5")

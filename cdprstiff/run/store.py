@@ -395,7 +395,7 @@ def _problem(f: h5py.File, layout: Layout, attrs: dict[str, Any]) -> str | None:
         default = {"wfw_method": "exact"}.get(key, "none")  # what a plain sweep leaves out
 
         def shown(value: Any) -> str:
-            return default if value is None else repr(value)
+            return default if value is None else str(value)
 
         return f"it was made with {key} {shown(_plain(f.attrs.get(key)))}, not {shown(attrs.get(key))}"
     if set(layout.specs) - set(f):
