@@ -100,7 +100,7 @@ def _units(px, py, cphi, sphi, t0, T, gx, gy, bx, by, tol, bu, sing, rb, fixed):
 @sh.jit_inline
 def _segment(dx, dy, rx, ry, ux, uy, um, ln, t):
     """One pose's segment: d = p + R b - G and r = R b in, u, r x u and |d| out at t."""
-    lng = math.sqrt(dx * dx + dy * dy)
+    lng = np.sqrt(dx * dx + dy * dy)  # np: 1 / 0 is inf without the JIT too, as compiled
     inv = 1.0 / lng
     u0 = dx * inv
     u1 = dy * inv

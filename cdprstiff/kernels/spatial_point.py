@@ -10,8 +10,6 @@ for the rules of zero, parallel and rank-deficient columns.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from . import _shared as sh
@@ -59,7 +57,7 @@ def _units(px, py, pz, t0, T, gx, gy, gz, tol, bu, sing):
             dx = px[t] - g0
             dy = py[t] - g1
             dz = pz[t] - g2
-            lng = math.sqrt(dx * dx + dy * dy + dz * dz)
+            lng = np.sqrt(dx * dx + dy * dy + dz * dz)  # np: 1 / 0 is inf without the JIT too, as compiled
             inv = 1.0 / lng
             ux[t] = dx * inv
             uy[t] = dy * inv

@@ -128,7 +128,7 @@ def _units(px, py, pz, rot, t0, T, g, b, tol, bu, sing, rb, fixed):
 @sh.jit_inline
 def _segment(dx, dy, dz, rx, ry, rz, u0, u1, u2, m0, m1, m2, ln, t):
     """One pose's segment: d = p + R b - G and r = R b in, u, r x u and |d| out at t."""
-    lng = math.sqrt(dx * dx + dy * dy + dz * dz)
+    lng = np.sqrt(dx * dx + dy * dy + dz * dz)  # np: 1 / 0 is inf without the JIT too, as compiled
     inv = 1.0 / lng
     ux = dx * inv
     uy = dy * inv
