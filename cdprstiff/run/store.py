@@ -99,12 +99,17 @@ def checksum(array: np.ndarray) -> int:
     return zlib.crc32(memoryview(np.ascontiguousarray(array)).cast("B"))
 
 
+def chained_checksum(arrays: list[np.ndarray]) -> int:
+    """One CRC-32 of several arrays' bytes, one after the other (C order)."""
+    crc = 0
+    for a in arrays:
+        crc = zlib.crc32(memoryview(np.ascontiguousarray(a)).cast("B"), crc)
+    return crc
+
+
 def checksums(fields: list[np.ndarray], rows: list[np.ndarray]) -> np.ndarray:
     """A chunk's checksums: one per field, then one of its per-row statistics together."""
-    crc = 0
-    for a in rows:
-        crc = zlib.crc32(memoryview(np.ascontiguousarray(a)).cast("B"), crc)
-    return np.array([*(checksum(a) for a in fields), crc], dtype=np.uint32)
+    return np.array([*(checksum(a) for a in fields), chained_checksum(rows)], dtype=np.uint32)
 
 
 def summary_crc(attrs) -> int:
@@ -118,10 +123,11 @@ def summary_crc(attrs) -> int:
 
 def axes_crc(axes: list[np.ndarray]) -> int:
     """CRC-32 of the grid axes' values, slowest first."""
-    crc = 0
-    for a in axes:
-        crc = zlib.crc32(memoryview(np.ascontiguousarray(a)).cast("B"), crc)
-    return crc
+    return chained_checksum(axes)
+
+
+def _damaged(path: Path, what: str) -> ResultFileError:
+    return ResultFileError(f"{path}: damaged: {what} (its CRC-32 no longer matches); sweep it again")
 
 
 def _record_problem(f: h5py.File, axes: list[str]) -> str | None:
@@ -933,7 +939,7 @@ def read_summary(path: Path) -> dict[str, Any]:
     for key in summary:
         summary[key] = _number(path, "summary.", key, summary[key], integer=key.startswith("n_"))
     if damaged:
-        raise ResultFileError(f"{path}: damaged: {damaged} (its CRC-32 no longer matches); sweep it again")
+        raise _damaged(path, damaged)
     out.setdefault("robot_class", "planar_point")  # files before the four classes
     out.update(summary)
     out["file"] = str(path)
@@ -962,7 +968,7 @@ def read_fields(path: Path, names: tuple[str, ...] = FIELDS) -> dict[str, np.nda
             out[n] = f[n][...]
         damaged = _record_problem(f, axes)
         if damaged:
-            raise ResultFileError(f"{path}: damaged: {damaged} (its CRC-32 no longer matches); sweep it again")
+            raise _damaged(path, damaged)
         record = _crc_record(f)
         if record is not None:  # what is read is what the sweep wrote
             n_rows = math.prod(int(out[a].size) for a in axes[:-1])
