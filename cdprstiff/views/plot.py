@@ -24,7 +24,7 @@ from matplotlib.patches import Patch
 from matplotlib.ticker import FuncFormatter, MaxNLocator
 
 from ..errors import CdprError, ResultFileError
-from ..kernels.specs import STIFFNESS_FIELDS, FieldSpec, field_specs
+from ..kernels.specs import STIFFNESS_FIELDS, FieldSpec
 from ..robot.schema import Robot, parse_robot
 from .drawing import (
     Pose,
@@ -105,6 +105,7 @@ class _Result:
     fields: dict[str, np.ndarray]
     names: tuple[str, ...]  # every field of the file
     lp: bool  # the WFW of an LP sweep (wfw_alpha >= 1)
+    specs: dict[str, FieldSpec] = field(default_factory=dict)  # units and description of every field of the file
 
     @property
     def shape(self) -> tuple[int, ...]:
@@ -230,7 +231,9 @@ def result_figure(
         One slice of a spatial grid (``z=0.8``) or an orientation sweep (``phi=deg(10)``), the
         nearest grid value; default: up to MAX_PANELS slices side by side.
     cable : int, optional
-        Cable 1 ... n of a per-cable field (``tension``); default: one panel per cable.
+        Cable 1 ... n of a per-cable field (``tension``), over the slices of a spatial grid;
+        default: one panel per cable, of a planar grid or of the one slice ``where`` (a spatial
+        grid needs one of the two).
     vmin, vmax, log : colour scale limits and a logarithmic scale
     dpi : PNG pixels per inch
     pose : (x, y) or (x, y, z) [m], optional
@@ -396,9 +399,10 @@ def _metadata(fmt: str) -> dict:
 # ---------------------------------------------------------------- loading
 
 
-def _file_fields(path: Path, robot: Robot, axes: tuple[str, ...]) -> tuple[tuple[str, ...], bool]:
-    """The fields a result file holds (from its class and sweep options) and whether its WFW
-    is an LP's."""
+def _file_specs(path: Path, robot: Robot, axes: tuple[str, ...]) -> tuple[dict[str, FieldSpec], bool]:
+    """The fields a result file holds, name -> spec (the kernels' ``Options.specs`` of its class
+    and sweep options, the same for every class; the orientation totals of a phi sweep), and
+    whether its WFW is an LP's."""
     from ..kernels.fields import Options
     from ..run import store
 
@@ -407,13 +411,10 @@ def _file_fields(path: Path, robot: Robot, axes: tuple[str, ...]) -> tuple[tuple
     except ResultFileError:
         attrs = {}
     method, model = attrs.get("wfw_method", "exact"), attrs.get("model", "elastic")
-    if robot.robot_class == "planar_point":
-        names = list(Options(wfw_method=method, model=model).specs(robot.n_cables))
-    else:
-        names = list(field_specs(robot.robot_class))
+    specs = Options(wfw_method=method, model=model).specs(robot.n_cables, robot.robot_class)
     if "phi" in axes:
-        names += TOTALS
-    return tuple(names), method == "lp"
+        specs.update(_TOTAL_SPECS)
+    return specs, method == "lp"
 
 
 def _load(path: Path, field: str) -> _Result:
@@ -422,7 +423,8 @@ def _load(path: Path, field: str) -> _Result:
     path = Path(path)
     robot = parse_robot(store.read_robot_yaml(path), f"{path} (robot_yaml)")
     axes = store.read_fields(path, ())
-    names, lp = _file_fields(path, robot, tuple(axes))
+    specs, lp = _file_specs(path, robot, tuple(axes))
+    names = tuple(specs)
     if field in axes or field == "cable":
         raise ResultFileError(f"{path}: {field!r} is not a field on the grid (it is an axis)")
     if field not in names:
@@ -433,10 +435,10 @@ def _load(path: Path, field: str) -> _Result:
     else:
         need = (field, "wcw", MARGIN_FIELD, *((ALPHA_FIELD,) if lp and field in ("wfw", ALPHA_FIELD) else ()))
     data = store.read_fields(path, tuple(dict.fromkeys(need)))
-    res = _Result(path, robot, {a: data[a] for a in axes}, {n: data[n] for n in need}, names, lp)
+    res = _Result(path, robot, {a: data[a] for a in axes}, {n: data[n] for n in need}, names, lp, specs)
     grid = res.shape if field not in TOTALS else res.shape[-2:]
     got = res.fields[field].shape
-    if got != grid and not (field == "tension" and got[:-1] == grid):
+    if got != (*grid, *specs[field].extra):  # tension: (..., n cables)
         raise ResultFileError(f"{path}: {field!r} is not a field on the grid (shape {got}, the grid's {grid})")
     return res
 
@@ -457,9 +459,7 @@ _WHO_HAS = {
 
 
 def _spec(res: _Result, name: str) -> FieldSpec | None:
-    from ..kernels.fields import OPTION_SPECS
-
-    return {**field_specs(res.robot.robot_class), **OPTION_SPECS, **_TOTAL_SPECS}.get(name)
+    return res.specs.get(name)
 
 
 def _kind(res: _Result, field: str) -> str:
@@ -552,7 +552,10 @@ def _views(
         raise CdprError(f"--cable: {res.robot.name} has cables 1 ... {n_cables}, not {cable}")
     axis, indices, picked = _pick(res, where, field)
     if per_cable and cable is None and len(indices) > 1:
-        raise CdprError(f"--cable: {field} has one value per cable; give --cable 1 ... {n_cables} (or --slice)")
+        raise CdprError(
+            f"--cable: {field} has one value per cable; give --cable 1 ... {n_cables} (that cable's slices) "
+            f"or --slice {axis}=VALUE (every cable at that slice)"
+        )
     cables = [cable - 1] if cable is not None else list(range(n_cables)) if per_cable else [None]
     views = []
     for k in indices:
