@@ -536,8 +536,10 @@ def plot(
         typer.Option(
             "--field",
             "-f",
-            help="A field of the file: lambda_min, lambda_max, ratio, wcw, wfw, wfw_margin; lambda_mid, rot, "
-            "rot_min, rot_max, wcw_total, wfw_total, tension, wfw_alpha, ... where the file has them.",
+            help="A field of the file (of every robot class): lambda_min, lambda_max, ratio, wcw, wfw, wfw_margin, "
+            "wcw_margin; lambda_mid, rot, rot_min, rot_max, wcw_total, wfw_total where the class and grid have them; "
+            "wfw_alpha (--wfw-method lp), tension, tension_feasible (--model full), unsolved. An unknown field's "
+            "error lists the file's.",
         ),
     ] = "lambda_min",
     output: Annotated[
@@ -554,7 +556,12 @@ def plot(
         ),
     ] = None,
     cable: Annotated[
-        int | None, typer.Option("--cable", help="Cable I (1 ... n) of a per-cable field (tension).")
+        int | None,
+        typer.Option(
+            "--cable",
+            help="Cable I (1 ... n) of a per-cable field (tension), over the slices of a spatial grid. Default: one "
+            "panel per cable, of a planar grid or of the one --slice of a spatial grid (give --cable or --slice).",
+        ),
     ] = None,
     vmin: Annotated[float | None, typer.Option("--vmin", help="Lower end of the colour scale.")] = None,
     vmax: Annotated[float | None, typer.Option("--vmax", help="Upper end of the colour scale.")] = None,
