@@ -48,6 +48,7 @@ __all__ = [
     "parse_slice",
     "plot_result",
     "plot_robot",
+    "result_fields",
     "result_figure",
     "robot_figure",
     "robot_pose",
@@ -273,6 +274,16 @@ def result_figure(
             ax.set_title(view.title + (f"\n{sub}" if sub else ""), fontsize=8.5)
     _legend(fig, handles)
     return fig
+
+
+def result_fields(result: Path) -> dict[str, FieldSpec]:
+    """The fields of a result file of any class that ``plot_result`` draws, in storage order:
+    name -> spec (units, description; ``extra`` is ``(n,)`` for ``tension``, one value per cable)."""
+    from ..run import store
+
+    result = Path(result)
+    robot = parse_robot(store.read_robot_yaml(result), f"{result} (robot_yaml)")
+    return _file_specs(result, robot, tuple(store.read_fields(result, ())))[0]
 
 
 def plot_robot(robot: Robot, out: Path, pose: Pose | None = None, *, dpi: float = DPI) -> Path:
