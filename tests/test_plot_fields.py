@@ -123,14 +123,13 @@ def test_the_plot_fields_are_the_files(swept, name):
 
 @pytest.mark.parametrize("name", [c for c in CLASSES if c != BY_CLI])
 def test_every_field_draws(swept, tmp_path, name):
-    for field in plot.result_fields(swept[name]):
+    for field in grid_datasets(swept[name]):  # the file's own, not what plot says it has
         draw(swept[name], field, tmp_path / f"{field}.png")
 
 
 def test_every_field_draws_through_the_cli(swept, tmp_path):
     path = swept[BY_CLI]
-    fields = plot.result_fields(path)
-    for field in fields:
+    for field in grid_datasets(path):
         out = tmp_path / f"{field}.png"
         done = subprocess.run(
             [sys.executable, "-m", "cdprstiff", "plot", str(path), "-f", field, "-o", str(out), "--dpi", str(DPI)],
