@@ -1,6 +1,13 @@
-"""The one error family of cdprstiff: messages name the file and the key."""
+"""The one error family of cdprstiff: messages name the file and the key; and OS errors in
+plain words (a full disk above all), which reading a robot file and writing a result both give."""
 
 from __future__ import annotations
+
+import errno
+import os
+from contextlib import suppress
+
+_FULL = (errno.ENOSPC, getattr(errno, "EDQUOT", errno.ENOSPC))
 
 
 class CdprError(Exception):
@@ -41,3 +48,45 @@ class SweepError(CdprError):
     kept in the partial file."""
 
     exit_code = 1
+
+
+# ---------------------------------------------------------------- OS errors in words
+
+
+def disk_full(exc: BaseException) -> bool:
+    """Whether an OSError (or h5py's message of one) says the disk or the quota is full."""
+    if getattr(exc, "errno", None) in _FULL:
+        return True
+    text = str(exc)
+    return any(s in text for s in ("No space left on device", "Disk quota exceeded", "errno = 28", "errno = 122"))
+
+
+def describe(exc: BaseException) -> str:
+    """A short reason for an OS error: its strerror, else its message."""
+    if disk_full(exc):
+        return "the disk is full"
+    text = str(exc)
+    if "error message = '" in text:  # h5py's: the system's reason inside HDF5's own text
+        return text.split("error message = '", 1)[1].split("'", 1)[0]
+    return getattr(exc, "strerror", None) or text or type(exc).__name__
+
+
+def why_missing(path: str | os.PathLike) -> str | None:
+    """None if ``path`` exists (its symbolic links followed); else why not, in words: "no
+    such file", a symbolic link loop, a link to a file that does not exist, ..."""
+    try:
+        os.stat(path)
+    except FileNotFoundError:
+        if os.path.islink(path):
+            with suppress(OSError):
+                return f"a symbolic link to {os.readlink(path)}, which does not exist"
+        return "no such file"
+    except NotADirectoryError:
+        return "no such file (a parent of it is not a directory)"
+    except OSError as exc:
+        if exc.errno == errno.ELOOP:
+            return "a symbolic link loop (too many levels of symbolic links)"
+        return f"cannot use it: {describe(exc)}"
+    except ValueError:  # a NUL in the name
+        return "not a valid file name"
+    return None

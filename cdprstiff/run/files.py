@@ -1,5 +1,6 @@
-"""The output's place in the file system: checks before anything is written, the lock that
-keeps a second writer out, and plain-words reasons for OS errors (a full disk above all).
+"""The output's place in the file system: checks before anything is written (the name, the
+free space) and the lock that keeps a second writer out. The plain-words reasons for OS
+errors (``describe``, ``disk_full``, ``why_missing``) are in ``errors``, and named here too.
 
 Deciding is kept apart from doing: ``check_output`` only looks (``stat``), ``OutputLock``
 is the first thing a sweep creates, next to the output, and it touches nothing else.
@@ -17,12 +18,13 @@ from collections.abc import Callable
 from contextlib import suppress
 from pathlib import Path
 
-from ..errors import CdprError
+from ..errors import CdprError, describe
+from ..errors import disk_full as disk_full  # the OS errors in words live in errors.py, below every layer
+from ..errors import why_missing as why_missing
 
 PARTIAL_SUFFIX = ".partial"
 NEW_SUFFIX = ".new"  # OUT.partial.new: a partial file while it is laid out
 LOCK_SUFFIX = ".lock"
-_FULL = (errno.ENOSPC, getattr(errno, "EDQUOT", errno.ENOSPC))
 
 
 def partial_path(out: Path) -> Path:
@@ -100,7 +102,7 @@ def check_output(out: Path, *, what: str = "-o", hint: str | None = None) -> Non
             raise CdprError(f"{path}: {role} exists and is {_kind(st.st_mode)}, which a sweep would replace; {advice}")
 
 
-# ---------------------------------------------------------------- errors in words
+# ---------------------------------------------------------------- sizes and space
 
 
 def size_text(nbytes: float) -> str:
@@ -131,45 +133,6 @@ def check_space(out: Path, need: int, partial: Path | None = None) -> None:
             f"{out}: the result needs about {size_text(need)} and {parent} has {size_text(free + held)} free; "
             "free some space or give another path with -o (--force goes on anyway)"
         )
-
-
-def disk_full(exc: BaseException) -> bool:
-    """Whether an OSError (or h5py's message of one) says the disk or the quota is full."""
-    if getattr(exc, "errno", None) in _FULL:
-        return True
-    text = str(exc)
-    return any(s in text for s in ("No space left on device", "Disk quota exceeded", "errno = 28", "errno = 122"))
-
-
-def describe(exc: BaseException) -> str:
-    """A short reason for an OS error: its strerror, else its message."""
-    if disk_full(exc):
-        return "the disk is full"
-    text = str(exc)
-    if "error message = '" in text:  # h5py's: the system's reason inside HDF5's own text
-        return text.split("error message = '", 1)[1].split("'", 1)[0]
-    return getattr(exc, "strerror", None) or text or type(exc).__name__
-
-
-def why_missing(path: str | os.PathLike) -> str | None:
-    """None if ``path`` exists (its symbolic links followed); else why not, in words: "no
-    such file", a symbolic link loop, a link to a file that does not exist, ..."""
-    try:
-        os.stat(path)
-    except FileNotFoundError:
-        if os.path.islink(path):
-            with suppress(OSError):
-                return f"a symbolic link to {os.readlink(path)}, which does not exist"
-        return "no such file"
-    except NotADirectoryError:
-        return "no such file (a parent of it is not a directory)"
-    except OSError as exc:
-        if exc.errno == errno.ELOOP:
-            return "a symbolic link loop (too many levels of symbolic links)"
-        return f"cannot use it: {describe(exc)}"
-    except ValueError:  # a NUL in the name
-        return "not a valid file name"
-    return None
 
 
 # ---------------------------------------------------------------- the lock
