@@ -14,9 +14,9 @@ numba, h5py, xarray, cvxpy or matplotlib). See ``cdprstiff.api`` and the README'
 
 from __future__ import annotations
 
-TYPE_CHECKING = False  # not typing's: importing typing alone costs more than the rest of this module
+from ._version import __version__
 
-__version__ = "0.1.0"
+TYPE_CHECKING = False  # not typing's: importing typing alone costs more than the rest of this module
 
 # public name -> module that defines it
 _LAZY = {

@@ -47,7 +47,7 @@ import h5py
 import h5py._hl.dims  # now, not lazily after the pool has forked (see interrupt.py)
 import numpy as np
 
-from .. import __version__
+from .._version import __version__
 from ..errors import ResultFileError
 from ..kernels.fields import FIELDS
 from . import interrupt
