@@ -2,20 +2,26 @@
 
 A robot is written back as a complete robot file (``to_mapping``: every value explicit, the
 numbers exactly, so that parsing it gives the same robot), the changes are applied to that
-mapping, and the result is validated by ``schema.parse_robot``, the same checks and messages
-as a robot file. The changed robot keeps the generated text as its ``source``, which is what a
-result file records (``robot_yaml``) and what ``--resume`` compares.
+mapping, and the result is validated by ``validate.robot_fields``, the same checks and
+messages as a robot file. The changed robot keeps the generated text as its ``source``, which
+is what a result file records (``robot_yaml``) and what ``--resume`` compares.
+
+This module sits below the robot model (``model.Robot``'s methods call it): it takes a robot
+by its attributes and gives back the fields of the changed one, which ``Robot.replace`` makes
+into a Robot.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import yaml
 
-if TYPE_CHECKING:
-    from .model import Cable, Grid, Robot
+from ..errors import RobotFileError
+from .limits import MAX_DEPTH, digits
+from .parts import Cable, Grid
+from .validate import robot_fields
 
 CHANGES = (
     "name",
@@ -65,8 +71,9 @@ def grid_mapping(grid: Grid) -> dict[str, Any]:
     return out
 
 
-def to_mapping(robot: Robot) -> dict[str, Any]:
-    """The robot as the mapping of a robot file: every value explicit, numbers as floats.
+def to_mapping(robot: Any) -> dict[str, Any]:
+    """The robot (a ``model.Robot``) as the mapping of a robot file: every value explicit,
+    numbers as floats.
 
     Material and tension data shared by every cable are written once (``cable:``,
     ``tension:``), the rest per cable. ``parse_robot(yaml.safe_dump(to_mapping(r)))`` is ``r``
@@ -132,18 +139,14 @@ _SCALARS = (str, int, float, bool, type(None))
 def _plain(value: Any, path: str, key: str, depth: int) -> Any:
     """Plain YAML-safe containers and scalars (tuples, other sequences and numpy values
     included); ``key`` is the dotted path of ``value`` for messages."""
-    from ..errors import RobotFileError
-    from .schema import MAX_DEPTH
-
     if depth > MAX_DEPTH:
         top = key.split(".")[0].split("[")[0]
         raise RobotFileError(path, top or None, f"nested more than {MAX_DEPTH} levels deep (a mapping inside itself?)")
     if hasattr(value, "tolist") and type(value) not in _SCALARS:  # a numpy array or scalar (np.float64 too)
         value = value.tolist()
     if isinstance(value, int) and not isinstance(value, bool) and abs(value).bit_length() > 1100:
-        from .schema import _digits  # beyond any float, and beyond what str() may convert
-
-        raise RobotFileError(path, key or None, f"an integer of {_digits(value)} digits is too large")
+        # beyond any float, and beyond what str() may convert
+        raise RobotFileError(path, key or None, f"an integer of {digits(value)} digits is too large")
     if isinstance(value, Mapping):
         return {str(k): _plain(v, path, f"{key}.{k}" if key else str(k), depth + 1) for k, v in value.items()}
     if isinstance(value, _SCALARS):  # a subclass (an IntEnum, a str Enum) as its plain value
@@ -200,12 +203,9 @@ def _folded(cables: list[dict[str, Any]]) -> dict[str, Any]:
     return {"cables": out.pop("cables"), **out}
 
 
-def replaced(robot: Robot, **changes: Any) -> Robot:
-    """A validated copy of ``robot`` with ``changes`` (see ``Robot.replace``)."""
-    from ..errors import RobotFileError
-    from .model import Cable, Grid
-    from .schema import parse_robot
-
+def changed_fields(robot: Any, **changes: Any) -> dict[str, Any]:
+    """The validated fields of a copy of ``robot`` (a ``model.Robot``) with ``changes`` (see
+    ``Robot.replace``): the keyword arguments of the changed Robot, its ``path`` the original's."""
     unknown = sorted(set(changes) - set(CHANGES))
     if unknown:
         raise TypeError(f"replace() got unexpected keyword argument(s) {', '.join(unknown)}; allowed: {CHANGES}")
@@ -275,13 +275,7 @@ def replaced(robot: Robot, **changes: Any) -> Robot:
     label = f"{robot.name}.replace()"
     try:
         text = f"# {robot.name}, changed by Robot.replace() from {robot.path or 'a robot'}\n" + dump(data, label)
-        out = parse_robot(text, label)
+        fields = robot_fields(text, label)
     except RobotFileError as exc:  # the generated text's line numbers mean nothing to the caller
         raise RobotFileError(label, exc.key, exc.message) from None
-    return _with_path(out, robot.path)
-
-
-def _with_path(robot: Robot, path: str) -> Robot:
-    from dataclasses import replace
-
-    return replace(robot, path=path)
+    return {**fields, "path": robot.path}

@@ -67,25 +67,18 @@ import numpy as np
 
 from ..errors import CdprError, RobotFileError
 from ..kernels.kinematics import Geometry, geometry_from_robot
-from ..robot.schema import (
-    _NAME,
+from ..robot.lines import LineMap, load_yaml
+from ..robot.model import END_EFFECTOR, Cable, Grid, Robot
+from ..robot.schema import LIMITS, load_robot, read_input
+from ..robot.validate import (
     DEFAULT_TENSION,
-    END_EFFECTOR,
-    LIMITS,
-    Cable,
-    Grid,
-    Robot,
-    _cable_defaults,
-    _Checker,
-    _closest,
-    _force,
-    _grid,
-    _load_yaml,
-    _Map,
-    _positive,
-    _tension,
-    load_robot,
-    read_input,
+    NAME_PATTERN,
+    Checker,
+    closest_hint,
+    read_cable,
+    read_force,
+    read_grid,
+    read_tension,
 )
 from .sweep import DEFAULT_CHUNK, RowTask, Statistics, plan_chunks, stat_fields
 
@@ -207,8 +200,8 @@ def parse_study(text: str, path: str = "<study>") -> Study:
     """Validate study YAML text; ``path`` names the file in messages and anchors ``cases``."""
     if not text.strip():
         raise RobotFileError(path, None, "file is empty")
-    data = _load_yaml(text, path)
-    c = _Checker(path)
+    data = load_yaml(text, path)
+    c = Checker(path)
     if not isinstance(data, dict):
         c.fail(None, "the top level must be a mapping (name:, anchors:, cables:, ...)", getattr(data, "line", 1))
     if "points" in data and "anchors" not in data:
@@ -220,7 +213,7 @@ def parse_study(text: str, path: str = "<study>") -> Study:
         if key not in data:
             c.fail(key, "required key is missing", 1)
     name = data["name"]
-    if not isinstance(name, str) or not _NAME.match(name):
+    if not isinstance(name, str) or not NAME_PATTERN.match(name):
         c.fail("name", f"must be letters, digits, _ and - only, got {name!r}", line(data, "name"))
     description = data.get("description", "") or ""
     if not isinstance(description, str):
@@ -289,11 +282,11 @@ def parse_study(text: str, path: str = "<study>") -> Study:
                 line(data, "mirror"),
             )
 
-    material = _cable_defaults(c, data)
-    tension = _tension(c, data.get("tension"), "tension", line(data, "tension"), dict(DEFAULT_TENSION))
+    material = read_cable(c, data)
+    tension = read_tension(c, data.get("tension"), "tension", line(data, "tension"), dict(DEFAULT_TENSION))
     dim = len(points[0])
-    center, radius = _force(c, data, dim)
-    grid = _grid(c, data, dim)
+    center, radius = read_force(c, data, dim)
+    grid = read_grid(c, data, dim)
     raw_grid = data.get("grid") or {}
     if "n" not in raw_grid:  # a study is many sweeps: coarser defaults than a sweep's
         default = DEFAULT_GRID_N if dim == 2 else DEFAULT_GRID_N_3D
@@ -349,7 +342,7 @@ CHEAP_ROUTES = 20_000  # routes listed in well under a second: below, the exact 
 _BIG = 10**30
 
 
-def _circles(c: _Checker, data: _Map) -> list[tuple[_Map, int, str]]:
+def _circles(c: Checker, data: LineMap) -> list[tuple[LineMap, int, str]]:
     """The circles of ``anchors: {circle: ...}`` or ``anchors: {circles: [...]}``: (mapping,
     count, key) each."""
     raw, line = data["anchors"], c.line_of(data, "anchors")
@@ -382,7 +375,7 @@ def _circular(raw: Any) -> bool:
     return isinstance(raw, dict) and (isinstance(raw.get("circle"), dict) or "circles" in raw)
 
 
-def _anchor_count(c: _Checker, data: _Map) -> int:
+def _anchor_count(c: Checker, data: LineMap) -> int:
     """How many anchors the study file names, without making them."""
     raw = data["anchors"]
     if _circular(raw):
@@ -431,14 +424,14 @@ def design_lower_bound(k: int, shapes: tuple[str, ...], n_cables: int, symmetry:
     return designs, sum(routes[s] for s in shapes)
 
 
-def _anchors(c: _Checker, data: _Map) -> tuple[list[str], list[tuple[float, ...]]]:
+def _anchors(c: Checker, data: LineMap) -> tuple[list[str], list[tuple[float, ...]]]:
     raw, line = data["anchors"], c.line_of(data, "anchors")
     what = _ANCHORS_WHAT
     limit = LIMITS["coordinate"]
     if _circular(raw):
         names, points = [], []
         for circle, count, key in _circles(c, data):
-            radius = _positive(c, circle.get("radius", 1.0), f"{key}.radius", c.line_of(circle, "radius"))
+            radius = c.positive(circle.get("radius", 1.0), f"{key}.radius", c.line_of(circle, "radius"))
             phase = c.number(circle.get("phase", 0.0), f"{key}.phase", c.line_of(circle, "phase"), LIMITS["angle"])
             if radius > limit:
                 c.fail(f"{key}.radius", f"{radius:g} is out of range: at most {limit:g} m", c.line_of(circle, "radius"))
@@ -455,7 +448,7 @@ def _anchors(c: _Checker, data: _Map) -> tuple[list[str], list[tuple[float, ...]
         for k, (pname, value) in enumerate(items):
             key = f"anchors.{pname}" if isinstance(raw, dict) else f"anchors[{k}]"
             where = c.line_of(raw, pname if isinstance(raw, dict) else k)
-            if isinstance(raw, dict) and (pname == END_EFFECTOR or not _NAME.match(pname)):
+            if isinstance(raw, dict) and (pname == END_EFFECTOR or not NAME_PATTERN.match(pname)):
                 c.fail(key, "anchor names are letters, digits, _ and - only, and not P", where)
             if isinstance(value, list) and len(value) in (2, 3) and len(value) != dim:
                 c.fail(key, f"has {len(value)} coordinates where the other anchors have {dim}", where)
@@ -472,7 +465,7 @@ def _anchors(c: _Checker, data: _Map) -> tuple[list[str], list[tuple[float, ...]
     return names, points
 
 
-def _shapes(c: _Checker, data: _Map) -> tuple[str, ...]:
+def _shapes(c: Checker, data: LineMap) -> tuple[str, ...]:
     allowed = ", ".join(f"{k} [{', '.join(v)}]" for k, v in SHAPES.items())
     if "shapes" not in data:
         return tuple(SHAPES)
@@ -488,7 +481,7 @@ def _shapes(c: _Checker, data: _Map) -> tuple[str, ...]:
         elif isinstance(item, list) and tuple(str(s) for s in item) in by_pattern:
             shape = by_pattern[tuple(str(s) for s in item)]
         else:
-            hint = _closest(item, tuple(SHAPES)) if isinstance(item, str) else ""
+            hint = closest_hint(item, tuple(SHAPES)) if isinstance(item, str) else ""
             c.fail(key, f"unknown route shape {item!r}{hint}; allowed: {allowed}", at)
         if shape in out:
             c.fail(key, f"{shape} is listed twice", at)
@@ -496,7 +489,7 @@ def _shapes(c: _Checker, data: _Map) -> tuple[str, ...]:
     return tuple(out)
 
 
-def _cases(c: _Checker, data: _Map, path: str, dim: int = 2) -> tuple[Robot, ...]:
+def _cases(c: Checker, data: LineMap, path: str, dim: int = 2) -> tuple[Robot, ...]:
     from ..robot.bundled import resolve
 
     raw = data.get("cases", list(DEFAULT_CASES) if dim == 2 else [])  # the paper's cases are planar
@@ -967,7 +960,7 @@ def run_study(
     [(name, design number or None, on the front, dominating design number or None, why not)]
     (and ``n_front_converged``, ``front_changes``: the designs that joined or left the front).
     """
-    from .. import __version__
+    from .._version import __version__
     from . import store
 
     if converged is not None:
