@@ -812,7 +812,7 @@ def study(
             show.close()
         data = read_study(report) if result is None or plot_file is not None else None
         if plot_file is not None:
-            from .run.study import plot_study
+            from .views.study_figure import plot_study
 
             plot_study(data, plot_file)
     except KeyboardInterrupt as exc:
