@@ -624,7 +624,7 @@ def test_a_family_far_too_large_is_refused_at_once(tmp_path, anchors, shapes):
 
 
 def test_the_lower_bound_never_exceeds_the_exact_count():
-    from cdprstiff.run.study import _Family, design_lower_bound
+    from cdprstiff.run.study import Family, design_lower_bound
 
     for count, cables, symmetry, mirror in [(6, 2, 1, False), (12, 3, 3, False), (8, 4, 2, True), (5, 3, 1, False)]:
         text = yaml.safe_dump(
@@ -635,7 +635,7 @@ def test_the_lower_bound_never_exceeds_the_exact_count():
         study = parse_study(text)
         exact = len(enumerate_designs(study))
         bound, _ = design_lower_bound(count, study.shapes, cables, symmetry, mirror)
-        assert bound <= exact <= _Family(study).count(), (count, cables, symmetry)
+        assert bound <= exact <= Family(study).count(), (count, cables, symmetry)
 
 
 # ---------------------------------------------------------------- spatial families (issue 11)
@@ -710,10 +710,10 @@ def test_bad_spatial_study_file(tmp_path, change, key, words):
 
 
 def test_congruence_in_space_keeps_the_vertical_axis():
-    from cdprstiff.run.study import _isometries
+    from cdprstiff.run.study import isometries
 
     study = load_study(SPATIAL_FAMILY)
-    perms = _isometries(np.array(study.anchors), 1e-9)
+    perms = isometries(np.array(study.anchors), 1e-9)
     # the square antiprism's symmetries that keep z: 4 rotations and 4 vertical mirrors
     assert len(perms) == 8
     for p in perms:  # floor anchors stay at the floor
