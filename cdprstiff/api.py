@@ -521,7 +521,7 @@ def _dataset_summary(result) -> dict[str, Any]:
 
 
 def _plain(value: Any) -> Any:
-    from .run.store import _plain as plain
+    from .run.store import plain
 
     if hasattr(value, "tolist") and getattr(value, "ndim", 0):
         return [plain(v) for v in value.tolist()]
@@ -1058,7 +1058,7 @@ def open_study(path: str | os.PathLike) -> xr.Dataset:
     variables: dict[str, Any] = {}
     for name, column in d.items():
         dims = ("design", "cable") if name == "routes" else ("design",)
-        units, long_name = store._STUDY_UNITS.get(name, ("", ""))
+        units, long_name = store.STUDY_UNITS.get(name, ("", ""))
         attrs = {"units": units, "long_name": long_name} if long_name else {}
         variables[name] = xr.Variable(dims, np.asarray(column), attrs)
     variables["front"] = xr.Variable(("rank",), np.asarray(data["front"], dtype=np.int64))

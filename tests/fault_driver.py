@@ -73,7 +73,7 @@ def main() -> None:
                 _pause(opts.pause_at)
             return real_replace(src, dst, *a, **k)
 
-        store.os.replace = replace
+        os.replace = replace  # the os module every writer uses
     elif opts.pause_at == "unlock":
         real_exit = files.OutputLock.__exit__
 
