@@ -60,7 +60,7 @@ class FakeTask:
         np.greater(f["lambda_min"], 0.5, out=f["wfw"], casting="unsafe")
         np.subtract(f["lambda_min"], 0.5, out=f["wfw_margin"])
         np.copyto(f["wcw_margin"], f["lambda_min"])
-        return sweep._chunk(r0, r1, f, f["wcw"].view(bool))
+        return sweep.make_chunk(r0, r1, f, f["wcw"].view(bool))
 
 
 def axes3(nz=5, ny=7, nx=9, slow="z"):

@@ -26,7 +26,9 @@ import numpy as np
 from ..errors import CdprError
 from ..kernels.kinematics import Geometry, geometry_from_robot
 from ..robot.model import Grid, Robot
+from .chunks import DEFAULT_CHUNK, plan_chunks
 from .pareto import OBJECTIVES, dominated_by, dominates, objective_matrix, pareto_front
+from .statistics import Statistics, stat_fields
 from .study_plan import (
     SHAPES,
     CableKey,
@@ -47,7 +49,7 @@ from .study_plan import (
     route_text,
 )
 from .study_schema import load_study, parse_study, resolve_study
-from .sweep import DEFAULT_CHUNK, RowTask, Statistics, plan_chunks, stat_fields
+from .sweep import RowTask
 
 __all__ = [
     "OBJECTIVES",
