@@ -84,6 +84,94 @@ def test_directory_is_not_a_robot_file(tmp_path):
         load_robot(tmp_path)
 
 
+def _cli(*args, cwd):
+    """``python -m cdprstiff ARGS`` in a subprocess, as a user runs it."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = str(Path(__file__).resolve().parent.parent)
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [root, os.environ.get("PYTHONPATH")]))}
+    argv = [sys.executable, "-m", "cdprstiff", *map(str, args)]
+    return subprocess.run(argv, cwd=cwd, env=env, capture_output=True, text=True, timeout=300)
+
+
+def _hdf5(path, fmt=None, userblock=0):
+    import h5py
+
+    with h5py.File(path, "w", userblock_size=userblock) as f:
+        if fmt is not None:
+            f.attrs["format"] = fmt
+    return path
+
+
+@pytest.mark.slow
+def test_a_result_file_given_for_a_robot_file_is_named_so_by_every_command(tmp_path):
+    # a real result of `cdprstiff sweep`, given where a robot file is expected
+    made = _cli("sweep", "case1", "-o", "case1.h5", "--n", "3", "--workers", "1", cwd=tmp_path)
+    assert made.returncode == 0, made.stderr
+    want = (
+        "error: case1.h5: is an HDF5 result file of `cdprstiff sweep`, not a robot file; "
+        "read it with `cdprstiff table` or `cdprstiff plot`\n"
+    )
+    for args in (("show",), ("point", "0", "0"), ("integrate",), ("sweep", "-o", "out.h5")):
+        proc = _cli(args[0], "case1.h5", *args[1:], cwd=tmp_path)
+        assert (proc.returncode, proc.stdout, proc.stderr) == (2, "", want), args
+    proc = _cli("study", "case1.h5", cwd=tmp_path)
+    assert proc.returncode == 2
+    assert proc.stderr.startswith("error: case1.h5: is an HDF5 result file of `cdprstiff sweep`, not a study file;")
+    assert not (tmp_path / "out.h5").exists()
+
+
+def test_a_file_that_is_not_utf8_is_named_not_a_text_robot_file(tmp_path):
+    path = tmp_path / "latin1.yaml"
+    path.write_bytes("name: tiny\ndescription: café\n".encode("latin-1"))
+    proc = _cli("show", path.name, cwd=tmp_path)
+    assert (proc.returncode, proc.stdout) == (2, "")
+    assert proc.stderr == "error: latin1.yaml: is not a text (UTF-8) robot file: byte 0xe9 on line 2 is not UTF-8\n"
+
+
+@pytest.mark.parametrize(
+    ("fmt", "userblock", "words"),
+    [
+        ("cdprstiff.sweep", 0, "is an HDF5 result file of `cdprstiff sweep`, not a robot file; read it with"),
+        ("cdprstiff.sweep", 1024, "is an HDF5 result file of `cdprstiff sweep`, not a robot"),  # after a user block
+        ("cdprstiff.study", 0, "is an HDF5 study result of `cdprstiff study`, not a robot file; read it with"),
+        ("someone.else", 0, "is an HDF5 file, not a robot file"),
+        (None, 0, "is an HDF5 file, not a robot file"),
+    ],
+)
+def test_an_hdf5_file_is_named_as_what_it_is(tmp_path, fmt, userblock, words):
+    path = _hdf5(tmp_path / "x.h5", fmt, userblock)
+    with pytest.raises(RobotFileError) as info:
+        load_robot(path)
+    assert str(info.value).startswith(f"{path}: {words}"), str(info.value)
+    assert "codec" not in str(info.value)
+    assert "\n" not in str(info.value)
+
+
+def test_a_damaged_or_large_hdf5_file_is_still_named_an_hdf5_file(tmp_path, monkeypatch):
+    from cdprstiff.robot import schema
+
+    path = _hdf5(tmp_path / "x.h5", "cdprstiff.sweep")
+    damaged = tmp_path / "damaged.h5"
+    damaged.write_bytes(path.read_bytes()[:100])
+    with pytest.raises(RobotFileError, match="is an HDF5 file, not a robot file"):
+        load_robot(damaged)
+    monkeypatch.setattr(schema, "READ_LIMIT", 64)  # a result file larger than the read limit
+    with pytest.raises(RobotFileError, match="is an HDF5 result file of `cdprstiff sweep`"):
+        load_robot(path)
+
+
+def test_the_result_formats_named_in_robot_are_those_the_result_files_carry():
+    from cdprstiff.robot import schema
+    from cdprstiff.run.study_store import STUDY_FORMAT
+    from cdprstiff.run.sweep_format import FORMAT
+
+    assert (schema.SWEEP_FORMAT, schema.STUDY_FORMAT) == (FORMAT, STUDY_FORMAT)
+
+
 @pytest.mark.parametrize("text", ["", "\n\n   \n", "# only a comment\n", "---\n"])
 def test_empty_file(write_yaml, text):
     exc = error_of(write_yaml, text)

@@ -43,12 +43,15 @@ READ_LIMIT = 16 * 2**20  # bytes: a robot file is a few kB; this bounds what the
 
 
 def read_input(path: str | Path, what: str = "robot file") -> str:
-    """The text of an input file; RobotFileError (naming the file) when it cannot be read."""
+    """The text of an input file; RobotFileError (naming the file) when it cannot be read: a
+    result file (HDF5) or any other file that is not UTF-8 text is named as such."""
     shown = str(path)
     try:
         with open(path, "rb") as f:
             # bytes, then decoded: the text is kept exactly as in the file (CRLF included)
             data = f.read(READ_LIMIT + 1)
+        if _is_hdf5(data):  # before the size: a large result file is a result file, not a large input
+            raise RobotFileError(shown, None, _hdf5_kind(path, what))
         if len(data) > READ_LIMIT:
             raise RobotFileError(shown, None, f"larger than {READ_LIMIT // 2**20} MB: not a {what}")
         return data.decode("utf-8")
@@ -57,7 +60,50 @@ def read_input(path: str | Path, what: str = "robot file") -> str:
     except OSError as exc:
         raise RobotFileError(shown, None, why_missing(path) or f"cannot read: {exc}") from None
     except UnicodeDecodeError as exc:
-        raise RobotFileError(shown, None, f"cannot read: {exc}") from None
+        line = data.count(b"\n", 0, exc.start) + 1
+        why = f"is not a text (UTF-8) {what}: byte 0x{data[exc.start]:02x} on line {line} is not UTF-8"
+        raise RobotFileError(shown, None, why) from None
+
+
+# HDF5's signature, at the start of the file or after a user block of 512, 1024, 2048, ... bytes
+HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
+# the ``format`` attribute of cdprstiff's result files (``run.sweep_format.FORMAT``,
+# ``run.study_store.STUDY_FORMAT``), named here so that robot/ imports nothing of run/
+SWEEP_FORMAT, STUDY_FORMAT = "cdprstiff.sweep", "cdprstiff.study"
+
+
+def _is_hdf5(data: bytes) -> bool:
+    if data.startswith(HDF5_SIGNATURE):
+        return True
+    at = 512
+    while at + len(HDF5_SIGNATURE) <= len(data):
+        if data.startswith(HDF5_SIGNATURE, at):
+            return True
+        at *= 2
+    return False
+
+
+def _hdf5_kind(path: str | Path, what: str) -> str:
+    """What an HDF5 file given as an input file is, and which commands read it."""
+    found = None
+    try:
+        import h5py
+
+        with h5py.File(path, "r") as f:
+            found = f.attrs.get("format")
+        if isinstance(found, bytes):
+            found = found.decode(errors="replace")
+        if not isinstance(found, str):  # an array, a number: not one of cdprstiff's
+            found = None
+    except Exception:  # damaged or crafted: an HDF5 file all the same
+        found = None
+    if found == SWEEP_FORMAT:
+        read = "read it with `cdprstiff table` or `cdprstiff plot`"
+        return f"is an HDF5 result file of `cdprstiff sweep`, not a {what}; {read}"
+    if found == STUDY_FORMAT:
+        read = "read it with `cdprstiff study --report`"
+        return f"is an HDF5 study result of `cdprstiff study`, not a {what}; {read}"
+    return f"is an HDF5 file, not a {what} (a {what} is YAML text)"
 
 
 def load_robot(path: str | Path) -> Robot:
