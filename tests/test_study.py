@@ -847,3 +847,66 @@ def test_a_study_file_with_format_version_true_is_refused(tmp_path):
     result = invoke("study", "--report", out)
     assert_one_error_line(result)
     assert "attribute 'format_version' is True, not an integer" in result.output
+
+
+# ---------------------------------------------------------------- the report has the columns of the family's class
+
+
+def cli(*args, cwd):
+    """``python -m cdprstiff ARGS`` in a subprocess, as a user runs it; exit 0 and no stderr required."""
+    import os
+    import subprocess
+    import sys
+
+    root = str(CONFIGS.parent)
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [root, os.environ.get("PYTHONPATH")]))}
+    argv = [sys.executable, "-m", "cdprstiff", *map(str, args)]
+    proc = subprocess.run(argv, cwd=cwd, env=env, capture_output=True, text=True, timeout=300)
+    assert (proc.returncode, proc.stderr) == (0, ""), (args, proc.stderr)
+    return proc.stdout
+
+
+def _header(text: str, first: str) -> list[str]:
+    """The column titles of the table whose header line starts with ``first`` (two spaces apart)."""
+    line = next(ln for ln in text.splitlines() if ln.startswith(first))
+    return [t.strip() for t in line.split("  ") if t.strip()]
+
+
+@pytest.mark.slow
+def test_a_spatial_study_report_has_the_columns_a_spatial_sweep_has(tmp_path):
+    cli("study", "study_spatial_family", "--n", 5, "-o", "s.h5", "-w", 1, cwd=tmp_path)
+    report = strict_json(cli("study", "--report", "s.h5", "--format", "json", cwd=tmp_path))
+    assert report["study"]["nz"] == 5
+    assert report["study"]["robot_class"] == "spatial_point"
+    best = report["front"][0]
+    # the study's means are a sweep's of the design's robot file, as `table` shows them: mid among them
+    study = load_study(SPATIAL_FAMILY).with_grid(5)
+    (tmp_path / "best.yaml").write_text(design_yaml(study, enumerate_designs(study)[best["design"]], "best"))
+    cli("sweep", "best.yaml", "-o", "best.h5", "-w", 1, cwd=tmp_path)
+    (swept,) = strict_json(cli("table", "best.h5", "--format", "json", cwd=tmp_path))
+    for key in ("mean_lambda_min", "mean_lambda_mid", "mean_lambda_max", "mean_ratio", "wcw_coverage"):
+        assert best[key] == swept[key], key
+    assert all(math.isfinite(row["mean_lambda_mid"]) for row in report["front"])
+    # the text report's statistics are Table 3's columns of that sweep, then the coverages
+    table3 = _header(cli("table", "best.h5", cwd=tmp_path), "robot")[4:]
+    assert table3 == ["min (N/m)", "mid (N/m)", "max (N/m)", "ratio"]
+    text = cli("study", "--report", "s.h5", cwd=tmp_path)
+    assert _header(text, "design") == ["design", "shape", *table3, "WCW (%)", "WFW (%)", "case", "routes", "congruent"]
+    csv_header = cli("study", "--report", "s.h5", "--format", "csv", cwd=tmp_path).splitlines()[0]
+    assert csv_header.startswith("design,shape,routes,mean_lambda_min,mean_lambda_mid,mean_lambda_max,mean_ratio,")
+    with h5py.File(tmp_path / "s.h5") as f:
+        assert f["designs/mean_lambda_mid"].attrs["units"] == "N/m"
+
+
+def test_a_planar_study_report_has_the_columns_of_a_planar_sweep(family_run):
+    from cdprstiff.views.report import render_study
+
+    _, out, _ = family_run
+    data = read_study(out)
+    assert "mean_lambda_mid" not in data["designs"]
+    assert data["attrs"]["robot_class"] == "planar_point"
+    text = render_study(data)
+    assert _header(text, "design")[2:9] == ["min (N/m)", "max (N/m)", "ratio", "WCW (%)", "WFW (%)", "case", "routes"]
+    study = strict_json(render_study(data, "json"))["study"]
+    assert "nz" not in study
+    assert study["robot_class"] == "planar_point"

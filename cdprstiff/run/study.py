@@ -28,7 +28,7 @@ from ..kernels.kinematics import Geometry, geometry_from_robot
 from ..robot.model import Grid, Robot
 from .chunks import DEFAULT_CHUNK, plan_chunks
 from .pareto import OBJECTIVES, dominated_by, dominates, objective_matrix, pareto_front
-from .statistics import Statistics, stat_fields
+from .statistics import STAT_FIELDS, Statistics, stat_fields
 from .study_plan import (
     SHAPES,
     CableKey,
@@ -82,9 +82,16 @@ __all__ = [
     "route_names",
     "route_text",
     "run_study",
+    "summary_keys",
 ]
 
 SUMMARY_KEYS = ("mean_lambda_min", "mean_lambda_max", "mean_ratio", "wcw_coverage", "wfw_coverage", "n_wcw", "n_wfw")
+
+
+def summary_keys(robot_class: str = "planar_point") -> tuple[str, ...]:
+    """The summary keys a study keeps of each design: SUMMARY_KEYS, then the means of the further
+    fields of the class (``mean_lambda_mid`` of a spatial point mass), as a sweep's summary has them."""
+    return (*SUMMARY_KEYS, *(f"mean_{s}" for s in stat_fields(robot_class) if s not in STAT_FIELDS))
 
 
 def design_summary(geom: Geometry, grid: Grid, out: dict | None = None, chunk_size: int = DEFAULT_CHUNK):
@@ -242,7 +249,7 @@ def run_study(
         "shape": np.array([d.shape for d in designs], dtype=object),
         **{
             k: np.array([s[k] for s in summaries], dtype=np.int64 if k.startswith("n_") else float)
-            for k in SUMMARY_KEYS
+            for k in summary_keys(study.robot_class)
         },
         "pareto": front.astype(np.uint8),
         "dominated_by": beaten_by,
@@ -272,6 +279,7 @@ def run_study(
         "description": study.description,
         "study_yaml": study.source,
         "study_path": study.path,
+        "robot_class": study.robot_class,
         "model": "elastic",
         "cdprstiff_version": __version__,
         "n_designs": len(designs),

@@ -117,6 +117,11 @@ class Study:
         """2 for a planar family, 3 for a spatial one."""
         return len(self.anchors[0])
 
+    @property
+    def robot_class(self) -> str:
+        """The class of every design: a planar point mass, or a spatial one."""
+        return "planar_point" if self.dim == 2 else "spatial_point"
+
     def with_grid(self, n: int) -> Study:
         """The same study on a grid of n points per axis, of the same extent."""
         from ..options import integer

@@ -333,7 +333,7 @@ def _cases(c: Checker, data: LineMap, path: str, dim: int = 2) -> tuple[Robot, .
         if not where.is_file():
             c.fail(f"cases[{j}]", f"no robot file or bundled robot {item!r}", c.line_of(raw, j))
         robot = load_robot(where)
-        if robot.robot_class != ("planar_point" if dim == 2 else "spatial_point"):
+        if robot.robot_class != ("planar_point" if dim == 2 else "spatial_point"):  # Study.robot_class
             kind = "planar" if dim == 2 else "spatial"
             c.fail(f"cases[{j}]", f"{item} is a {robot.robot_class.replace('_', ' ')}; the family is {kind}", line)
         robots.append(robot)

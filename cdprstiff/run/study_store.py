@@ -22,6 +22,7 @@ STUDY_FORMAT = "cdprstiff.study"
 STUDY_FORMAT_VERSION = 1
 STUDY_UNITS = {
     "mean_lambda_min": ("N/m", "mean over the WCW of the smallest eigenvalue of K"),
+    "mean_lambda_mid": ("N/m", "mean over the WCW of the middle eigenvalue of K (a spatial point mass)"),
     "mean_lambda_max": ("N/m", "mean over the WCW of the largest eigenvalue of K"),
     "mean_ratio": ("1", "mean over the WCW of lambda_min / lambda_max"),
     "wcw_coverage": ("1", "fraction of the grid points in the wrench-closure workspace"),

@@ -230,14 +230,22 @@ def render(rows: list[dict[str, Any]], fmt: str = "text") -> str:
 
 # ---------------------------------------------------------------- design studies
 
-STUDY_STATS = (
-    ("mean_lambda_min", "min (N/m)"),
-    ("mean_lambda_max", "max (N/m)"),
-    ("mean_ratio", "ratio"),
-    ("wcw_coverage", "WCW (%)"),
-    ("wfw_coverage", "WFW (%)"),
-)
+# The statistics of a design a study report may show: Table 3's and Table 4's coverages, with their
+# titles; a report shows those its designs have, as ``table`` does (``mean_lambda_mid`` of a
+# spatial family).
+STUDY_STATS = (*TABLE3, *TABLE4[:2])
 STUDY_FORMATS = ("text", "markdown", "csv", "json")
+
+
+def study_stats(data: dict[str, Any]) -> list[tuple[str, str]]:
+    """The statistics (key, title) of a study's report: those of STUDY_STATS its designs have,
+    Table 3's first three and the coverages always (``table``'s ``_columns``)."""
+    return _columns([data["designs"]], STUDY_STATS)
+
+
+def robot_class(attrs: dict[str, Any]) -> str:
+    """The class of a study's designs; of a file before the attribute, from its grid."""
+    return attrs.get("robot_class") or ("spatial_point" if "nz" in attrs else "planar_point")
 
 
 def case_placements(data: dict[str, Any]) -> list[dict[str, Any]]:
@@ -245,6 +253,7 @@ def case_placements(data: dict[str, Any]) -> list[dict[str, Any]]:
     number (None when the family does not contain it, with the reason in ``note``), whether it
     is on the front, the front design that dominates it, and its statistics."""
     d, cases = data["designs"], data["cases"]
+    stats = study_stats(data)
     out = []
     for j in range(len(cases["name"])):
         i = int(cases["design"][j])
@@ -253,17 +262,18 @@ def case_placements(data: dict[str, Any]) -> list[dict[str, Any]]:
         if i >= 0:
             row["on_front"] = bool(d["pareto"][i])
             row["dominated_by"] = None if row["on_front"] else int(d["dominated_by"][i])
-            row.update({k: _number(d[k][i].item()) for k, _ in STUDY_STATS})
+            row.update({k: _number(d[k][i].item()) for k, _ in stats})
         out.append(row)
     return out
 
 
 def _front_rows(data: dict[str, Any]) -> list[dict[str, Any]]:
     d = data["designs"]
+    stats = study_stats(data)
     rows = []
     for i in data["front"].tolist():
         row = {"design": i, "shape": str(d["shape"][i]), "routes": [str(r) for r in d["routes"][i]]}
-        row.update({k: _number(d[k][i].item()) for k, _ in STUDY_STATS})
+        row.update({k: _number(d[k][i].item()) for k, _ in stats})
         row["case"] = str(d["case"][i])
         row["congruent"] = int(d["congruent"][i]) if "congruent" in d else i
         rows.append(row)
@@ -317,47 +327,50 @@ def render_study(data: dict[str, Any], fmt: str = "text") -> str:
     """The Pareto front of a study (as read by ``store.read_study``) and where each
     reference case sits: on the front, dominated (and by which front design), or outside the
     family."""
-    front, cases = _front_rows(data), case_placements(data)
+    front, cases, stats = _front_rows(data), case_placements(data), study_stats(data)
     if fmt == "json":
-        keep = ("name", "n_designs", "n_cables", "shapes", "symmetry", "mirror", "nx", "ny", "n_front", "objectives")
-        study = {k: data["attrs"].get(k) for k in keep}
+        attrs = data["attrs"]
+        keep = ("name", "n_designs", "n_cables", "shapes", "symmetry", "mirror", "nx", "ny", "nz", "n_front")
+        study = {k: attrs.get(k) for k in keep if k != "nz" or "nz" in attrs}  # nz: a spatial family's
+        study.update(robot_class=robot_class(attrs), objectives=attrs.get("objectives"))
         return json.dumps({"study": study, "front": front, "cases": cases}, indent=2)
     if fmt == "csv":
         buf = io.StringIO()
         writer = csv.writer(buf, lineterminator="\n")
-        writer.writerow(["design", "shape", "routes", *(k for k, _ in STUDY_STATS), "case"])
+        writer.writerow(["design", "shape", "routes", *(k for k, _ in stats), "case"])
         for r in front:
-            cells = ["" if r[k] is None else r[k] for k, _ in STUDY_STATS]
+            cells = ["" if r[k] is None else r[k] for k, _ in stats]
             writer.writerow([r["design"], r["shape"], "; ".join(r["routes"]), *cells, r["case"]])
         return buf.getvalue().rstrip("\n")
-    header = ["design", "shape", *(t for _, t in STUDY_STATS), "case", "routes", "congruent"]
+    header = ["design", "shape", *(t for _, t in stats), "case", "routes", "congruent"]
     body = [
         [
             str(r["design"]),
             r["shape"],
-            *(_cell(k, r[k]) for k, _ in STUDY_STATS),
+            *(_cell(k, r[k]) for k, _ in stats),
             _cases_of(r, also),
             "; ".join(r["routes"]),
             ", ".join(str(a["design"]) for a in also),
         ]
         for r, also in _by_congruence(front)
     ]
-    case_header = ["case", "design", "place", *(t for _, t in STUDY_STATS)]
+    case_header = ["case", "design", "place", *(t for _, t in stats)]
     case_body = []
     for c in cases:
         if c["design"] is None:
-            place, stats = f"not in the family: {c['note']}", [""] * len(STUDY_STATS)
+            place, cells = f"not in the family: {c['note']}", [""] * len(stats)
         else:
             place = "on the front" if c["on_front"] else f"dominated by design {c['dominated_by']}"
-            stats = [_cell(k, c[k]) for k, _ in STUDY_STATS]
-        case_body.append([c["case"], "" if c["design"] is None else str(c["design"]), place, *stats])
+            cells = [_cell(k, c[k]) for k, _ in stats]
+        case_body.append([c["case"], "" if c["design"] is None else str(c["design"]), place, *cells])
     title = _study_title(data["attrs"])
     if fmt == "markdown":
         tables = [_markdown("Pareto front", header, body)]
         if cases:
             tables.append(_markdown("Reference cases", case_header, case_body))
         return title + "\n\n" + "\n\n".join(tables)
-    out = [title, "", *_aligned(header, body, {1, 7, 8, 9})]
+    left = {1, *range(len(stats) + 2, len(header))}  # shape, and case, routes, congruent
+    out = [title, "", *_aligned(header, body, left)]
     if cases:
         out += ["", "Reference cases:", *_aligned(case_header, case_body, {0, 2})]
     return "\n".join(out)
