@@ -216,3 +216,16 @@ def test_the_columns_of_the_other_classes(tmp_path):
     s = summary_of(tmp_path / "phi2.h5")
     assert f"WCW for every phi {100 * s['wcw_total_coverage']:.2f} %" in line
     assert f"mean rot {s['mean_rot']:.4g} N m/rad" in line
+
+
+@pytest.mark.parametrize(("n", "points"), [(0, "0 points"), (1, "1 point"), (2, "2 points")])
+def test_a_solver_note_counts_one_point_in_the_singular(n, points):
+    from cdprstiff.views.report import solver_note
+
+    row = {"name": "case1", "model": "full", "n_tension_feasible": n, "n_mean": n, "n_qp_unsolved": n}
+    row |= {"wfw_method": "lp", "polygon": 8, "n_lp_unsolved": n, "wfw_exact_coverage": 0.25}
+    wcw = points.replace("point", "WCW point")
+    assert solver_note(row) == (
+        f"case1 (full, lp 8-gon): means over the {wcw} with feasible tensions; "
+        f"WFW LP not solved at {points} (exact WFW 25.00 %); tension QP not solved at {points}"
+    )

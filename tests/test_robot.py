@@ -345,6 +345,16 @@ def test_mapping_form_overrides_e_a_and_tension(write_yaml):
 # ---------------------------------------------------------------- points and expressions
 
 
+@pytest.mark.parametrize(
+    ("value", "got"), [("[0]", "got 1 value"), ("[]", "got 0 values"), ("[0, 1, 2, 3]", "got 4 values")]
+)
+def test_a_point_of_one_coordinate_is_one_value_not_one_values(tmp_path, value, got):
+    (tmp_path / "bad.yaml").write_text(edit("  B1: [0, 1]", f"  B1: {value}"), encoding="utf-8")
+    proc = _cli("show", "bad.yaml", cwd=tmp_path)
+    assert (proc.returncode, proc.stdout) == (2, "")
+    assert proc.stderr == f"error: bad.yaml: points.B1: expected 2 coordinates [x, y], {got} (line 3)\n"
+
+
 @pytest.mark.parametrize("value", ["[0]", "[0, 1, 2]", "[]", "3", "{x: 0, y: 1}", "null"])
 def test_point_needs_exactly_two_coordinates(write_yaml, value):
     exc = error_of(write_yaml, edit("  B1: [0, 1]", f"  B1: {value}"))

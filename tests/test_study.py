@@ -910,3 +910,23 @@ def test_a_planar_study_report_has_the_columns_of_a_planar_sweep(family_run):
     study = strict_json(render_study(data, "json"))["study"]
     assert "nz" not in study
     assert study["robot_class"] == "planar_point"
+
+
+ONE_DESIGN = """\
+name: one
+anchors: {circle: {count: 3, radius: 1, phase: 0}}
+cables: 3
+shapes: [classic]
+symmetry: 3
+cases: []
+grid: {x: [-1, 1], y: [-1, 1], n: 5}
+"""
+
+
+def test_a_study_of_one_design_reports_one_design(tmp_path):
+    (tmp_path / "one.yaml").write_text(ONE_DESIGN, encoding="utf-8")
+    cli("study", "one.yaml", "-o", "one.h5", "-w", 1, cwd=tmp_path)
+    for fmt in ("text", "markdown"):
+        title = cli("study", "--report", "one.h5", "--format", fmt, cwd=tmp_path).splitlines()[:2]
+        assert title[0] == "Study one: 1 design of 3 cables (classic; 120-degree symmetry), grid 5 x 5."
+        assert title[1].startswith("Pareto front: 1 design that no other design beats on mean lambda_min")

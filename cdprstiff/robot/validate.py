@@ -55,6 +55,13 @@ _TOP_KEYS = (
 # ---------------------------------------------------------------- checks of one value
 
 
+def _values(value: Any) -> str:
+    """What was given for a list of coordinates: ``1 value``, ``3 values``, or the value itself."""
+    if not isinstance(value, list):
+        return repr(value)
+    return f"{len(value)} value" + ("" if len(value) == 1 else "s")
+
+
 class Checker:
     """Validation helpers that raise RobotFileError with the file (``path``), the key and the line."""
 
@@ -135,7 +142,7 @@ class Checker:
     ) -> tuple[float, ...]:
         """A list of ``sizes`` numbers (one of them), each within ``limit``."""
         if not isinstance(value, list) or len(value) not in sizes:
-            got = f"{len(value)} values" if isinstance(value, list) else repr(value)
+            got = _values(value)
             count = " or ".join(str(s) for s in sizes)
             self.fail(key, f"expected {count} coordinates {what}, got {got}", line)
         return tuple(self.number(v, f"{key}[{i}]", self.line_of(value, i), limit, unit) for i, v in enumerate(value))
@@ -143,7 +150,7 @@ class Checker:
     def pair(self, value: Any, key: str, line: int | None, what: str = "[x, y]", limit: float | None = None):
         """Exactly two numbers."""
         if not isinstance(value, list) or len(value) != 2:
-            got = f"{len(value)} values" if isinstance(value, list) else repr(value)
+            got = _values(value)
             self.fail(key, f"expected exactly two coordinates {what}, got {got}", line)
         return self.vector(value, key, line, (2,), what, limit)
 

@@ -48,6 +48,11 @@ TABLE4 = (
 )
 
 
+def counted(n: Any, noun: str, plural: str | None = None) -> str:
+    """``1 design``, ``2 designs``: a count and its noun, singular for one."""
+    return f"{n} {noun if n == 1 else plural or noun + 's'}"
+
+
 def _number(value: Any) -> float | None:
     return None if value is None or (isinstance(value, float) and math.isnan(value)) else value
 
@@ -121,12 +126,13 @@ def solver_note(row: dict[str, Any]) -> str:
     QP did not solve (they are outside the WFW, or have no stiffness, and are not hidden)."""
     parts = []
     if "n_tension_feasible" in row:
-        parts.append(f"means over the {row.get('n_mean')} WCW points with feasible tensions")
+        parts.append(f"means over the {counted(row.get('n_mean'), 'WCW point')} with feasible tensions")
     if "n_lp_unsolved" in row:
         exact = row.get("wfw_exact_coverage")
-        parts.append(f"WFW LP not solved at {row['n_lp_unsolved']} points (exact WFW {_cell('wfw_coverage', exact)} %)")
+        at = counted(row["n_lp_unsolved"], "point")
+        parts.append(f"WFW LP not solved at {at} (exact WFW {_cell('wfw_coverage', exact)} %)")
     if "n_qp_unsolved" in row:
-        parts.append(f"tension QP not solved at {row['n_qp_unsolved']} points")
+        parts.append(f"tension QP not solved at {counted(row['n_qp_unsolved'], 'point')}")
     text = "; ".join(parts)
     return f"{_label(row)}: {text}" if "name" in row else text
 
@@ -311,12 +317,13 @@ def _study_title(attrs: dict[str, Any]) -> str:
     symmetry = attrs["symmetry"]
     tied = f"{360 / symmetry:g}-degree symmetry" if symmetry > 1 else "no symmetry"
     mirror = ", mirror images identified" if attrs.get("mirror") else ""
+    designs, front = counted(attrs["n_designs"], "design"), counted(attrs["n_front"], "design")
     return (
-        f"Study {attrs['name']}: {attrs['n_designs']} designs of {attrs['n_cables']} cables "
+        f"Study {attrs['name']}: {designs} of {counted(attrs['n_cables'], 'cable')} "
         f"({', '.join(attrs['shapes'])}; {tied}{mirror}), grid {attrs['nx']} x {attrs['ny']}"
         + (f" x {attrs['nz']}" if "nz" in attrs else "")
         + ".\n"
-        f"Pareto front: {attrs['n_front']} designs that no other design beats on mean lambda_min, mean ratio, "
+        f"Pareto front: {front} that no other design beats on mean lambda_min, mean ratio, "
         "WCW and WFW coverage (all maximised), stiffest first; means over the WCW, coverage of all grid points.\n"
         "Designs congruent to a row's (the same cables after a rotation or reflection of the anchors: another "
         "design, whose statistics differ only by the grid) are listed in its last column."
