@@ -1,10 +1,16 @@
 """The choices a sweep is run with, as one typed object validated once: ``SweepOptions``.
 
-The CLI parses its options into a ``SweepOptions``, the Python API builds one from its
-keyword arguments; both hand it to the layers below, which read plain values from it. Every
-choice is an enum whose members are their own text (``Model("full") == "full"``), so a wrong
-value fails here, once, with the message the CLI prints (``--model: unknown model 'rigid';
-choose one of elastic, full``). Nothing heavy is imported here.
+A sweep's options are of two kinds, each a frozen object validated when made: ``Compute``,
+what is computed (model, WFW method, polygon, solver: the numbers depend on them), and
+``Execution``, how it is run (executor, scheduler, workers, chunk size, compression: the
+numbers do not depend on them). ``SweepOptions`` is the flat public object made of the two
+(``.compute``, ``.execution``). The CLI parses its options into a ``SweepOptions``, the
+Python API builds one from its keyword arguments; both hand it to the layers below, which
+read plain values from it; the kernels take a ``Compute``. Every choice is an enum whose
+members are their own text (``Model("full") == "full"``), so a wrong value fails here, once,
+with the message the CLI prints (``--model: unknown model 'rigid'; choose one of elastic,
+full``). Every constant of the options (``DEFAULT_POLYGON``, ``MAX_POLYGON``, the choice
+tuples ``MODELS`` ...) is defined here and imported elsewhere. Nothing heavy is imported here.
 """
 
 from __future__ import annotations
@@ -16,10 +22,16 @@ from typing import Any
 from .errors import CdprError
 
 __all__ = [
+    "COMPRESSIONS",
     "DEFAULT_POLYGON",
+    "EXECUTORS",
     "MAX_POLYGON",
     "MAX_WORKERS_PER_CORE",
+    "MODELS",
+    "WFW_METHODS",
     "Compression",
+    "Compute",
+    "Execution",
     "Executor",
     "Model",
     "StudyFormat",
@@ -140,6 +152,12 @@ class StudyFormat(_Choice):
     JSON = "json"
 
 
+# the choices' values, in order
+MODELS = Model.choices()
+WFW_METHODS = WfwMethod.choices()
+EXECUTORS = Executor.choices()
+COMPRESSIONS = Compression.choices()
+
 # what a wrong value is called in its message: "unknown <noun> 'x'"
 _NOUNS = {
     "Model": "model",
@@ -176,9 +194,195 @@ def real(value: Any, option: str) -> float:
         raise CdprError(f"{option}: a number too large for a float") from None
 
 
+# ---------------------------------------------------------------- the checks of the options
+
+
+def _put(obj: Any, name: str, value: Any) -> None:
+    object.__setattr__(obj, name, value)  # the objects are frozen
+
+
+def _check_model(o: Any) -> None:
+    _put(o, "model", Model.parse(o.model, "--model"))
+
+
+def _check_wfw_method(o: Any) -> None:
+    _put(o, "wfw_method", WfwMethod.parse(o.wfw_method, "--wfw-method"))
+
+
+def _check_executor(o: Any) -> None:
+    _put(o, "executor", Executor.parse(o.executor, "--executor"))
+
+
+def _check_compress(o: Any) -> None:
+    if o.compress is not None:
+        _put(o, "compress", Compression.parse(o.compress, "--compress"))
+
+
+def _check_workers(o: Any) -> None:
+    if o.workers is not None:
+        _put(o, "workers", check_workers(o.workers))
+
+
+def _check_polygon(o: Any) -> None:
+    if o.polygon is not None:
+        _put(o, "polygon", integer(o.polygon, "--polygon"))
+
+
+def _check_chunk_size(o: Any) -> None:
+    if o.chunk_size is not None:
+        _put(o, "chunk_size", integer(o.chunk_size, "--chunk-size", 1))
+
+
+def _check_polygon_bounds(o: Any) -> None:
+    if o.wfw_method == WfwMethod.LP:
+        if o.polygon < 3:
+            raise CdprError(f"--polygon: a polygon needs at least 3 vertices, got {o.polygon}")
+        if o.polygon > MAX_POLYGON:
+            raise CdprError(
+                f"--polygon: at most {MAX_POLYGON} vertices, got {o.polygon} (with {MAX_POLYGON} the polygon "
+                "is already within 5e-6 of the force disk's radius)"
+            )
+
+
+def _check_scheduler(o: Any) -> None:
+    if o.scheduler is not None and not isinstance(o.scheduler, str):
+        raise CdprError(f"--scheduler: expected an address such as tcp://host:8786, got {o.scheduler!r:.40}")
+
+
+def _check_solver(o: Any) -> None:
+    if o.solver is not None:
+        if not isinstance(o.solver, str) or not o.solver.strip():
+            raise CdprError(f"--solver: expected the name of a cvxpy solver, got {o.solver!r}")
+        if o.wfw_method != WfwMethod.LP:
+            raise CdprError("--solver: names the solver of the LP; use it with --wfw-method lp")
+        _put(o, "solver", o.solver.strip().upper())
+
+
+# Every check, by the field it reads first, in the one order all three objects make them (of
+# a value with several faults, the message names the first): each check normalises its field
+# (an enum for a choice's text, an int for a numpy integer, the solver's name in capitals).
+_CHECKS = (
+    ("model", _check_model),
+    ("wfw_method", _check_wfw_method),
+    ("executor", _check_executor),
+    ("compress", _check_compress),
+    ("workers", _check_workers),
+    ("polygon", _check_polygon),
+    ("chunk_size", _check_chunk_size),
+    ("polygon", _check_polygon_bounds),
+    ("scheduler", _check_scheduler),
+    ("solver", _check_solver),
+)
+
+
+def _validate(obj: Any) -> None:
+    """Every check of ``_CHECKS`` on the fields ``obj`` has, in order; CdprError at the first fault."""
+    names = {f.name for f in fields(obj)}
+    for name, check in _CHECKS:
+        if name in names:
+            check(obj)
+
+
+def _unchecked(cls: type, values: dict[str, Any]) -> Any:
+    """A ``cls`` holding ``values`` as they are, without its checks: for values already checked."""
+    obj = object.__new__(cls)
+    for name, value in values.items():
+        _put(obj, name, value)
+    return obj
+
+
+def _plain_dict(obj: Any) -> dict[str, Any]:
+    """Every field of the dataclass ``obj`` as a plain value (enums as their text)."""
+    return {f.name: (v.value if isinstance(v := getattr(obj, f.name), Enum) else v) for f in fields(obj)}
+
+
+# ---------------------------------------------------------------- what is computed, how it runs
+
+
+@dataclass(frozen=True)
+class Compute:
+    """What a sweep computes (the numbers depend on it); validated when made.
+
+    model : Model or str
+        ``elastic`` (K = J^T D J) or ``full`` (plus the tension term sum_i t_i Hess(l_i), at
+        the tension distribution).
+    wfw_method : WfwMethod or str
+        ``exact`` (the capacity margin) or ``lp`` (one LP per point against a polytope of the
+        required wrench set built from ``polygon`` vertices per disk or ball, see
+        ``kernels.polytope``).
+    polygon : int
+        Vertices of the polygon of the LP (``lp`` only), 3 ... MAX_POLYGON.
+    solver : str or None
+        A cvxpy solver for the LP (``lp`` only; e.g. ``"HIGHS"``); None: clarabel's native API.
+
+    The kernels take a ``Compute``; what needs them is in ``kernels.fields``: the stored
+    fields of a class (``option_specs``), the solvers of a geometry (``solver_set``), the
+    polytope a class can use (``check_compute``).
+    """
+
+    model: Model = Model.ELASTIC
+    wfw_method: WfwMethod = WfwMethod.EXACT
+    polygon: int = DEFAULT_POLYGON
+    solver: str | None = None
+
+    def __post_init__(self) -> None:
+        _validate(self)
+
+    @property
+    def plain(self) -> bool:
+        """The default computation: exact WFW, elastic K (no solver), the solver-free hot path."""
+        return self.model == Model.ELASTIC and self.wfw_method == WfwMethod.EXACT
+
+    def solves_per_point(self, n_cables: int, dof: int = 2) -> bool:
+        """Whether each grid point costs a solver call (an LP, or a QP unless n = dof + 1,
+        where the tension distribution has a closed form)."""
+        return self.wfw_method == WfwMethod.LP or (self.model == Model.FULL and n_cables != dof + 1)
+
+    def as_dict(self) -> dict[str, Any]:
+        """Every field as plain values (enums as their text)."""
+        return _plain_dict(self)
+
+
+@dataclass(frozen=True)
+class Execution:
+    """How a sweep is run (the numbers do not depend on it); validated when made.
+
+    executor : Executor or str
+        ``local`` or ``dask`` (``scheduler`` implies dask).
+    scheduler : str or None
+        Address of a dask.distributed scheduler, ``tcp://host:port``.
+    workers : int or None
+        Processes, at most MAX_WORKERS_PER_CORE per core; None: the caller's default
+        (the API: every core; ``run.sweep.run_sweep``: 1, in-process).
+    chunk_size : int or None
+        Grid points per task, rounded to whole rows; None: the caller's default (the API:
+        ``run.sweep.choose_chunk_size``; ``run.sweep.run_sweep``: DEFAULT_CHUNK).
+    compress : Compression, str or None
+        ``lzf`` or ``gzip``; None stores the fields uncompressed.
+    """
+
+    executor: Executor = Executor.LOCAL
+    scheduler: str | None = None
+    workers: int | None = None
+    chunk_size: int | None = None
+    compress: Compression | None = None
+
+    def __post_init__(self) -> None:
+        _validate(self)
+
+    def as_dict(self) -> dict[str, Any]:
+        """Every field as plain values (enums as their text)."""
+        return _plain_dict(self)
+
+
+_COMPUTE = tuple(f.name for f in fields(Compute))
+_EXECUTION = tuple(f.name for f in fields(Execution))
+
+
 @dataclass(frozen=True)
 class SweepOptions:
-    """How a sweep is computed and run; validated when made.
+    """How a sweep is computed and run; validated when made: a ``Compute`` and an
+    ``Execution`` (``.compute``, ``.execution``) as one flat object.
 
     model : Model or str
         ``elastic`` or ``full``.
@@ -216,36 +420,27 @@ class SweepOptions:
     compress: Compression | None = None
 
     def __post_init__(self) -> None:
-        def put(name: str, value: Any) -> None:
-            object.__setattr__(self, name, value)
+        _validate(self)
 
-        put("model", Model.parse(self.model, "--model"))
-        put("wfw_method", WfwMethod.parse(self.wfw_method, "--wfw-method"))
-        put("executor", Executor.parse(self.executor, "--executor"))
-        if self.compress is not None:
-            put("compress", Compression.parse(self.compress, "--compress"))
-        if self.workers is not None:
-            put("workers", check_workers(self.workers))
-        for name, least in (("polygon", None), ("chunk_size", 1)):
-            value = getattr(self, name)
-            if value is not None:
-                put(name, integer(value, f"--{name.replace('_', '-')}", least))
-        if self.wfw_method == WfwMethod.LP:
-            if self.polygon < 3:
-                raise CdprError(f"--polygon: a polygon needs at least 3 vertices, got {self.polygon}")
-            if self.polygon > MAX_POLYGON:
-                raise CdprError(
-                    f"--polygon: at most {MAX_POLYGON} vertices, got {self.polygon} (with {MAX_POLYGON} the polygon "
-                    "is already within 5e-6 of the force disk's radius)"
-                )
-        if self.scheduler is not None and not isinstance(self.scheduler, str):
-            raise CdprError(f"--scheduler: expected an address such as tcp://host:8786, got {self.scheduler!r:.40}")
-        if self.solver is not None:
-            if not isinstance(self.solver, str) or not self.solver.strip():
-                raise CdprError(f"--solver: expected the name of a cvxpy solver, got {self.solver!r}")
-            if self.wfw_method != WfwMethod.LP:
-                raise CdprError("--solver: names the solver of the LP; use it with --wfw-method lp")
-            put("solver", self.solver.strip().upper())
+    @classmethod
+    def of(cls, compute: Compute | None = None, execution: Execution | None = None) -> SweepOptions:
+        """The options of ``compute`` and ``execution`` (each checked when it was made; None:
+        the defaults)."""
+        compute = compute if compute is not None else Compute()
+        execution = execution if execution is not None else Execution()
+        values = {name: getattr(compute, name) for name in _COMPUTE}
+        values.update((name, getattr(execution, name)) for name in _EXECUTION)
+        return _unchecked(cls, values)
+
+    @property
+    def compute(self) -> Compute:
+        """What is computed: model, WFW method, polygon, solver."""
+        return _unchecked(Compute, {name: getattr(self, name) for name in _COMPUTE})
+
+    @property
+    def execution(self) -> Execution:
+        """How it is run: executor, scheduler, workers, chunk size, compression."""
+        return _unchecked(Execution, {name: getattr(self, name) for name in _EXECUTION})
 
     @property
     def plain(self) -> bool:
@@ -254,4 +449,4 @@ class SweepOptions:
 
     def as_dict(self) -> dict[str, Any]:
         """Every option as plain values (enums as their text)."""
-        return {f.name: (v.value if isinstance(v := getattr(self, f.name), Enum) else v) for f in fields(self)}
+        return _plain_dict(self)
