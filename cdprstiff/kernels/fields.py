@@ -1,14 +1,19 @@
 """Every per-point field of a planar point-mass sweep (the compiled kernel), and the sweep options
 of every robot class (LP wrench feasibility, the full stiffness model) with their
 solver-backed fields: ``evaluate_options_rows`` (rows of a grid) and
-``evaluate_options_points`` (any poses), the planar point mass's ``evaluate_options``."""
+``evaluate_options_points`` (any poses), the planar point mass's ``evaluate_options``.
+
+The options are an ``options.Compute``; what of them needs the kernels is here:
+``option_specs`` (the stored fields of a class), ``solver_set`` (the solvers of a geometry),
+``check_compute`` (the polytope a class can use). ``Options`` is the deprecated old form."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
+from ..options import DEFAULT_POLYGON, Compute
+from ..options import MODELS as MODELS
+from ..options import WFW_METHODS as WFW_METHODS
 from .compiled import evaluate_points, evaluate_rows
 from .kinematics import Geometry, jacobian_rows, singular
 from .specs import PLANAR_POINT, STIFFNESS_FIELDS, FieldSpec, field_specs
@@ -20,14 +25,18 @@ __all__ = [
     "FIELDS",
     "SPECS",
     "UNITS",
+    "Compute",
     "FieldSpec",
     "Options",
+    "check_compute",
     "empty_fields",
     "empty_option_fields",
     "evaluate",
     "evaluate_options",
     "evaluate_options_points",
     "evaluate_options_rows",
+    "option_specs",
+    "solver_set",
 ]
 
 # The planar point mass's fields (every class's: ``specs.field_specs``).
@@ -83,9 +92,7 @@ def evaluate(
 
 # ---------------------------------------------------------------- options: LP WFW, full model
 
-WFW_METHODS = ("exact", "lp")
-MODELS = ("elastic", "full")
-DEFAULT_POLYGON = 32
+# WFW_METHODS, MODELS and DEFAULT_POLYGON are the options module's, named here as before.
 
 # Fields a sweep adds with its options (``tension`` has a trailing axis of n cables).
 UNSOLVED_LP, UNSOLVED_QP = 1, 2  # bits of ``unsolved``
@@ -118,104 +125,99 @@ _SPATIAL_POINT_TEXT = {
 }
 
 
-@dataclass(frozen=True)
-class Options:
-    """What a sweep computes besides the default (exact WFW, elastic K), for every class.
+def check_compute(compute: Compute, geom: Geometry) -> None:
+    """Raise CdprError for a polytope the class of ``geom`` cannot use (``polytope.check_polygon``)
+    with wfw_method "lp"; the rest of ``compute`` was checked when it was made."""
+    if compute.wfw_method == "lp" and geom.robot_class != "planar_point":
+        from .polytope import check_polygon
 
-    wfw_method : "exact" (capacity margin) or "lp" (one LP per point against a polytope of
-        the required wrench set built from ``polygon`` vertices per disk or ball, see
-        ``polytope``)
-    model : "elastic" (K = J^T D J) or "full" (plus the tension term sum_i t_i Hess(l_i), at
-        the tension distribution)
-    """
+        check_polygon(geom, compute.polygon)
 
-    wfw_method: str = "exact"
-    polygon: int = DEFAULT_POLYGON
-    model: str = "elastic"
 
-    @property
-    def plain(self) -> bool:
-        """True for the default sweep: the exact, solver-free hot path."""
-        return self.wfw_method == "exact" and self.model == "elastic"
+def option_specs(compute: Compute, n_cables: int, robot_class: str = "planar_point") -> dict[str, FieldSpec]:
+    """Every stored field of a sweep of a ``robot_class`` with options ``compute``."""
+    out = field_specs(robot_class)
+    words = {}
+    if robot_class.endswith("rigid"):
+        words = _RIGID_OPTION_TEXT
+    elif robot_class == "spatial_point":
+        words = _SPATIAL_POINT_TEXT
+    if compute.wfw_method == "lp":
+        a = OPTION_SPECS["wfw_alpha"]
+        out["wfw_alpha"] = FieldSpec(a.dtype, a.units, words.get("wfw_alpha", a.long_name))
+    if compute.model == "full":
+        t = OPTION_SPECS["tension"]
+        out["tension"] = FieldSpec(t.dtype, t.units, words.get("tension", t.long_name), (n_cables,))
+        out["tension_feasible"] = OPTION_SPECS["tension_feasible"]
+    if not compute.plain:
+        out["unsolved"] = OPTION_SPECS["unsolved"]
+    return out
+
+
+def solver_set(compute: Compute, geom: Geometry):
+    """The (lazily started) solvers that options ``compute`` need on ``geom``, or None."""
+    if compute.plain:
+        return None
+    from .solvers import SolverSet
+
+    lp = compute.wfw_method == "lp"
+    if geom.robot_class == "planar_point":
+        return SolverSet(
+            geom.tmin, geom.tmax, geom.center, geom.radius, compute.polygon, lp=lp, qp=compute.model == "full"
+        )
+    vertices = None
+    if lp:
+        from .polytope import required_vertices
+
+        vertices = required_vertices(geom, compute.polygon)
+    return SolverSet(
+        geom.tmin,
+        geom.tmax,
+        geom.wrench_center(),
+        geom.force_radius,
+        compute.polygon,
+        lp=lp,
+        qp=compute.model == "full",
+        vertices=vertices,
+    )
+
+
+class Options(Compute):
+    """Deprecated: an ``options.Compute`` made from the old arguments, in their old order
+    ``Options(wfw_method="exact", polygon=DEFAULT_POLYGON, model="elastic")``, with the old
+    methods. Checked when made (a wrong value raises there, with the message ``check`` gave).
+    New code makes a ``Compute`` and calls ``option_specs``, ``solver_set`` and
+    ``check_compute``; the kernels take either."""
+
+    def __init__(
+        self, wfw_method: str = "exact", polygon: int = DEFAULT_POLYGON, model: str = "elastic", *, solver=None
+    ) -> None:
+        super().__init__(model=model, wfw_method=wfw_method, polygon=polygon, solver=solver)
 
     def check(self, geom: Geometry | None = None) -> None:
-        """Raise CdprError for an unknown method or model or a polygon of fewer than 3 vertices;
-        with ``geom``, also for a polytope the class cannot use (``polytope.check_polygon``)."""
-        from ..errors import CdprError
-
-        if self.wfw_method not in WFW_METHODS:
-            raise CdprError(f"--wfw-method: unknown method {self.wfw_method!r}; choose one of {', '.join(WFW_METHODS)}")
-        if self.model not in MODELS:
-            raise CdprError(f"--model: unknown model {self.model!r}; choose one of {', '.join(MODELS)}")
-        if self.wfw_method == "lp" and self.polygon < 3:
-            raise CdprError(f"--polygon: a polygon needs at least 3 vertices, got {self.polygon}")
-        if self.wfw_method == "lp" and geom is not None and geom.robot_class != "planar_point":
-            from .polytope import check_polygon
-
-            check_polygon(geom, self.polygon)
-
-    def solves_per_point(self, n_cables: int, dof: int = 2) -> bool:
-        """Whether each grid point costs a solver call (an LP, or a QP unless n = dof + 1,
-        where the tension distribution has a closed form)."""
-        return self.wfw_method == "lp" or (self.model == "full" and n_cables != dof + 1)
+        """With ``geom``: ``check_compute`` (the rest was checked when made)."""
+        if geom is not None:
+            check_compute(self, geom)
 
     def specs(self, n_cables: int, robot_class: str = "planar_point") -> dict[str, FieldSpec]:
-        """Every stored field of a sweep of a ``robot_class`` with these options."""
-        out = field_specs(robot_class)
-        words = {}
-        if robot_class.endswith("rigid"):
-            words = _RIGID_OPTION_TEXT
-        elif robot_class == "spatial_point":
-            words = _SPATIAL_POINT_TEXT
-        if self.wfw_method == "lp":
-            a = OPTION_SPECS["wfw_alpha"]
-            out["wfw_alpha"] = FieldSpec(a.dtype, a.units, words.get("wfw_alpha", a.long_name))
-        if self.model == "full":
-            t = OPTION_SPECS["tension"]
-            out["tension"] = FieldSpec(t.dtype, t.units, words.get("tension", t.long_name), (n_cables,))
-            out["tension_feasible"] = OPTION_SPECS["tension_feasible"]
-        if not self.plain:
-            out["unsolved"] = OPTION_SPECS["unsolved"]
-        return out
+        """``option_specs``."""
+        return option_specs(self, n_cables, robot_class)
 
     def solver_set(self, geom: Geometry):
-        """The (lazily started) solvers these options need, or None."""
-        if self.plain:
-            return None
-        from .solvers import SolverSet
-
-        lp = self.wfw_method == "lp"
-        if geom.robot_class == "planar_point":
-            return SolverSet(
-                geom.tmin, geom.tmax, geom.center, geom.radius, self.polygon, lp=lp, qp=self.model == "full"
-            )
-        vertices = None
-        if lp:
-            from .polytope import required_vertices
-
-            vertices = required_vertices(geom, self.polygon)
-        return SolverSet(
-            geom.tmin,
-            geom.tmax,
-            geom.wrench_center(),
-            geom.force_radius,
-            self.polygon,
-            lp=lp,
-            qp=self.model == "full",
-            vertices=vertices,
-        )
+        """``solver_set``."""
+        return solver_set(self, geom)
 
 
-def empty_option_fields(geom: Geometry, options: Options, shape: tuple[int, ...]) -> dict[str, np.ndarray]:
-    """Uninitialised arrays of every field of ``options.specs`` (trailing axes included)."""
-    specs = options.specs(geom.n_cables, geom.robot_class)
+def empty_option_fields(geom: Geometry, options: Compute, shape: tuple[int, ...]) -> dict[str, np.ndarray]:
+    """Uninitialised arrays of every field of ``option_specs`` (trailing axes included)."""
+    specs = option_specs(options, geom.n_cables, geom.robot_class)
     return {name: np.empty((*shape, *spec.extra), dtype=spec.dtype) for name, spec in specs.items()}
 
 
 def evaluate_options(
-    geom: Geometry, px: np.ndarray, py: np.ndarray, options: Options, solvers, out: dict[str, np.ndarray]
+    geom: Geometry, px: np.ndarray, py: np.ndarray, options: Compute, solvers, out: dict[str, np.ndarray]
 ) -> dict[str, np.ndarray]:
-    """``evaluate`` plus what ``options`` ask for, into ``out`` (every field of ``options.specs``).
+    """``evaluate`` plus what ``options`` ask for, into ``out`` (every field of ``option_specs``).
 
     With wfw_method "lp", ``wfw`` is the LP's decision (alpha >= 1) and ``wfw_alpha`` its
     optimum, while ``wfw_margin`` stays the exact capacity margin. With model "full",
@@ -296,17 +298,17 @@ def evaluate_options(
 
 
 def evaluate_options_points(
-    geom: Geometry, poses: dict, options: Options, solvers, out: dict[str, np.ndarray] | None = None
+    geom: Geometry, poses: dict, options: Compute, solvers, out: dict[str, np.ndarray] | None = None
 ) -> dict[str, np.ndarray]:
-    """Every field of ``options.specs(n, robot_class)`` at arbitrary poses of any class.
+    """Every field of ``option_specs(options, n, robot_class)`` at arbitrary poses of any class.
 
     Parameters
     ----------
     geom : Geometry
     poses : dict of (N,) arrays, as for ``compiled.evaluate_points`` ("x", "y", "z"; "phi";
         "orientation" (N, 3) or (3,))
-    options : Options
-    solvers : SolverSet (``options.solver_set(geom)``), or None for the plain options
+    options : Compute
+    solvers : SolverSet (``solver_set(options, geom)``), or None for the plain options
     out : dict of arrays of N elements (``tension``: N x n), optional
 
     Returns ``out``. The class's own fields come from the compiled kernel (bitwise those of
@@ -321,7 +323,7 @@ def evaluate_options_points(
     count = np.asarray(poses["x"]).size
     if out is None:
         out = empty_option_fields(geom, options, (count,))
-    specs = options.specs(geom.n_cables, geom.robot_class)
+    specs = option_specs(options, geom.n_cables, geom.robot_class)
     flat, copies = {}, {}
     for name, spec in specs.items():
         a = out[name]
@@ -341,7 +343,7 @@ def evaluate_options_points(
 
 
 def evaluate_options_rows(
-    geom: Geometry, xs: np.ndarray, coords: dict, options: Options, solvers, out: dict[str, np.ndarray] | None = None
+    geom: Geometry, xs: np.ndarray, coords: dict, options: Compute, solvers, out: dict[str, np.ndarray] | None = None
 ) -> dict[str, np.ndarray]:
     """``evaluate_options_points`` for rows of a grid: ``xs`` (nx,) [m] and ``coords`` the
     rows' leading coordinates as for ``compiled.evaluate_rows`` ("y"; "z" for spatial
@@ -362,7 +364,7 @@ def evaluate_options_rows(
     return evaluate_options_points(geom, poses, options, solvers, out)
 
 
-def _general_options(geom: Geometry, poses: dict, options: Options, solvers, out: dict[str, np.ndarray]) -> None:
+def _general_options(geom: Geometry, poses: dict, options: Compute, solvers, out: dict[str, np.ndarray]) -> None:
     """``evaluate_options_points`` of the spatial point mass and the rigid bodies, into flat ``out``."""
     from . import batch
     from .compiled import evaluate_points
