@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..kernels.fields import Options
+from ..options import Compute
 from ..robot.model import Robot
 
 DEFAULT_CHUNK = 65536  # grid points per task
@@ -30,7 +30,7 @@ class Chunk:
     n_wcw: np.ndarray  # (rows,) int64
     n_wfw: np.ndarray  # (rows,) int64
     sums: dict[str, np.ndarray]  # (rows,) sums over the WCW points of each row
-    counts: dict[str, np.ndarray] = field(default_factory=dict)  # (rows,) int64, with Options
+    counts: dict[str, np.ndarray] = field(default_factory=dict)  # (rows,) int64, with options
     crc: np.ndarray | None = None  # (fields + 1,) uint32: store.checksums of the fields and the rows
     packed: dict | None = None  # the fields compressed as HDF5 chunks (store.Packer), instead of fields
 
@@ -64,7 +64,7 @@ def grid_axes(grid) -> tuple[tuple[str, np.ndarray], ...]:
     return (("y", grid.ys), ("x", grid.xs))
 
 
-def solver_chunk(chunk_size: int, options: Options | None, n_cables: int, dof: int = 2) -> int:
+def solver_chunk(chunk_size: int, options: Compute | None, n_cables: int, dof: int = 2) -> int:
     """``chunk_size``, capped at SOLVER_CHUNK when every point costs a solver call (results
     do not depend on the chunking; small tasks keep the progress display and the load even)."""
     if options is not None and options.solves_per_point(n_cables, dof):
@@ -79,14 +79,24 @@ TASKS_PER_WORKER = 4  # tasks a worker gets at least, where the grid allows: the
 MIN_TASK_POINTS = 8192  # the compiled kernels: below, a task costs more in messages than in work
 
 
-def choose_chunk_size(robot: Robot, workers: int, wfw_method: str = "exact", model: str = "elastic") -> int:
-    """Grid points per task for a sweep of ``robot``'s grid on ``workers`` processes, from
-    the work per point: about TASKS_PER_WORKER tasks per worker (so that every core is busy
-    to the end, on small grids too), at most DEFAULT_CHUNK points per task, and at most
-    SOLVER_CHUNK where every point costs an LP or QP (about 0.5 s a task); at least
-    MIN_TASK_POINTS points (one row with a solver). Results do not depend on it."""
-    options = Options(wfw_method=str(wfw_method), polygon=32, model=str(model))
-    solves = options.solves_per_point(robot.n_cables, robot.dof)
+def choose_chunk_size(
+    robot: Robot,
+    workers: int,
+    compute: Compute | str | None = None,
+    model: str = "elastic",
+    *,
+    wfw_method: str = "exact",
+) -> int:
+    """Grid points per task for a sweep with options ``compute`` (a ``Compute``; default:
+    the plain one) of ``robot``'s grid on ``workers`` processes, from the work per point:
+    about TASKS_PER_WORKER tasks per worker (so that every core is busy to the end, on small
+    grids too), at most DEFAULT_CHUNK points per task, and at most SOLVER_CHUNK where every
+    point costs an LP or QP (about 0.5 s a task); at least MIN_TASK_POINTS points (one row
+    with a solver). Results do not depend on it. The old form ``choose_chunk_size(robot,
+    workers, wfw_method, model)`` (texts in place of ``compute``) still works."""
+    if not isinstance(compute, Compute):
+        compute = Compute(wfw_method=wfw_method if compute is None else compute, model=model)
+    solves = compute.solves_per_point(robot.n_cables, robot.dof)
     cap = SOLVER_CHUNK if solves else DEFAULT_CHUNK
     if workers <= 1:
         return cap

@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from ..kernels.fields import Options
+from ..options import Compute
 from .chunks import Chunk
 
 STAT_FIELDS = ("lambda_min", "lambda_max", "ratio")  # the paper's Table 3: every class has them
@@ -76,7 +76,7 @@ def region_areas(layout, read, attrs: dict) -> dict[str, float | int]:
     return out
 
 
-def count_keys(options: Options | None) -> tuple[str, ...]:
+def count_keys(options: Compute | None) -> tuple[str, ...]:
     """The per-row counts that chunks of a sweep with ``options`` carry (none by default)."""
     if options is None or options.plain:
         return ()

@@ -24,14 +24,15 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import CdprError
 from ..kernels.closure import wfw_tolerance
 from ..kernels.compiled import empty_fields as empty_class_fields
 from ..kernels.compiled import evaluate_rows as kernel_rows
 from ..kernels.compiled import warm_up
-from ..kernels.fields import FIELDS, SPECS, Options, empty_fields
+from ..kernels.fields import FIELDS, SPECS, check_compute, empty_fields, option_specs, solver_set
 from ..kernels.kinematics import Geometry, geometry_from_robot
 from ..kernels.specs import field_specs
+from ..options import MAX_POLYGON as MAX_POLYGON
+from ..options import Compute, SweepOptions
 from ..robot.schema import Robot
 from .chunk_work import ChunkWork as ChunkWork
 from .chunk_work import output_buffers as output_buffers
@@ -61,7 +62,6 @@ __all__ = [
     "sweep_memory",
 ]
 
-MAX_POLYGON = 1024  # vertices: beyond, the polygon is within 5e-6 of the disk's radius
 _BLOCK = 15000  # grid points per kernel call: arrays under 128 KiB stay off mmap and in cache
 
 
@@ -73,13 +73,13 @@ def evaluate_rows(
     r1: int,
     out: dict[str, np.ndarray] | None = None,
     *,
-    options: Options | None = None,
+    options: Compute | None = None,
     solvers=None,
 ) -> Chunk:
     """Evaluate grid rows r0:r1 (``xs`` shape (nx,), ``ys`` shape (ny,), both [m]).
 
     ``out``, if given, holds arrays of shape (>= r1 - r0, nx) to write the fields into.
-    ``options`` other than the default need their ``solvers`` (``Options.solver_set``).
+    ``options`` other than the default need their ``solvers`` (``fields.solver_set``).
     """
     if options is not None and not options.plain:
         return _evaluate_rows_options(geom, xs, ys, r0, r1, out, options, solvers)
@@ -92,7 +92,7 @@ def evaluate_rows(
     return make_chunk(r0, r1, fields, fields["wcw"].view(bool))
 
 
-def _evaluate_rows_options(geom, xs, ys, r0, r1, out, options: Options, solvers) -> Chunk:
+def _evaluate_rows_options(geom, xs, ys, r0, r1, out, options: Compute, solvers) -> Chunk:
     """``evaluate_rows`` with LP wrench feasibility and/or the full model: ``OptionsTask`` on a
     planar grid of abscissae ``xs`` and ordinates ``ys``."""
     return OptionsTask(geom, None, options, solvers, xs=xs, ys=ys)(r0, r1, out)
@@ -109,7 +109,7 @@ class OptionsTask:
 
     geom: Geometry
     grid: Any  # robot.model.Grid, or None with xs and ys
-    options: Options
+    options: Compute
     solvers: Any
     xs: np.ndarray | None = None
     ys: np.ndarray | None = None
@@ -125,7 +125,7 @@ class OptionsTask:
         geom, options = self.geom, self.options
         xs, coords = self._axes(r0, r1)
         nx, rows = xs.size, r1 - r0
-        specs = options.specs(geom.n_cables, geom.robot_class)
+        specs = option_specs(options, geom.n_cables, geom.robot_class)
         if out is None:
             out = {name: np.empty((rows, nx, *s.extra), dtype=s.dtype) for name, s in specs.items()}
         fields = {name: out[name][:rows] for name in specs}
@@ -167,20 +167,20 @@ class RowTask:
         return make_chunk(r0, r1, fields, fields["wcw"].view(bool), stats=stat_fields(cls))
 
 
-def _task_and_specs(geom: Geometry, xs, ys, options: Options | None, grid=None, solvers=None):
+def _task_and_specs(geom: Geometry, xs, ys, options: Compute | None, grid=None, solvers=None):
     """The picklable chunk task and the stored fields of a sweep with ``options`` (``grid``:
     the robot's grid, for the classes other than the planar point mass; ``solvers``: the
-    solver set, default ``options.solver_set(geom)``)."""
+    solver set, default ``fields.solver_set(options, geom)``)."""
     if geom.robot_class != "planar_point" and (options is None or options.plain):
         return RowTask(geom, grid), field_specs(geom.robot_class)
     if options is None or options.plain:
         return partial(evaluate_rows, geom, xs, ys), SPECS
-    solvers = solvers if solvers is not None else options.solver_set(geom)
+    solvers = solvers if solvers is not None else solver_set(options, geom)
     if geom.robot_class == "planar_point":
         task = OptionsTask(geom, None, options, solvers, xs=xs, ys=ys)
     else:
         task = OptionsTask(geom, grid, options, solvers)
-    return task, options.specs(geom.n_cables, geom.robot_class)
+    return task, option_specs(options, geom.n_cables, geom.robot_class)
 
 
 def iter_chunks(
@@ -189,7 +189,7 @@ def iter_chunks(
     ys: np.ndarray,
     workers: int,
     chunk_size: int = DEFAULT_CHUNK,
-    options: Options | None = None,
+    options: Compute | None = None,
 ):
     """Yield every Chunk of the grid from a local pool (in memory; any order).
 
@@ -209,51 +209,68 @@ def iter_chunks(
 # ---------------------------------------------------------------- a sweep into a file
 
 
-def _solver_set(geom: Geometry, options: Options, solver: str | None = None):
-    """The solver set of a sweep with ``options``, started (a missing or failing solver
-    raises SolverError now, before any file), and the root attributes that describe it;
-    (None, {}) for the plain sweep. ``solver``: a cvxpy solver for the LP (``--solver``)."""
-    if options.plain:
-        if solver:
-            raise CdprError("--solver: names the solver of the LP; use it with --wfw-method lp")
+def _solver_set(geom: Geometry, compute: Compute):
+    """The solver set of a sweep with options ``compute``, started (a missing or failing
+    solver raises SolverError now, before any file), and the root attributes that describe
+    it; (None, {}) for the plain sweep. ``compute.solver``: a cvxpy solver for the LP
+    (``--solver``)."""
+    if compute.plain:
         return None, {}
     from ..kernels import solvers as solver_mod
 
-    solvers = options.solver_set(geom)
+    solvers = solver_set(compute, geom)
     version = solver_mod.solver_version()
-    if solver:
-        if options.wfw_method != "lp":
-            raise CdprError("--solver: names the solver of the LP; use it with --wfw-method lp")
-        name = solver_mod.cvxpy_solver(solver)
+    if compute.solver:
+        name = solver_mod.cvxpy_solver(compute.solver)
         solvers = solver_mod.CvxpySolverSet(solvers, name)
-        version = solver_mod.cvxpy_version(name) + (f", {version}" if options.model == "full" else "")
+        version = solver_mod.cvxpy_version(name) + (f", {version}" if compute.model == "full" else "")
     solvers.start()
-    extra = {"wfw_method": options.wfw_method, "solver": version}
-    if options.wfw_method == "lp":
-        extra["polygon"] = options.polygon
+    extra = {"wfw_method": str(compute.wfw_method), "solver": version}
+    if compute.wfw_method == "lp":
+        extra["polygon"] = compute.polygon
     return solvers, extra
+
+
+def _sweep_options(options: SweepOptions | None = None, **keywords: Any) -> SweepOptions:
+    """The options of ``run_sweep`` and ``sweep_memory``: ``options``, or a ``SweepOptions``
+    of the old keyword arguments (those not None: workers, chunk_size, executor, scheduler,
+    wfw_method, polygon, model, compress, solver), checked as the CLI checks them. TypeError
+    for both."""
+    given = {name: value for name, value in keywords.items() if value is not None}
+    if options is None:
+        return SweepOptions(**given)
+    if given:
+        raise TypeError(f"give the options or the keyword arguments {', '.join(given)}, not both")
+    return options
 
 
 def run_sweep(
     robot: Robot,
     out: Path,
+    options: SweepOptions | None = None,
     *,
-    workers: int = 1,
-    chunk_size: int = DEFAULT_CHUNK,
-    progress: Callable[[int, int], None] | None = None,
-    executor: str = "local",
-    scheduler: str | None = None,
     resume: bool = False,
-    wfw_method: str = "exact",
-    polygon: int = 32,
-    model: str = "elastic",
-    compress: str | None = None,
+    progress: Callable[[int, int], None] | None = None,
     note: Callable[[str], None] | None = None,
     guard: Callable[[Path, bool, str | None], None] | None = None,
-    solver: str | None = None,
     check_space: bool = True,
+    workers: int | None = None,
+    chunk_size: int | None = None,
+    executor: str | None = None,
+    scheduler: str | None = None,
+    wfw_method: str | None = None,
+    polygon: int | None = None,
+    model: str | None = None,
+    compress: str | None = None,
+    solver: str | None = None,
 ) -> dict[str, float | int]:
     """Sweep the robot's grid into the result file ``out``; returns the summary.
+
+    ``options`` (a ``SweepOptions``, checked when it was made; default: the defaults) say
+    what is computed and how it runs; ``workers`` None runs in this process and
+    ``chunk_size`` None is DEFAULT_CHUNK (the API chooses both: ``api.sweep_file``). The old
+    keyword arguments (workers, chunk_size, executor, scheduler, wfw_method, polygon, model,
+    compress, solver) still work in place of ``options`` (``_sweep_options``).
 
     ``wfw_method`` "lp" decides the WFW by one LP per point (a ``polygon``-gon about the
     force disk, at most MAX_POLYGON vertices); ``model`` "full" adds the tension term to K
@@ -270,39 +287,44 @@ def run_sweep(
     """
     from . import store
 
-    if executor not in ("local", "dask"):
-        raise CdprError(f"--executor: unknown executor {executor!r}; choose one of local, dask")
-    if scheduler:
+    options = _sweep_options(
+        options,
+        workers=workers,
+        chunk_size=chunk_size,
+        executor=executor,
+        scheduler=scheduler,
+        wfw_method=wfw_method,
+        polygon=polygon,
+        model=model,
+        compress=compress,
+        solver=solver,
+    )
+    compute, run = options.compute, options.execution
+    if run.scheduler:
         from .executors import check_scheduler
 
-        check_scheduler(scheduler)  # a malformed address fails before anything starts
-    if wfw_method == "lp" and polygon > MAX_POLYGON:
-        raise CdprError(
-            f"--polygon: at most {MAX_POLYGON} vertices, got {polygon} (with {MAX_POLYGON} the polygon is already "
-            "within 5e-6 of the force disk's radius)"
-        )
+        check_scheduler(run.scheduler)  # a malformed address fails before anything starts
     geom = geometry_from_robot(robot)
     xs, ys = robot.grid.xs, robot.grid.ys
-    options = Options(wfw_method=wfw_method, polygon=polygon, model=model)
-    options.check(geom)
-    solvers, extra = _solver_set(geom, options, solver)
-    task, specs = _task_and_specs(geom, xs, ys, options, robot.grid, solvers)
+    check_compute(compute, geom)
+    solvers, extra = _solver_set(geom, compute)
+    task, specs = _task_and_specs(geom, xs, ys, compute, robot.grid, solvers)
     warm_up(geom)  # load the compiled kernels before the pool forks
     return sweep_grid(
         out,
         grid_axes(robot.grid),
         task,
         specs,
-        store.run_attrs(robot, model, extra),
+        store.run_attrs(robot, str(compute.model), extra),
         stats=stat_fields(robot.robot_class),
         totals=getattr(robot.grid, "phi", None) is not None,
-        counts=count_keys(options),
-        chunk_size=solver_chunk(chunk_size, options, geom.n_cables, geom.dof),
-        workers=workers,
-        executor=executor,
-        scheduler=scheduler,
+        counts=count_keys(compute),
+        chunk_size=solver_chunk(run.chunk_size or DEFAULT_CHUNK, compute, geom.n_cables, geom.dof),
+        workers=run.workers or 1,
+        executor=str(run.executor),
+        scheduler=run.scheduler,
         resume=resume,
-        compress=compress,
+        compress=None if run.compress is None else str(run.compress),
         progress=progress,
         note=note,
         guard=guard,
@@ -334,46 +356,56 @@ class MemorySweep:
 
 def sweep_memory(
     robot: Robot,
+    options: SweepOptions | None = None,
     *,
-    workers: int = 1,
-    chunk_size: int = DEFAULT_CHUNK,
     progress: Callable[[int, int], None] | None = None,
-    executor: str = "local",
-    scheduler: str | None = None,
-    wfw_method: str = "exact",
-    polygon: int = 32,
-    model: str = "elastic",
-    solver: str | None = None,
     check_memory: bool = True,
+    workers: int | None = None,
+    chunk_size: int | None = None,
+    executor: str | None = None,
+    scheduler: str | None = None,
+    wfw_method: str | None = None,
+    polygon: int | None = None,
+    model: str | None = None,
+    solver: str | None = None,
 ) -> MemorySweep:
     """``run_sweep`` without a file: the same tasks, executors and statistics, the fields
     gathered into arrays of the grid's shape. Every field and the summary are bitwise those
-    of the file ``run_sweep`` writes for the same arguments. Nothing is written; an
-    interrupt (KeyboardInterrupt) loses everything. ``check_memory``: refuse fields larger
-    than the memory available (CdprError) before anything runs."""
+    of the file ``run_sweep`` writes for the same options (its ``compress`` does not apply
+    here). ``options`` and the old keyword arguments as for ``run_sweep``. Nothing is
+    written; an interrupt (KeyboardInterrupt) loses everything. ``check_memory``: refuse
+    fields larger than the memory available (CdprError) before anything runs."""
     from . import store
     from .executors import check_memory as memory_check
     from .executors import check_scheduler
 
-    if executor not in ("local", "dask"):
-        raise CdprError(f"--executor: unknown executor {executor!r}; choose one of local, dask")
+    options = _sweep_options(
+        options,
+        workers=workers,
+        chunk_size=chunk_size,
+        executor=executor,
+        scheduler=scheduler,
+        wfw_method=wfw_method,
+        polygon=polygon,
+        model=model,
+        solver=solver,
+    )
+    compute, run = options.compute, options.execution
+    executor, scheduler, workers = str(run.executor), run.scheduler, run.workers or 1
     if scheduler:
         check_scheduler(scheduler)
-    if wfw_method == "lp" and polygon > MAX_POLYGON:
-        raise CdprError(f"--polygon: at most {MAX_POLYGON} vertices, got {polygon}")
     geom = geometry_from_robot(robot)
     xs, ys = robot.grid.xs, robot.grid.ys
-    options = Options(wfw_method=wfw_method, polygon=polygon, model=model)
-    options.check(geom)
-    solvers, extra = _solver_set(geom, options, solver)
-    task, specs = _task_and_specs(geom, xs, ys, options, robot.grid, solvers)
+    check_compute(compute, geom)
+    solvers, extra = _solver_set(geom, compute)
+    task, specs = _task_and_specs(geom, xs, ys, compute, robot.grid, solvers)
     warm_up(geom)
     axes = grid_axes(robot.grid)
     layout = store.Layout(
         tuple(axes),
         dict(specs),
-        rows_per_chunk(xs.size, solver_chunk(chunk_size, options, geom.n_cables, geom.dof)),
-        count_keys(options),
+        rows_per_chunk(xs.size, solver_chunk(run.chunk_size or DEFAULT_CHUNK, compute, geom.n_cables, geom.dof)),
+        count_keys(compute),
         None,
         stat_fields(robot.robot_class),
         getattr(robot.grid, "phi", None) is not None,
@@ -416,7 +448,7 @@ def sweep_memory(
                 np.uint8, "1", f"1 where the pose is in the {what} workspace for every sampled phi"
             )
         statistics.extra, statistics.n_phi = counts, layout.leading[0]
-    attrs = store.run_attrs(robot, model, extra)
+    attrs = store.run_attrs(robot, str(compute.model), extra)
     statistics.areas = region_areas(layout, lambda name, i0, i1: fields[name][i0:i1], attrs)
     summary = statistics.summary()
     summary = {key: summary[key] for key in layout.summary_keys()}
