@@ -18,13 +18,13 @@ import math
 import os
 import tempfile
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Union
 
 from .errors import CdprError, ResultFileError
-from .options import Model, SweepOptions, TableFormat, WfwMethod
+from .options import DEFAULT_POLYGON, Compute, Model, SweepOptions, TableFormat, WfwMethod
 
 if TYPE_CHECKING:
     import numpy as np
@@ -268,25 +268,17 @@ def sweep_file(
         note(f"no {partial_path(out)} to resume; starting from the beginning")
         resume = False
     workers = options.workers or default_workers()
-    chunk = options.chunk_size or choose_chunk_size(model, workers, str(options.wfw_method), str(options.model))
+    chunk = options.chunk_size or choose_chunk_size(model, workers, options.compute)
     show = _progress(progress, f"sweep {model.name}")
     try:
         return run_sweep(
             model,
             out,
-            workers=workers,
-            chunk_size=chunk,
-            progress=show,
-            executor=str(options.executor),
-            scheduler=options.scheduler,
+            replace(options, workers=workers, chunk_size=chunk),
             resume=resume,
-            wfw_method=str(options.wfw_method),
-            polygon=options.polygon,
-            model=str(options.model),
-            compress=None if options.compress is None else str(options.compress),
+            progress=show,
             note=note,
             guard=_guard(model, options, force, note, output_hint),
-            solver=options.solver,
             check_space=not force,
         )
     finally:
@@ -301,7 +293,7 @@ def sweep(
     workers: int | None = None,
     model: Model | str = "elastic",
     wfw_method: WfwMethod | str = "exact",
-    polygon: int = 32,
+    polygon: int = DEFAULT_POLYGON,
     output: str | os.PathLike | None = None,
     progress: ProgressArg = False,
     solver: str | None = None,
@@ -375,21 +367,11 @@ def _sweep_memory(robot: Robot, options: SweepOptions, progress: ProgressArg, fo
     from .run.sweep import choose_chunk_size, default_workers, sweep_memory
 
     workers = options.workers or default_workers()
-    chunk = options.chunk_size or choose_chunk_size(robot, workers, str(options.wfw_method), str(options.model))
+    chunk = options.chunk_size or choose_chunk_size(robot, workers, options.compute)
     show = _progress(progress, f"sweep {robot.name}")
     try:
         return sweep_memory(
-            robot,
-            workers=workers,
-            chunk_size=chunk,
-            progress=show,
-            executor=str(options.executor),
-            scheduler=options.scheduler,
-            wfw_method=str(options.wfw_method),
-            polygon=options.polygon,
-            model=str(options.model),
-            solver=options.solver,
-            check_memory=not force,
+            robot, replace(options, workers=workers, chunk_size=chunk), progress=show, check_memory=not force
         )
     finally:
         if show is not progress:
@@ -595,7 +577,7 @@ def evaluate(
     orientation=None,
     model: Model | str = "elastic",
     wfw_method: WfwMethod | str = "exact",
-    polygon: int = 32,
+    polygon: int = DEFAULT_POLYGON,
 ) -> xr.Dataset:
     """Every field at arbitrary poses (a trajectory, a scattered sample, a grid), with the
     sweep's own kernels: at a grid point, bitwise the value a sweep stores.
@@ -693,14 +675,14 @@ def _evaluate_flat(robot: Robot, geom, flat: dict, options: SweepOptions) -> tup
         poses["orientation"] = np.stack([flat["roll"], flat["pitch"], flat["yaw"]], axis=-1)
     if options.plain:
         return evaluate_points(geom, poses), field_specs(robot.robot_class)
-    from .kernels.fields import Options, evaluate_options_points
+    from .kernels.fields import check_compute, evaluate_options_points, option_specs, solver_set
 
-    opts = Options(wfw_method=str(options.wfw_method), polygon=options.polygon, model=str(options.model))
-    opts.check(geom)
-    specs = opts.specs(geom.n_cables, geom.robot_class)
+    compute = options.compute
+    check_compute(compute, geom)
+    specs = option_specs(compute, geom.n_cables, geom.robot_class)
     n = flat["x"].size
     out = {name: np.empty((n, *s.extra), dtype=s.dtype) for name, s in specs.items()}
-    evaluate_options_points(geom, poses, opts, opts.solver_set(geom), out)
+    evaluate_options_points(geom, poses, compute, solver_set(compute, geom), out)
     return out, specs
 
 
@@ -890,7 +872,7 @@ def wfw_lp_problem(
     *,
     phi: float | None = None,
     orientation: tuple[float, float, float] | None = None,
-    polygon: int = 32,
+    polygon: int = DEFAULT_POLYGON,
 ) -> WfwProblem:
     """The wrench-feasibility LP of ``--wfw-method lp`` at one pose, as a cvxpy model you
     can add constraints to (``WfwProblem.with_constraints``) and solve with any solver.
@@ -911,7 +893,7 @@ def wfw_lp_problem(
     from .views.probe import pose_numbers
 
     robot = load_robot(robot)
-    SweepOptions(wfw_method="lp", polygon=polygon)  # the polygon's bounds, with the CLI's messages
+    compute = Compute(wfw_method="lp", polygon=polygon)  # the polygon's bounds, with the CLI's messages
     x, y, z, phi, orientation = pose_numbers(x, y, z, phi, orientation, "wfw_lp_problem")
     _check_pose_args(robot, z, phi, orientation)
     if z is None and robot.dim == 3:
@@ -930,10 +912,10 @@ def wfw_lp_problem(
             raise CdprError("--wfw-method lp: the force disk has radius 0, so the polygon has no size")
         vertices = polygon_vertices(center, robot.force_radius, polygon)
     else:
-        from .kernels.fields import Options
+        from .kernels.fields import check_compute
         from .kernels.polytope import required_vertices
 
-        Options(wfw_method="lp", polygon=polygon).check(geom)  # a polytope the class can use
+        check_compute(compute, geom)  # a polytope the class can use
         vertices = required_vertices(geom, polygon)
     tmin = np.array([c.tmin for c in robot.cables])
     tmax = np.array([c.tmax for c in robot.cables])

@@ -20,6 +20,7 @@ except ImportError:  # pragma: no cover
 from . import __version__
 from .errors import CdprError
 from .options import (
+    DEFAULT_POLYGON,
     MAX_WORKERS_PER_CORE,
     Compression,
     Executor,
@@ -314,7 +315,7 @@ def sweep(
     polygon: Annotated[
         int,
         typer.Option("--polygon", metavar="M", help="Vertices of the polygon about the force disk (lp; 3 to 1024)."),
-    ] = 32,
+    ] = DEFAULT_POLYGON,
     solver: Annotated[
         str | None,
         typer.Option(

@@ -611,14 +611,14 @@ def lp_run(robot, workers: int, options) -> float:
 def lp_section(table: Table, quick: bool) -> float:
     """LPs per second for Case 1 (1 and 2 workers) beside cvxpy per point; returns the 2-worker rate."""
     from cdprstiff.kernels import solvers
-    from cdprstiff.kernels.fields import Options
     from cdprstiff.kernels.kinematics import jacobian_rows
+    from cdprstiff.options import Compute
 
     n = 101 if quick else 201
     repeat = 2
     robot = load_robot(CASE1).with_grid(n=n)
     npts = robot.grid.n_points
-    lp = Options(wfw_method="lp")
+    lp = Compute(wfw_method="lp")
     table.section(f"LP wrench feasibility (M = 32), case1, {n} x {n} grid, iter_chunks in memory (best of {repeat})")
     rates = {}
     for workers in (1, 2):
@@ -648,7 +648,7 @@ def lp_section(table: Table, quick: bool) -> float:
     nf = 501 if quick else 1001
     full_robot = load_robot(CASE1).with_grid(n=nf)
     print(f"  full model, case1 {nf} x {nf}, 2 workers", file=sys.stderr)
-    best = min(lp_run(full_robot, 2, Options(model="full")) for _ in range(repeat))
+    best = min(lp_run(full_robot, 2, Compute(model="full")) for _ in range(repeat))
     table.add(
         f"full model (closed-form tensions), case1 {nf} x {nf}, 2 workers", f"{nf * nf / best / 1e6:7.2f} M pts/s"
     )

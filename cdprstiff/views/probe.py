@@ -9,10 +9,11 @@ from typing import Any
 import numpy as np
 
 from ..errors import CdprError
-from ..kernels.fields import Options, evaluate, evaluate_options
+from ..kernels.fields import evaluate, evaluate_options, option_specs, solver_set
 from ..kernels.kinematics import Geometry, geometry_from_robot, jacobian_rows, singular
 from ..kernels.specs import field_specs
 from ..kernels.stiffness import eigenvalues_sym2, elastic_stiffness, tension_stiffness
+from ..options import Compute
 from ..robot.schema import END_EFFECTOR, Robot
 
 # Stiffness models `point` knows: "elastic" is K = J^T D J (the paper's Sect. 4), "full" adds
@@ -197,10 +198,10 @@ def _elastic(geom: Geometry, px, py, jx, jy, k) -> tuple[dict, np.ndarray, np.nd
 def _full(geom: Geometry, px, py, jx, jy, k) -> tuple[dict, np.ndarray, np.ndarray | None]:
     """K = J^T D J + sum_i t_i sum_s (I - u_s u_s^T) / l_s at the tension distribution t
     (the sweep's ``fields.evaluate_options``, so the fields equal a ``--model full`` sweep's)."""
-    options = Options(model="full")
-    specs = options.specs(geom.n_cables)
+    compute = Compute(model="full")
+    specs = option_specs(compute, geom.n_cables)
     out = {name: np.empty((1, *spec.extra), dtype=spec.dtype) for name, spec in specs.items()}
-    evaluate_options(geom, px, py, options, options.solver_set(geom), out)
+    evaluate_options(geom, px, py, compute, solver_set(compute, geom), out)
     f = {name: v[0] for name, v in out.items()}
     t = f["tension"]
     exx, exy, eyy = (v[0] for v in elastic_stiffness(jx, jy, k))
@@ -409,11 +410,11 @@ def _full_fields(geom: Geometry, pose: dict) -> dict[str, Any]:
     the sweep's own path): the stiffness values, workspaces, margin and the tensions (n,)."""
     from ..kernels.fields import evaluate_options_points
 
-    options = Options(model="full")
+    compute = Compute(model="full")
     poses = {k: np.atleast_1d(np.asarray(v, dtype=float)) for k, v in pose.items()}
     if "orientation" in poses:
         poses["orientation"] = poses["orientation"].reshape(1, -1)
-    out = evaluate_options_points(geom, poses, options, options.solver_set(geom))
+    out = evaluate_options_points(geom, poses, compute, solver_set(compute, geom))
     names = field_specs(geom.robot_class)
     fields = {name: out[name].reshape(-1)[0].item() for name in names}
     fields["tension"] = np.asarray(out["tension"], dtype=float).reshape(-1)

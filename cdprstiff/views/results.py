@@ -1,5 +1,5 @@
 """What a figure needs of a result file of any class: its robot, axes and the fields it holds,
-described by the kernels' field specs (``Options.specs`` of its class and sweep options), and
+described by the kernels' field specs (``option_specs`` of its class and sweep options), and
 how each field is drawn."""
 
 from __future__ import annotations
@@ -57,10 +57,11 @@ def result_fields(result: Path) -> dict[str, FieldSpec]:
 
 
 def file_specs(path: Path, robot: Robot, axes: tuple[str, ...]) -> tuple[dict[str, FieldSpec], bool]:
-    """The fields a result file holds, name -> spec (the kernels' ``Options.specs`` of its class
+    """The fields a result file holds, name -> spec (the kernels' ``option_specs`` of its class
     and sweep options, the same for every class; the orientation totals of a phi sweep), and
     whether its WFW is an LP's."""
-    from ..kernels.fields import Options
+    from ..kernels.fields import option_specs
+    from ..options import DEFAULT_POLYGON, Compute, _unchecked
     from ..run import store
 
     try:  # the options are root attributes; a file whose summary is damaged still draws
@@ -68,7 +69,9 @@ def file_specs(path: Path, robot: Robot, axes: tuple[str, ...]) -> tuple[dict[st
     except ResultFileError:
         attrs = {}
     method, model = attrs.get("wfw_method", "exact"), attrs.get("model", "elastic")
-    specs = Options(wfw_method=method, model=model).specs(robot.n_cables, robot.robot_class)
+    # the file's options as it names them (text, not options given to check)
+    compute = _unchecked(Compute, {"model": model, "wfw_method": method, "polygon": DEFAULT_POLYGON, "solver": None})
+    specs = option_specs(compute, robot.n_cables, robot.robot_class)
     if "phi" in axes:
         specs.update(TOTAL_SPECS)
     return specs, method == "lp"
