@@ -47,10 +47,10 @@ from multiprocessing.connection import Connection, Pipe, wait
 import numpy as np
 
 from ..errors import CdprError, SweepError
+from ..options import EXECUTORS as EXECUTORS
 from ..options import check_workers, cores
 from . import interrupt
 
-EXECUTORS = ("local", "dask")
 IN_FLIGHT = 2  # tasks sent to each worker ahead: one running, one waiting in its pipe
 PARENT_CHECK = 0.5  # s between a worker's checks that its parent is alive (the fallback)
 DASK_CONNECT_TIMEOUT = 5.0  # s

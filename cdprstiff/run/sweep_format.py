@@ -36,6 +36,7 @@ import h5py
 import numpy as np
 
 from .._version import __version__
+from ..options import COMPRESSIONS as COMPRESSIONS
 
 FORMAT = "cdprstiff.sweep"
 FORMAT_VERSION = 2
@@ -66,7 +67,6 @@ BASE_STATS = ("lambda_min", "lambda_max", "ratio")  # the paper's Table 3; every
 ROW_KEYS = ("n_wcw", "n_wfw", *(f"sum_{s}" for s in BASE_STATS))  # per-row statistics (every class)
 TOTALS = ("wcw_total", "wfw_total")  # (ny, nx) fields of an orientation sweep: inside for every phi
 TOTAL_SUMMARY_KEYS = ("n_wcw_total", "n_wfw_total", "wcw_total_coverage", "wfw_total_coverage")
-COMPRESSIONS = ("lzf", "gzip")
 GZIP_LEVEL = 1
 AXIS_UNITS = {"phi": "rad"}  # the others are in m
 
