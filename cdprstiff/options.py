@@ -313,7 +313,8 @@ class Compute:
     polygon : int
         Vertices of the polygon of the LP (``lp`` only), 3 ... MAX_POLYGON.
     solver : str or None
-        A cvxpy solver for the LP (``lp`` only; e.g. ``"HIGHS"``); None: clarabel's native API.
+        A cvxpy solver for the LP (``lp`` only; e.g. ``"HIGHS"``); None: clarabel's native API
+        (the kernels' ``solver_set`` is clarabel's; ``run.sweep`` wraps it for a cvxpy solver).
 
     The kernels take a ``Compute``; what needs them is in ``kernels.fields``: the stored
     fields of a class (``option_specs``), the solvers of a geometry (``solver_set``), the
