@@ -434,3 +434,236 @@ def test_options_do_not_depend_on_the_poses_evaluated_together(cls):
     for name, a in whole.items():
         b = np.concatenate([p[name] for p in parts])
         assert np.array_equal(a.view(np.uint8), b.view(np.uint8)), name
+
+
+# ---------------------------------------------------------------- the options model: Compute, Execution, SweepOptions
+
+
+@pytest.mark.parametrize(
+    ("make", "kwargs", "message"),
+    [
+        ("Compute", {"model": "rigid"}, "--model: unknown model 'rigid'; choose one of elastic, full"),
+        ("Compute", {"wfw_method": "qp"}, "--wfw-method: unknown method 'qp'; choose one of exact, lp"),
+        ("Compute", {"wfw_method": "lp", "polygon": 2}, "--polygon: a polygon needs at least 3 vertices, got 2"),
+        (
+            "Compute",
+            {"wfw_method": "lp", "polygon": 1025},
+            "--polygon: at most 1024 vertices, got 1025 (with 1024 the polygon is already within 5e-6 of the force "
+            "disk's radius)",
+        ),
+        ("Compute", {"polygon": 2.5}, "--polygon: expected an integer, got 2.5"),
+        ("Compute", {"solver": "HIGHS"}, "--solver: names the solver of the LP; use it with --wfw-method lp"),
+        ("Compute", {"wfw_method": "lp", "solver": " "}, "--solver: expected the name of a cvxpy solver, got ' '"),
+        ("Execution", {"executor": "slurm"}, "--executor: unknown executor 'slurm'; choose one of local, dask"),
+        ("Execution", {"compress": "zip"}, "--compress: unknown compression 'zip'; choose one of lzf, gzip"),
+        ("Execution", {"workers": 0}, "--workers: at least 1, got 0"),
+        ("Execution", {"workers": 2.0}, "--workers: expected an integer, got 2.0"),
+        ("Execution", {"chunk_size": 0}, "--chunk-size: at least 1, got 0"),
+        ("Execution", {"scheduler": 8786}, "--scheduler: expected an address such as tcp://host:8786, got 8786"),
+    ],
+)
+def test_compute_and_execution_are_checked_when_made(make, kwargs, message):
+    """Each part raises the CLI's message, the one SweepOptions raises for the same value."""
+    from cdprstiff import options as opts
+
+    with pytest.raises(CdprError) as part:
+        getattr(opts, make)(**kwargs)
+    assert str(part.value) == message
+    with pytest.raises(CdprError) as whole:
+        opts.SweepOptions(**kwargs)
+    assert str(whole.value) == message
+
+
+def test_a_value_with_several_faults_is_named_as_before():
+    """SweepOptions checks its fields in its old order, across the two parts."""
+    from cdprstiff.options import SweepOptions
+
+    with pytest.raises(CdprError, match="--executor: unknown executor"):
+        SweepOptions(executor="slurm", wfw_method="lp", polygon=2)
+    with pytest.raises(CdprError, match="--polygon: a polygon needs"):
+        SweepOptions(wfw_method="lp", polygon=2, scheduler=1)
+    with pytest.raises(CdprError, match="--model: unknown model"):
+        SweepOptions(compress="zip", model="rigid")
+
+
+def test_sweep_options_are_a_compute_and_an_execution():
+    import dataclasses
+    import pickle
+
+    from cdprstiff.options import Compression, Compute, Execution, Executor, Model, SweepOptions, WfwMethod
+
+    assert SweepOptions(model="full", workers=2).model == Model.FULL == "full"
+    assert SweepOptions(model="full", workers=2).workers == 2
+    options = SweepOptions(
+        model="full",
+        wfw_method="lp",
+        polygon=np.int64(12),
+        solver=" highs",
+        executor="dask",
+        scheduler="tcp://h:8786",
+        workers=2,
+        chunk_size=100,
+        compress="gzip",
+    )
+    compute, execution = options.compute, options.execution
+    assert compute == Compute(model="full", wfw_method="lp", polygon=12, solver="HIGHS")
+    assert type(compute.polygon) is int
+    assert execution == Execution(
+        executor=Executor.DASK, scheduler="tcp://h:8786", workers=2, chunk_size=100, compress=Compression.GZIP
+    )
+    assert SweepOptions.of(compute, execution) == options
+    assert (
+        SweepOptions.of(compute, execution).as_dict()
+        == options.as_dict()
+        == {**compute.as_dict(), **execution.as_dict()}
+    )
+    assert options.as_dict()["wfw_method"] == "lp"
+    assert type(options.as_dict()["wfw_method"]) is str
+    assert [f.name for f in dataclasses.fields(SweepOptions)] == [*compute.as_dict(), *execution.as_dict()]
+    assert SweepOptions.of() == SweepOptions()
+    assert SweepOptions.of(Compute(model="full")) == SweepOptions(model="full")
+    assert SweepOptions().compute.plain
+    assert not options.compute.plain
+    assert not options.plain
+    assert dataclasses.replace(options, workers=1).execution.workers == 1
+    assert dataclasses.replace(options, workers=1).compute == compute
+    for value in (options, compute, execution):
+        assert pickle.loads(pickle.dumps(value)) == value
+        assert hash(pickle.loads(pickle.dumps(value))) == hash(value)
+    assert Compute(wfw_method=WfwMethod.LP).solves_per_point(3)
+    assert not Compute(model="full").solves_per_point(3)
+    assert Compute(model="full").solves_per_point(4)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        compute.model = "elastic"
+
+
+def test_every_option_constant_is_defined_once():
+    from cdprstiff import options
+    from cdprstiff.kernels import fields
+    from cdprstiff.run import sweep
+
+    assert fields.DEFAULT_POLYGON is solvers.DEFAULT_POLYGON is options.DEFAULT_POLYGON == 32
+    assert sweep.MAX_POLYGON is options.MAX_POLYGON == 1024
+    assert fields.WFW_METHODS is options.WFW_METHODS == ("exact", "lp")
+    assert fields.MODELS is options.MODELS == ("elastic", "full")
+    assert options.EXECUTORS == ("local", "dask")
+    assert options.COMPRESSIONS == ("lzf", "gzip")
+
+
+def test_the_old_options_of_the_kernels_still_work():
+    """``fields.Options`` (deprecated): a Compute from the old arguments in their old order, with the old methods."""
+    import dataclasses
+    import pickle
+
+    from cdprstiff.kernels.fields import check_compute, option_specs, solver_set
+    from cdprstiff.options import Compute
+
+    old = Options("lp", 12, "full")
+    assert isinstance(old, Compute)
+    assert (old.wfw_method, old.polygon, old.model, old.solver) == ("lp", 12, "full", None)
+    assert Options() == Options("exact", 32, "elastic")
+    assert Options().plain
+    new = Compute(model="full", wfw_method="lp", polygon=12)
+    assert old.as_dict() == new.as_dict()
+    geom, _ = feasible_robot("spatial_point", 78)
+    assert old.specs(geom.n_cables, geom.robot_class) == option_specs(new, geom.n_cables, geom.robot_class)
+    assert Options().specs(3) == option_specs(Compute(), 3)
+    assert type(old.solver_set(geom)) is type(solver_set(new, geom))
+    assert Options().solver_set(geom) is None is solver_set(Compute(), geom)
+    old.check()
+    old.check(geom)
+    check_compute(new, geom)
+    with pytest.raises(CdprError, match="at least 4 vertices"):
+        Options(wfw_method="lp", polygon=3).check(geom)
+    with pytest.raises(CdprError, match="at least 4 vertices"):
+        check_compute(Compute(wfw_method="lp", polygon=3), geom)
+    with pytest.raises(CdprError, match="--wfw-method: unknown method 'qp'; choose one of exact, lp"):
+        Options(wfw_method="qp")  # checked when made now, with the message check() gave
+    assert dataclasses.replace(old, polygon=16).polygon == 16
+    assert pickle.loads(pickle.dumps(old)) == old
+    # the kernels take either, with the same numbers
+    _, poses = random_poses(geom, np.random.default_rng(82), 5)
+    a = evaluate_options_points(geom, poses, old, old.solver_set(geom))
+    b = evaluate_options_points(geom, poses, new, solver_set(new, geom))
+    for name in a:
+        assert np.array_equal(a[name].view(np.uint8), b[name].view(np.uint8)), name
+
+
+def _file_contents(path) -> dict:
+    """Every dataset's bytes and every attribute of a result file, but the time it was made."""
+    import h5py
+
+    out = {}
+
+    def bits(value):
+        if isinstance(value, h5py.Reference):
+            return f[value].name  # a dimension scale: the dataset it names
+        a = np.asarray(value)
+        if a.dtype.names:  # REFERENCE_LIST: (dataset, dimension) records
+            return [tuple(bits(r[n]) for n in a.dtype.names) for r in a.reshape(-1)]
+        if a.dtype.kind == "O":
+            return [bits(v) for v in a.reshape(-1)]
+        return (a.dtype.str, a.tolist()) if a.dtype.kind in "SU" else (a.dtype.str, a.tobytes())
+
+    def visit(name, obj):
+        out[name, "attrs"] = {k: bits(v) for k, v in obj.attrs.items() if k != "created"}
+        if isinstance(obj, h5py.Dataset):
+            out[name] = (obj.dtype.str, obj.shape, obj[()].tobytes())
+
+    with h5py.File(path, "r") as f:
+        visit("/", f)
+        f.visititems(visit)
+    return out
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        {"workers": 1},
+        {"workers": 2, "chunk_size": 21 * 4, "model": "full"},
+        {"workers": 1, "wfw_method": "lp", "polygon": 8, "compress": "lzf"},
+    ],
+)
+def test_run_sweep_takes_the_options_or_the_old_keywords(case1, tmp_path, kwargs):
+    from cdprstiff.options import SweepOptions
+    from cdprstiff.run.sweep import run_sweep, sweep_memory
+
+    robot = case1.with_grid(n=21)
+    old = run_sweep(robot, tmp_path / "old.h5", **kwargs)
+    new = run_sweep(robot, tmp_path / "new.h5", SweepOptions(**kwargs))
+    assert old == new
+    a, b = _file_contents(tmp_path / "old.h5"), _file_contents(tmp_path / "new.h5")
+    assert a.keys() == b.keys()
+    for key in a:
+        assert a[key] == b[key], key
+    kwargs.pop("compress", None)
+    memory = sweep_memory(robot, SweepOptions(**kwargs))
+    assert memory.summary == sweep_memory(robot, **kwargs).summary == new
+    with pytest.raises(TypeError, match="not both"):
+        run_sweep(robot, tmp_path / "both.h5", SweepOptions(), workers=1)
+
+
+def test_run_sweep_checks_the_old_keywords_as_the_cli(case1, tmp_path):
+    from cdprstiff.run.sweep import run_sweep
+
+    robot = case1.with_grid(n=5)
+    with pytest.raises(CdprError, match="--executor: unknown executor 'slurm'; choose one of local, dask"):
+        run_sweep(robot, tmp_path / "x.h5", executor="slurm")
+    with pytest.raises(CdprError, match="--polygon: at most 1024 vertices, got 2000"):
+        run_sweep(robot, tmp_path / "x.h5", wfw_method="lp", polygon=2000)
+    with pytest.raises(CdprError, match="--solver: names the solver of the LP"):
+        run_sweep(robot, tmp_path / "x.h5", solver="HIGHS")
+    assert not list(tmp_path.iterdir())
+
+
+def test_choose_chunk_size_takes_a_compute_or_the_old_texts(case1):
+    from cdprstiff.options import Compute
+    from cdprstiff.run.sweep import choose_chunk_size
+
+    robot = case1.with_grid(n=201)
+    for method, model in (("exact", "elastic"), ("lp", "elastic"), ("exact", "full")):
+        compute = Compute(model=model, wfw_method=method)
+        want = choose_chunk_size(robot, 2, compute)
+        assert choose_chunk_size(robot, 2, method, model) == want
+        assert choose_chunk_size(robot, 2, wfw_method=method, model=model) == want
+    assert choose_chunk_size(robot, 2) == choose_chunk_size(robot, 2, Compute())
