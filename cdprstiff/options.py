@@ -40,6 +40,7 @@ __all__ = [
     "WfwMethod",
     "check_workers",
     "cores",
+    "recorded_compute",
 ]
 
 DEFAULT_POLYGON = 32
@@ -289,6 +290,12 @@ def _unchecked(cls: type, values: dict[str, Any]) -> Any:
     for name, value in values.items():
         _put(obj, name, value)
     return obj
+
+
+def recorded_compute(model: str, wfw_method: str) -> Compute:
+    """The ``Compute`` a result file records (its ``model`` and ``wfw_method`` attributes), as it
+    names them, unchecked: a file written by another version still reads."""
+    return _unchecked(Compute, {"model": model, "wfw_method": wfw_method, "polygon": DEFAULT_POLYGON, "solver": None})
 
 
 def _plain_dict(obj: Any) -> dict[str, Any]:

@@ -61,7 +61,7 @@ def file_specs(path: Path, robot: Robot, axes: tuple[str, ...]) -> tuple[dict[st
     and sweep options, the same for every class; the orientation totals of a phi sweep), and
     whether its WFW is an LP's."""
     from ..kernels.fields import option_specs
-    from ..options import DEFAULT_POLYGON, Compute, _unchecked
+    from ..options import recorded_compute
     from ..run import store
 
     try:  # the options are root attributes; a file whose summary is damaged still draws
@@ -70,7 +70,7 @@ def file_specs(path: Path, robot: Robot, axes: tuple[str, ...]) -> tuple[dict[st
         attrs = {}
     method, model = attrs.get("wfw_method", "exact"), attrs.get("model", "elastic")
     # the file's options as it names them (text, not options given to check)
-    compute = _unchecked(Compute, {"model": model, "wfw_method": method, "polygon": DEFAULT_POLYGON, "solver": None})
+    compute = recorded_compute(model, method)
     specs = option_specs(compute, robot.n_cables, robot.robot_class)
     if "phi" in axes:
         specs.update(TOTAL_SPECS)
