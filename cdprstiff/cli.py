@@ -10,14 +10,9 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
-from typer.core import TyperArgument, TyperCommand, TyperGroup, TyperOption
-
-try:  # typer >= 0.20 carries its own click
-    from typer._click.exceptions import ClickException, NoArgsIsHelpError, UsageError
-except ImportError:  # pragma: no cover
-    from click.exceptions import ClickException, NoArgsIsHelpError, UsageError
 
 from . import __version__
+from .cli_help import App, in_range, no_command
 from .errors import CdprError
 from .options import (
     MAX_WORKERS_PER_CORE,
@@ -33,164 +28,18 @@ from .progress import Progress as _Progress
 from .run import interrupt
 from .views.paper import DEFAULT_N as PAPER_N
 
-# ---------------------------------------------------------------- help without typer's type names
-
-
-class _HelpOption(TyperOption):
-    """An option whose help shows its METAVAR, or its choices ``[a|b]``, or nothing for a
-    flag: not typer's ``<int range> [x>=2]``, ``<str>`` or ``<bool>``."""
-
-    def display_type_rich(self, ctx):
-        if self.metavar is not None:
-            return self.metavar
-        if self.is_flag or self.count:
-            return None
-        desc = self.type_descriptor
-        if desc.is_choice and desc.choices:
-            return "[" + "|".join(str(getattr(c, "value", c)) for c in desc.choices) + "]"
-        return (self.name or "value").upper()
-
-    def _get_number_range_help_str(self):
-        return None  # the help text says the bounds in words
-
-
-class _HelpArgument(TyperArgument):
-    """An argument shown by its name in capitals (``ROBOT``, ``[FILES]...``), without its type."""
-
-    @property
-    def display_name_raw(self) -> str:
-        return self.metavar or (self.name or "arg").upper()
-
-    def _shown(self) -> str:
-        return self.display_name_raw
-
-    def display_type_rich(self, ctx):
-        return None
-
-    def _rich_display_name(self) -> str:
-        return self._shown() + ("..." if self.nargs != 1 and not self.metavar else "")
-
-    def _usage_display_name(self) -> str:
-        name = self._shown() if self.required else f"[{self._shown()}]"
-        return name + ("..." if self.nargs != 1 else "")
-
-
-def _plain_param(param) -> None:
-    if type(param) is TyperOption:
-        param.__class__ = _HelpOption
-    elif type(param) is TyperArgument:
-        param.__class__ = _HelpArgument
-
-
-class _HelpCommand(TyperCommand):
-    """A command whose parameters, and help option, have the help display above."""
-
-    def get_help_option(self, ctx):
-        option = super().get_help_option(ctx)
-        _plain_param(option)
-        return option
-
-
-def _plain_help(command) -> None:
-    """Give ``command`` and its parameters the help display above."""
-    if type(command) is TyperCommand:
-        command.__class__ = _HelpCommand
-    for param in getattr(command, "params", ()):
-        _plain_param(param)
-
-
-class _Stopped(Exception):
-    """A KeyboardInterrupt (``interrupt.Interrupted``) that came while click parsed the command
-    line, carried past typer (which turns it into a silent exit code 130)."""
-
-    def __init__(self, interrupt: KeyboardInterrupt):
-        super().__init__(str(interrupt))
-        self.interrupt = interrupt
-
-
-class _OneLineErrors(TyperGroup):
-    """Usage errors (a value out of range, an unknown option) as one ``error:`` line with
-    exit code 2, like every other error, instead of click's boxed panel; and help texts that
-    show METAVARs and choices, not typer's type names (``-h`` works too)."""
-
-    def get_command(self, ctx, cmd_name):
-        command = super().get_command(ctx, cmd_name)
-        _plain_help(command)
-        return command
-
-    def get_help_option(self, ctx):
-        option = super().get_help_option(ctx)
-        _plain_param(option)
-        return option
-
-    def get_params(self, ctx):
-        _plain_help(self)
-        return super().get_params(ctx)
-
-    def make_context(self, *args, **kwargs):
-        try:
-            return super().make_context(*args, **kwargs)
-        except KeyboardInterrupt as exc:  # typer would make it a silent exit code 130
-            raise _Stopped(exc) from None
-
-    def main(self, *args, standalone_mode: bool = True, **kwargs):
-        try:
-            code = super().main(*args, standalone_mode=False, **kwargs)
-        except _Stopped as exc:  # a Ctrl-C or SIGTERM while the command line was parsed
-            typer.echo("interrupted: nothing was written", err=True)
-            code = getattr(exc.interrupt, "exit_code", 130)
-        except NoArgsIsHelpError as exc:
-            text = exc.ctx.get_help() if exc.ctx is not None else ""  # rich prints it and returns ""
-            if text:
-                typer.echo(text)
-            code = exc.exit_code
-        except UsageError as exc:
-            where = f" (see {exc.ctx.command_path} --help)" if exc.ctx is not None else ""
-            typer.echo(f"error: {exc.format_message()}{where}", err=True)
-            code = exc.exit_code
-        except ClickException as exc:
-            typer.echo(f"error: {exc.format_message()}", err=True)
-            code = exc.exit_code
-        except typer.Abort as exc:
-            stop = exc.__cause__ or exc.__context__  # click turns a Ctrl-C or SIGTERM into Abort
-            if not isinstance(stop, KeyboardInterrupt):
-                code = 1
-            else:  # it came while the command line was parsed: nothing was written
-                typer.echo(f"interrupted: {getattr(stop, 'note', '') or 'nothing was written'}", err=True)
-                code = getattr(stop, "exit_code", 130)
-        if not standalone_mode:
-            return code
-        sys.exit(code if isinstance(code, int) else 0)
-
-    def invoke(self, ctx):
-        try:
-            return super().invoke(ctx)
-        except KeyboardInterrupt as exc:  # one the command did not handle itself
-            typer.echo(f"interrupted: {getattr(exc, 'note', '') or 'stopped'}", err=True)
-            raise typer.Exit(getattr(exc, "exit_code", 130)) from None
-        except RuntimeError as exc:
-            # Python 3.11 wraps an exception raised while a class body is set up (a Ctrl-C
-            # during an import) in a RuntimeError: it is still an interrupt
-            cause = exc.__cause__
-            if not isinstance(cause, KeyboardInterrupt):
-                raise
-            typer.echo(f"interrupted: {getattr(cause, 'note', '') or 'stopped'}", err=True)
-            raise typer.Exit(getattr(cause, "exit_code", 130)) from None
-
-
 WORKERS_HELP = (
     f"Worker processes (default: all cores; 1 runs in-process; at most {MAX_WORKERS_PER_CORE} per core, and no more "
     "than the chunks to compute)."
 )
 
-app = typer.Typer(
+app = App(
     name="cdprstiff",
     help="Stiffness and workspace sweeps of cable-driven parallel robots (planar and spatial, point masses and "
     "rigid platforms) with pulley differentials.",
-    no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
-    cls=_OneLineErrors,
+    rich_markup_mode="rich",
     context_settings={"help_option_names": ["-h", "--help"]},
 )
 
@@ -206,13 +55,16 @@ def _version(value: bool) -> None:
         raise typer.Exit()
 
 
-@app.callback()
+@app.callback(invoke_without_command=True)
 def main(
+    ctx: typer.Context,
     version: Annotated[
         bool, typer.Option("--version", callback=_version, is_eager=True, help="Print the version and exit.")
     ] = False,
 ) -> None:
     """Sweep a robot's workspace (sweep) and tabulate the results (table)."""
+    if ctx.invoked_subcommand is None:
+        no_command(ctx)
 
 
 def _unraisable(info) -> None:
@@ -253,7 +105,10 @@ def sweep(
     n: Annotated[
         int | None,
         typer.Option(
-            "--n", metavar="N", help="Grid points per axis (at least 2), overriding the robot file's grid.", min=2
+            "--n",
+            metavar="N",
+            help="Grid points per axis (at least 2), overriding the robot file's grid.",
+            callback=in_range(2),
         ),
     ] = None,
     workers: Annotated[
@@ -263,7 +118,7 @@ def sweep(
             "-w",
             metavar="W",
             help=WORKERS_HELP,
-            min=1,
+            callback=in_range(1),
         ),
     ] = None,
     chunk_size: Annotated[
@@ -273,7 +128,7 @@ def sweep(
             metavar="C",
             help="Grid points per parallel task, rounded to whole rows (default: chosen from the work per point "
             "and the workers, at most 65536; 2048 where each point solves an LP or QP).",
-            min=1,
+            callback=in_range(1),
         ),
     ] = None,
     executor: Annotated[
@@ -414,7 +269,10 @@ PAPER_DIR = Path("results") / "paper"
 @app.command()
 def paper(
     n: Annotated[
-        int, typer.Option("--n", metavar="N", help="Grid points per axis for the six sweeps (at least 2).", min=2)
+        int,
+        typer.Option(
+            "--n", metavar="N", callback=in_range(2), help="Grid points per axis for the six sweeps (at least 2)."
+        ),
     ] = PAPER_N,
     out: Annotated[
         Path,
@@ -441,7 +299,7 @@ def paper(
             "-w",
             metavar="W",
             help=f"Worker processes (default: all cores; at most {MAX_WORKERS_PER_CORE} per core).",
-            min=1,
+            callback=in_range(1),
         ),
     ] = None,
     force: Annotated[
@@ -530,12 +388,13 @@ def paper(
 
 @app.command()
 def plot(
-    result: Annotated[Path, typer.Argument(help="Result file (HDF5) of `cdprstiff sweep`.")],
+    result: Annotated[Path, typer.Argument(help="Result file (HDF5) of `cdprstiff sweep`.", metavar="RESULT")],
     field: Annotated[
         str,
         typer.Option(
             "--field",
             "-f",
+            metavar="FIELD",
             help="A field of the file (of every robot class): lambda_min, lambda_max, ratio, wcw, wfw, wfw_margin, "
             "wcw_margin; lambda_mid, rot, rot_min, rot_max, wcw_total, wfw_total where the class and grid have them; "
             "wfw_alpha (--wfw-method lp), tension, tension_feasible (--model full), unsolved. An unknown field's "
@@ -544,36 +403,47 @@ def plot(
     ] = "lambda_min",
     output: Annotated[
         Path | None,
-        typer.Option("--output", "-o", help="Image file, .png, .pdf or .svg. Default: RESULT_FIELD.png beside it."),
+        typer.Option(
+            "--output",
+            "-o",
+            metavar="FILE",
+            help="Image file, .png, .pdf or .svg. Default: RESULT_FIELD.png beside it.",
+        ),
     ] = None,
     robot: Annotated[bool, typer.Option("--robot/--no-robot", help="Draw the robot on top.")] = True,
     where: Annotated[
         str | None,
         typer.Option(
             "--slice",
-            help="One slice, AXIS=VALUE: z=0.8 of a spatial grid, phi=deg(10) of an orientation sweep (the nearest "
-            "grid value). Default: up to 6 slices side by side.",
+            metavar="AXIS=VALUE",
+            help="One slice: z=0.8 of a spatial grid, phi=deg(10) of an orientation sweep (the nearest grid "
+            "value). Default: up to 6 slices side by side.",
         ),
     ] = None,
     cable: Annotated[
         int | None,
         typer.Option(
             "--cable",
+            metavar="I",
             help="Cable I (1 ... n) of a per-cable field (tension), over the slices of a spatial grid. Default: one "
             "panel per cable, of a planar grid or of the one --slice of a spatial grid (give --cable or --slice).",
         ),
     ] = None,
-    vmin: Annotated[float | None, typer.Option("--vmin", help="Lower end of the colour scale.")] = None,
-    vmax: Annotated[float | None, typer.Option("--vmax", help="Upper end of the colour scale.")] = None,
+    vmin: Annotated[float | None, typer.Option("--vmin", metavar="V", help="Lower end of the colour scale.")] = None,
+    vmax: Annotated[float | None, typer.Option("--vmax", metavar="V", help="Upper end of the colour scale.")] = None,
     log: Annotated[bool, typer.Option("--log", help="A logarithmic colour scale (positive values only).")] = False,
     dpi: Annotated[
-        int, typer.Option("--dpi", help="PNG pixels per inch (PDF and SVG are vector).", min=20, max=1200)
+        int,
+        typer.Option(
+            "--dpi", metavar="DPI", callback=in_range(20, 1200), help="PNG pixels per inch (PDF and SVG are vector)."
+        ),
     ] = 150,
     pose: Annotated[
         str | None,
         typer.Option(
             "--pose",
-            help="Draw the robot at X,Y (a spatial robot at each slice's z) or X,Y,Z [m]. Default: the WCW grid "
+            metavar="X,Y[,Z]",
+            help="Draw the robot at X,Y (a spatial robot at each slice's z) or X,Y,Z \\[m]. Default: the WCW grid "
             "point nearest each view's centre.",
         ),
     ] = None,
@@ -604,30 +474,42 @@ def plot(
 
 @app.command()
 def show(
-    robot: Annotated[str, typer.Argument(help="Robot file (YAML), or the name of a bundled robot such as case1.")],
+    robot: Annotated[
+        str, typer.Argument(help="Robot file (YAML), or the name of a bundled robot such as case1.", metavar="ROBOT")
+    ],
     plot_file: Annotated[
         Path | None,
         typer.Option(
-            "--plot", help="Also draw the robot into this image file (.png, .pdf, .svg); spatial robots in 3-D."
+            "--plot",
+            metavar="FILE",
+            help="Also draw the robot into this image file (.png, .pdf, .svg); spatial robots in 3-D.",
         ),
     ] = None,
     pose: Annotated[
         str | None,
         typer.Option(
-            "--pose", help="Draw P (the platform origin) at X,Y or X,Y,Z [m]. Default: a WCW pose near the grid centre."
+            "--pose",
+            metavar="X,Y[,Z]",
+            help="Draw P (the platform origin) at X,Y or X,Y,Z \\[m]. Default: a WCW pose near the grid centre.",
         ),
     ] = None,
     phi: Annotated[
         str | None,
-        typer.Option("--phi", help="Orientation of a planar rigid body [rad]; expressions such as deg(10) work."),
+        typer.Option(
+            "--phi", metavar="PHI", help="Orientation of a planar rigid body \\[rad]; expressions such as deg(10) work."
+        ),
     ] = None,
     orientation: Annotated[
         tuple[str, str, str] | None,
         typer.Option(
-            "--orientation", help="Roll, pitch and yaw of a spatial rigid body [rad], R = Rz(yaw) Ry(pitch) Rx(roll)."
+            "--orientation",
+            metavar="ROLL PITCH YAW",
+            help="Roll, pitch and yaw of a spatial rigid body \\[rad], R = Rz(yaw) Ry(pitch) Rx(roll).",
         ),
     ] = None,
-    dpi: Annotated[int, typer.Option("--dpi", help="PNG pixels per inch.", min=20, max=1200)] = 150,
+    dpi: Annotated[
+        int, typer.Option("--dpi", metavar="DPI", callback=in_range(20, 1200), help="PNG pixels per inch.")
+    ] = 150,
 ) -> None:
     """Validate a robot file and print it: points, cable routes, material and tension data, grid."""
     from .robot.bundled import resolve
@@ -670,16 +552,16 @@ def point(
     x: Annotated[
         str,
         typer.Argument(
-            help="x of P (of the platform origin for a rigid body) [m]; expressions such as 0.1*2 or cos(pi/4) work.",
+            help="x of P (of the platform origin for a rigid body) \\[m]; expressions such as 0.1*2 or cos(pi/4) work.",
             metavar="X",
         ),
     ],
-    y: Annotated[str, typer.Argument(help="y [m].", metavar="Y")],
-    z: Annotated[str | None, typer.Argument(help="z [m], spatial robots only.", metavar="Z")] = None,
+    y: Annotated[str, typer.Argument(help="y \\[m].", metavar="Y")],
+    z: Annotated[str | None, typer.Argument(help="z \\[m], spatial robots only.", metavar="Z")] = None,
     phi: Annotated[
         str | None,
         typer.Option(
-            "--phi", metavar="PHI", help="Orientation of a planar rigid body [rad]; expressions such as deg(10) work."
+            "--phi", metavar="PHI", help="Orientation of a planar rigid body \\[rad]; expressions such as deg(10) work."
         ),
     ] = None,
     orientation: Annotated[
@@ -687,7 +569,7 @@ def point(
         typer.Option(
             "--orientation",
             metavar="ROLL PITCH YAW",
-            help="Roll, pitch and yaw of a spatial rigid body [rad], R = Rz(yaw) Ry(pitch) Rx(roll).",
+            help="Roll, pitch and yaw of a spatial rigid body \\[rad], R = Rz(yaw) Ry(pitch) Rx(roll).",
         ),
     ] = None,
     model: Annotated[
@@ -746,7 +628,10 @@ def study(
     n: Annotated[
         int | None,
         typer.Option(
-            "--n", metavar="N", help="Grid points per axis (at least 2), overriding the study file's grid.", min=2
+            "--n",
+            metavar="N",
+            help="Grid points per axis (at least 2), overriding the study file's grid.",
+            callback=in_range(2),
         ),
     ] = None,
     workers: Annotated[
@@ -756,7 +641,7 @@ def study(
             "-w",
             metavar="W",
             help=WORKERS_HELP,
-            min=1,
+            callback=in_range(1),
         ),
     ] = None,
     scheduler: Annotated[
@@ -872,13 +757,26 @@ def run() -> None:
 
 @app.command()
 def integrate(
-    robot: Annotated[str, typer.Argument(help="Robot file (YAML), or the name of a bundled robot such as case3.")],
+    robot: Annotated[
+        str,
+        typer.Argument(help="Robot file (YAML), or the name of a bundled robot such as case3.", metavar="ROBOT"),
+    ],
     rtol: Annotated[
-        float, typer.Option("--rtol", help="Relative tolerance of every statistic (error bar below rtol x value).")
+        float,
+        typer.Option(
+            "--rtol", metavar="RTOL", help="Relative tolerance of every statistic (error bar below rtol x value)."
+        ),
     ] = 1e-3,
     as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object (fractions, nan as null).")] = False,
     workers: Annotated[
-        int, typer.Option("--workers", "-w", help="Processes sharing the evaluations (1: in-process).", min=1)
+        int,
+        typer.Option(
+            "--workers",
+            "-w",
+            metavar="W",
+            callback=in_range(1),
+            help="Processes sharing the evaluations (1: in-process).",
+        ),
     ] = 1,
 ) -> None:
     """Converged statistics of Tables 3 and 4 over the grid's box, each as value +- error."""
