@@ -9,7 +9,8 @@ CableCon 2019), as a Python library and a command line.
     >>> stiffer = robot.replace(tension={"max": 2.0})  # a validated changed copy
 
 The functions are loaded on first use (``import cdprstiff`` imports nothing heavy: no numpy,
-numba, h5py, xarray, cvxpy or matplotlib). See ``cdprstiff.api`` and the README's "Python API".
+numba, h5py, xarray, cvxpy or matplotlib). See ``cdprstiff.api`` (the one facade, which the
+command line calls too) and the README's "Python API".
 """
 
 from __future__ import annotations
@@ -35,6 +36,11 @@ _LAZY = {
     "open_study": "cdprstiff.api",
     "wfw_lp_problem": "cdprstiff.api",
     "WfwProblem": "cdprstiff.api",
+    "plot": "cdprstiff.api",
+    "show": "cdprstiff.api",
+    "integrate": "cdprstiff.api",
+    "paper": "cdprstiff.api",
+    "PaperResult": "cdprstiff.api",
     "Robot": "cdprstiff.robot.model",
     "Grid": "cdprstiff.robot.model",
     "Cable": "cdprstiff.robot.model",
@@ -57,6 +63,7 @@ __all__ = [
     "Executor",
     "Grid",
     "Model",
+    "PaperResult",
     "PointResult",
     "ResultFileError",
     "Robot",
@@ -68,11 +75,15 @@ __all__ = [
     "WfwProblem",
     "__version__",
     "evaluate",
+    "integrate",
     "load_robot",
     "load_study",
     "open_result",
     "open_study",
+    "paper",
+    "plot",
     "point",
+    "show",
     "study",
     "study_file",
     "summary",
@@ -86,14 +97,19 @@ if TYPE_CHECKING:
     from typing import Any
 
     from .api import (
+        PaperResult,
         PointResult,
         WfwProblem,
         evaluate,
+        integrate,
         load_robot,
         load_study,
         open_result,
         open_study,
+        paper,
+        plot,
         point,
+        show,
         study,
         study_file,
         summary,

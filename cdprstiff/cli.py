@@ -1,4 +1,8 @@
-"""The command line: parse, call, print, exit code. No numerics here."""
+"""The command line: parse, call the API (``cdprstiff.api``), print, exit code.
+
+No numerics here and nothing below the API: every command is a call of ``api``; the help
+display and the one-line usage errors are ``cli_help``'s.
+"""
 
 from __future__ import annotations
 
@@ -11,7 +15,7 @@ from typing import Annotated
 
 import typer
 
-from . import __version__
+from . import __version__, api
 from .cli_help import App, in_range, no_command
 from .errors import CdprError
 from .options import (
@@ -24,14 +28,8 @@ from .options import (
     TableFormat,
     WfwMethod,
 )
-from .progress import Progress as _Progress
-from .run import interrupt
-from .views.paper import DEFAULT_N as PAPER_N
 
-WORKERS_HELP = (
-    f"Worker processes (default: all cores; 1 runs in-process; at most {MAX_WORKERS_PER_CORE} per core, and no more "
-    "than the chunks to compute)."
-)
+_Progress = api.Progress
 
 app = App(
     name="cdprstiff",
@@ -43,10 +41,52 @@ app = App(
     context_settings={"help_option_names": ["-h", "--help"]},
 )
 
+# ---------------------------------------------------------------- the options several commands share
+
+RobotArg = Annotated[
+    str, typer.Argument(help="Robot file (YAML), or the name of a bundled robot such as case1.", metavar="ROBOT")
+]
+Workers = Annotated[
+    int | None,
+    typer.Option(
+        "--workers",
+        "-w",
+        metavar="W",
+        callback=in_range(1),
+        help=f"Worker processes (default: all cores; 1 runs in-process; at most {MAX_WORKERS_PER_CORE} per core, "
+        "and no more than the chunks to compute).",
+    ),
+]
+Quiet = Annotated[bool, typer.Option("--quiet", "-q", help="No progress display and no summary.")]
+Phi = Annotated[
+    str | None,
+    typer.Option(
+        "--phi", metavar="PHI", help="Orientation of a planar rigid body \\[rad]; expressions such as deg(10) work."
+    ),
+]
+Orientation = Annotated[
+    tuple[str, str, str] | None,
+    typer.Option(
+        "--orientation",
+        metavar="ROLL PITCH YAW",
+        help="Roll, pitch and yaw of a spatial rigid body \\[rad], R = Rz(yaw) Ry(pitch) Rx(roll).",
+    ),
+]
+
+
+def _n(what: str):
+    return typer.Option(
+        "--n", metavar="N", callback=in_range(2), help=f"Grid points per axis (at least 2), overriding {what}."
+    )
+
 
 def _fail(exc: CdprError) -> typer.Exit:
     typer.echo(f"error: {exc}", err=True)
     return typer.Exit(exc.exit_code)
+
+
+def _note(message: str) -> None:
+    typer.echo(f"note: {message}", err=True)
 
 
 def _version(value: bool) -> None:
@@ -86,49 +126,31 @@ def _written(*paths) -> Iterator[None]:
         raise
 
 
-def _note(message: str) -> None:
-    typer.echo(f"note: {message}", err=True)
-
-
-_CHOICES = {"wfw": WfwMethod.metavar(), "model": Model.metavar()}
+def _stopped(exc: KeyboardInterrupt, show, then: str = "") -> typer.Exit:
+    """An interrupt (``interrupt.Interrupted`` says what is kept) as one line and its exit code."""
+    if show:
+        show.close()
+    typer.echo(f"interrupted: {getattr(exc, 'note', '') or 'nothing was written'}{then}", err=True)
+    return typer.Exit(getattr(exc, "exit_code", 130))
 
 
 @app.command()
 def sweep(
-    robot: Annotated[
-        str, typer.Argument(help="Robot file (YAML), or the name of a bundled robot such as case1.", metavar="ROBOT")
-    ],
+    robot: RobotArg,
     output: Annotated[
         Path | None,
         typer.Option("--output", "-o", metavar="OUT.h5", help="Result file (HDF5). Default: results/<name>.h5."),
     ] = None,
-    n: Annotated[
-        int | None,
-        typer.Option(
-            "--n",
-            metavar="N",
-            help="Grid points per axis (at least 2), overriding the robot file's grid.",
-            callback=in_range(2),
-        ),
-    ] = None,
-    workers: Annotated[
-        int | None,
-        typer.Option(
-            "--workers",
-            "-w",
-            metavar="W",
-            help=WORKERS_HELP,
-            callback=in_range(1),
-        ),
-    ] = None,
+    n: Annotated[int | None, _n("the robot file's grid")] = None,
+    workers: Workers = None,
     chunk_size: Annotated[
         int | None,
         typer.Option(
             "--chunk-size",
             metavar="C",
+            callback=in_range(1),
             help="Grid points per parallel task, rounded to whole rows (default: chosen from the work per point "
             "and the workers, at most 65536; 2048 where each point solves an LP or QP).",
-            callback=in_range(1),
         ),
     ] = None,
     executor: Annotated[
@@ -162,7 +184,7 @@ def sweep(
         str,
         typer.Option(
             "--wfw-method",
-            metavar=_CHOICES["wfw"],
+            metavar=WfwMethod.metavar(),
             help="exact (capacity margin) or lp (one LP per point against a polygon about the force disk).",
         ),
     ] = "exact",
@@ -183,7 +205,7 @@ def sweep(
         str,
         typer.Option(
             "--model",
-            metavar=_CHOICES["model"],
+            metavar=Model.metavar(),
             help="elastic (K = J^T D J, as in the paper) or full (plus the tension term, Eq. 12).",
         ),
     ] = "elastic",
@@ -195,14 +217,10 @@ def sweep(
             help="Store the fields compressed: lzf or gzip (smaller, slower; default: off).",
         ),
     ] = None,
-    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress display and no summary.")] = False,
+    quiet: Quiet = False,
 ) -> None:
     """Sweep a robot's grid: stiffness eigenvalues, WCW, WFW and capacity margin, to HDF5."""
-    from . import api
-    from .views.report import solver_note, summary_line  # now: nothing is imported once workers run
-
     show = None
-    out: Path | None = None
     try:
         options = SweepOptions(
             model=stiffness_model,
@@ -219,39 +237,30 @@ def sweep(
         out = output if output is not None else Path("results") / f"{model.name}.h5"
         show = _Progress(f"sweep {model.name}", quiet)
         summary = api.sweep_file(model, out, options, n=n, resume=resume, force=force, progress=show, note=_note)
-    except KeyboardInterrupt as exc:  # interrupt.Interrupted says what is kept
-        if show:
-            show.close()
+    except KeyboardInterrupt as exc:
         then = "; run the same command with --resume to continue" if getattr(exc, "resumable", False) else ""
-        typer.echo(f"interrupted: {getattr(exc, 'note', '') or 'nothing was written'}{then}", err=True)
-        raise typer.Exit(getattr(exc, "exit_code", 130)) from None
+        raise _stopped(exc, show, then) from None
     except CdprError as exc:  # exit code 1: failed while running, the message says what is kept
         if show:
             show.close()
         raise _fail(exc) from None
-    if show:
-        show.close()
-    if interrupt.received():  # too late to stop anything: the result is complete
-        _note(f"{interrupt.signal_name()} came as the sweep finished; the result is complete in {out}")
+    show.close()
     if not quiet:
         with _written(out):
-            typer.echo(f"{out}: {summary_line(summary)}")
-            if "n_mean" in summary:
-                typer.echo(solver_note(summary))
+            typer.echo(f"{out}: {api.summary_text(summary)}")
 
 
 @app.command()
 def table(
     files: Annotated[
-        list[Path] | None, typer.Argument(help="Result files (default: results/*.h5).", metavar="FILES")
+        list[Path] | None,
+        typer.Argument(help="Result files (default: results/*.h5).", metavar="FILES"),
     ] = None,
     fmt: Annotated[
         str, typer.Option("--format", "-f", metavar=TableFormat.metavar(), help="The table's format.")
     ] = "text",
 ) -> None:
     """Print the paper's Table 3 (mean min, max, ratio over the WCW) and Table 4 (coverage)."""
-    from . import api
-
     try:
         fmt = TableFormat.parse(fmt, "--format")
         paths = list(files) if files else [Path(p) for p in sorted(glob("results/*.h5"))]
@@ -263,9 +272,6 @@ def table(
     typer.echo(text)
 
 
-PAPER_DIR = Path("results") / "paper"
-
-
 @app.command()
 def paper(
     n: Annotated[
@@ -273,7 +279,7 @@ def paper(
         typer.Option(
             "--n", metavar="N", callback=in_range(2), help="Grid points per axis for the six sweeps (at least 2)."
         ),
-    ] = PAPER_N,
+    ] = api.PAPER_N,
     out: Annotated[
         Path,
         typer.Option(
@@ -282,7 +288,7 @@ def paper(
             help="Directory for the result files case1.h5 ... case6.h5, case1_full.h5 ... case6_full.h5 "
             "(and the figures).",
         ),
-    ] = PAPER_DIR,
+    ] = api.PAPER_DIR,
     check: Annotated[
         bool, typer.Option("--check", help="Exit with code 1 if any value leaves its tolerance of the published one.")
     ] = False,
@@ -298,8 +304,8 @@ def paper(
             "--workers",
             "-w",
             metavar="W",
-            help=f"Worker processes (default: all cores; at most {MAX_WORKERS_PER_CORE} per core).",
             callback=in_range(1),
+            help=f"Worker processes (default: all cores; at most {MAX_WORKERS_PER_CORE} per core).",
         ),
     ] = None,
     force: Annotated[
@@ -320,70 +326,25 @@ def paper(
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress display.")] = False,
 ) -> None:
     """Reproduce the paper: sweep Cases 1 to 6; Tables 3 and 4 beside the published values."""
-    from . import api
-    from .run.sweep import default_workers
-    from .views import paper as reproduce
-
-    nworkers = workers or default_workers()
-    hint = "give another directory with --out"
     try:
-        if out.exists() and not out.is_dir():
-            raise CdprError(f"{out}: --out names the directory for the result files, and this is not one; {hint}")
-        robots = {case: api.load_robot(case) for case in reproduce.CASES}
-        summaries, full = {}, {}
-        runs = ((summaries, "", "", Model.ELASTIC), (full, " (full model)", "_full", Model.FULL))
-        for models, label, suffix, model in runs:
-            options = SweepOptions(model=model, workers=nworkers)
-            for case, robot in robots.items():
-                show = _Progress(f"sweep {case}{label}", quiet)
-                try:
-                    models[case] = api.sweep_file(
-                        robot,
-                        out / f"{case}{suffix}.h5",
-                        options,
-                        n=n,
-                        force=force,
-                        progress=show,
-                        note=_note,
-                        output_hint=hint,
-                    )
-                finally:
-                    show.close()
+        with _written(out / "case*.h5"):  # the twelve result files
+            result = api.paper(
+                n,
+                out,
+                check=check,
+                converge=converge,
+                converged=converged,
+                figures=figures,
+                workers=workers,
+                force=force,
+                progress=lambda label: _Progress(label, quiet),
+                note=_note,
+                echo=typer.echo,
+            )
     except CdprError as exc:
         raise _fail(exc) from None
-    cells = reproduce.compare(summaries)
-    with _written(out / "case*.h5"):  # the twelve result files
-        typer.echo(reproduce.render_comparison(cells, n, check=check))
-        typer.echo("")
-        typer.echo(reproduce.render_models(summaries, full, n))
-        typer.echo("")
-        typer.echo(reproduce.NOTES)
-        if converged:
-            typer.echo("")
-            typer.echo(reproduce.render_converged(summaries, reproduce.converged(robots), n))
-        if converge:
-            typer.echo("")
-            typer.echo(reproduce.render_convergence(reproduce.convergence(robots, nworkers)))
-        if figures:
-            from .views.plot import paper_figures
-
-            try:
-                paths = paper_figures(out, out)
-            except CdprError as exc:
-                raise _fail(exc) from None
-            typer.echo("")
-            typer.echo("Figures: " + ", ".join(str(p) for p in paths))
-        if check:
-            # on stdout, with the tables: `make paper-check` saves both in results/paper-tables.txt
-            failed = [c for c in cells if not c.ok]
-            typer.echo("")
-            if failed:
-                typer.echo(
-                    f"check failed: {len(failed)} of {len(cells)} values outside their tolerance: "
-                    + ", ".join(f"{c.case} {reproduce.LABELS[c.key]}" for c in failed)
-                )
-                raise typer.Exit(1)
-            typer.echo(f"check passed: all {len(cells)} values within their tolerance")
+    if check and result.failed:  # the verdict is on stdout, with the tables
+        raise typer.Exit(1)
 
 
 @app.command()
@@ -449,23 +410,9 @@ def plot(
     ] = None,
 ) -> None:
     """Draw a field of a result: stiffness over the WCW, or the workspaces, with the robot (z-slices of a 3-D grid)."""
-    from .views import plot as figures
-
+    kwargs = {"robot": robot, "where": where, "cable": cable, "vmin": vmin, "vmax": vmax, "log": log, "dpi": dpi}
     try:
-        at = figures.parse_pose(pose) if pose is not None else None
-        out = figures.plot_result(
-            result,
-            field,
-            output,
-            robot=robot,
-            where=where,
-            cable=cable,
-            vmin=vmin,
-            vmax=vmax,
-            log=log,
-            dpi=dpi,
-            pose=at,
-        )
+        out = api.plot(result, field, output, pose=pose, **kwargs)
     except CdprError as exc:
         raise _fail(exc) from None
     with _written(out):
@@ -474,9 +421,7 @@ def plot(
 
 @app.command()
 def show(
-    robot: Annotated[
-        str, typer.Argument(help="Robot file (YAML), or the name of a bundled robot such as case1.", metavar="ROBOT")
-    ],
+    robot: RobotArg,
     plot_file: Annotated[
         Path | None,
         typer.Option(
@@ -493,52 +438,19 @@ def show(
             help="Draw P (the platform origin) at X,Y or X,Y,Z \\[m]. Default: a WCW pose near the grid centre.",
         ),
     ] = None,
-    phi: Annotated[
-        str | None,
-        typer.Option(
-            "--phi", metavar="PHI", help="Orientation of a planar rigid body \\[rad]; expressions such as deg(10) work."
-        ),
-    ] = None,
-    orientation: Annotated[
-        tuple[str, str, str] | None,
-        typer.Option(
-            "--orientation",
-            metavar="ROLL PITCH YAW",
-            help="Roll, pitch and yaw of a spatial rigid body \\[rad], R = Rz(yaw) Ry(pitch) Rx(roll).",
-        ),
-    ] = None,
+    phi: Phi = None,
+    orientation: Orientation = None,
     dpi: Annotated[
         int, typer.Option("--dpi", metavar="DPI", callback=in_range(20, 1200), help="PNG pixels per inch.")
     ] = 150,
 ) -> None:
     """Validate a robot file and print it: points, cable routes, material and tension data, grid."""
-    from .robot.bundled import resolve
-    from .robot.expr import ExpressionError, evaluate
-    from .robot.schema import load_robot
-    from .views.probe import describe_robot, format_robot
-
     try:
-        model = load_robot(resolve(robot))
-        if plot_file is None and (pose, phi, orientation) != (None, None, None):
-            raise CdprError("--pose, --phi and --orientation place the robot in its drawing: give --plot FILE too")
-        if plot_file is not None:
-            from .views import plot as figures
-
-            if phi is not None and orientation is not None:
-                raise CdprError("give --phi (planar rigid body) or --orientation (spatial), not both")
-            try:
-                angle = None if phi is None else evaluate(phi)
-                angles = None if orientation is None else tuple(evaluate(v) for v in orientation)
-            except ExpressionError as exc:
-                raise CdprError(f"{'--phi' if phi is not None else '--orientation'}: {exc}") from None
-            at = figures.parse_pose(pose) if pose is not None else None
-            figures.plot_robot(
-                model, plot_file, figures.robot_pose_at(model, at, phi=angle, orientation=angles), dpi=dpi
-            )
+        text = api.show(robot, plot_file, pose=pose, phi=phi, orientation=orientation, dpi=dpi)
     except CdprError as exc:
         raise _fail(exc) from None
     with _written(plot_file):
-        typer.echo(format_robot(describe_robot(model)))
+        typer.echo(text)
         if plot_file is not None:
             typer.echo(f"drawn: {plot_file}")
 
@@ -546,9 +458,7 @@ def show(
 # ignore_unknown_options: lets X and Y be negative (-0.5) without a `--` before them
 @app.command(context_settings={"ignore_unknown_options": True})
 def point(
-    robot: Annotated[
-        str, typer.Argument(help="Robot file (YAML), or the name of a bundled robot such as case1.", metavar="ROBOT")
-    ],
+    robot: RobotArg,
     x: Annotated[
         str,
         typer.Argument(
@@ -558,25 +468,13 @@ def point(
     ],
     y: Annotated[str, typer.Argument(help="y \\[m].", metavar="Y")],
     z: Annotated[str | None, typer.Argument(help="z \\[m], spatial robots only.", metavar="Z")] = None,
-    phi: Annotated[
-        str | None,
-        typer.Option(
-            "--phi", metavar="PHI", help="Orientation of a planar rigid body \\[rad]; expressions such as deg(10) work."
-        ),
-    ] = None,
-    orientation: Annotated[
-        tuple[str, str, str] | None,
-        typer.Option(
-            "--orientation",
-            metavar="ROLL PITCH YAW",
-            help="Roll, pitch and yaw of a spatial rigid body \\[rad], R = Rz(yaw) Ry(pitch) Rx(roll).",
-        ),
-    ] = None,
+    phi: Phi = None,
+    orientation: Orientation = None,
     model: Annotated[
         str,
         typer.Option(
             "--model",
-            metavar=_CHOICES["model"],
+            metavar=Model.metavar(),
             help="Stiffness model: elastic (K = J^T D J) or full (plus the tension term).",
         ),
     ] = "elastic",
@@ -585,20 +483,14 @@ def point(
     ] = False,
 ) -> None:
     """Everything at one pose: lengths, J, W, D, K, stiffness values and directions, WCW, WFW, margin."""
-    from . import api
-    from .robot.expr import ExpressionError, evaluate
 
-    def value(text: str | None, name: str) -> float | None:
+    def value(text: str | None, option: str) -> float | None:
         if text is None:
             return None
         try:
-            return float(text)  # a number as typed (nan and inf too: refused below as not finite)
+            return float(text)  # a number as typed (nan and inf too: refused as not finite)
         except ValueError:
-            pass
-        try:
-            return evaluate(text)
-        except ExpressionError as exc:
-            raise CdprError(f"{name}: {exc}") from None
+            return api.expression(text, option)
 
     try:
         px, py, pz = value(x, "X"), value(y, "Y"), value(z, "Z")
@@ -608,6 +500,30 @@ def point(
     except CdprError as exc:
         raise _fail(exc) from None
     typer.echo(result.to_json() if as_json else result.to_text())
+
+
+def _study_line(report: Path, result: dict) -> list[str]:
+    """What a study that ran prints: its designs, its front and where the reference cases are."""
+    places = [
+        f"{name} not in the family ({why})"
+        if found is None
+        else f"{name} = design {found}, " + ("on the front" if front else f"dominated by design {by}")
+        for name, found, front, by, why in result["cases"]
+    ]
+    lines = [
+        f"{report}: {result['n_designs']} designs on {' x '.join(map(str, reversed(result['shape'])))} points, "
+        f"{result['n_front']} on the Pareto front" + "".join(f"; {p}" for p in places)
+    ]
+    if "front_changes" in result:
+        changed = result["front_changes"]
+        listed = ", ".join(map(str, changed[:12])) + (" ..." if len(changed) > 12 else "")
+        lines.append(
+            f"converged statistics (rtol {result['converged_rtol']:g}): {result['n_front_converged']} on the "
+            f"Pareto front; {len(changed)} front membership{'s' if len(changed) != 1 else ''} changed against "
+            "the grid ranking" + (f" (designs {listed})" if changed else "")
+        )
+    lines.append(f"print the front with: cdprstiff study --report {report}")
+    return lines
 
 
 @app.command()
@@ -625,25 +541,8 @@ def study(
             "--output", "-o", metavar="OUT.h5", help="Study result (HDF5). Default: results/studies/<name>.h5."
         ),
     ] = None,
-    n: Annotated[
-        int | None,
-        typer.Option(
-            "--n",
-            metavar="N",
-            help="Grid points per axis (at least 2), overriding the study file's grid.",
-            callback=in_range(2),
-        ),
-    ] = None,
-    workers: Annotated[
-        int | None,
-        typer.Option(
-            "--workers",
-            "-w",
-            metavar="W",
-            help=WORKERS_HELP,
-            callback=in_range(1),
-        ),
-    ] = None,
+    n: Annotated[int | None, _n("the study file's grid")] = None,
+    workers: Workers = None,
     scheduler: Annotated[
         str | None,
         typer.Option(
@@ -675,12 +574,9 @@ def study(
     rtol: Annotated[
         float, typer.Option("--rtol", metavar="R", help="Relative tolerance of --converged (in (0, 1)).")
     ] = 1e-3,
-    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress display and no summary.")] = False,
+    quiet: Quiet = False,
 ) -> None:
     """Sweep every distinct design of a family; the Pareto front of stiffness against workspace."""
-    from .run.store import read_study
-    from .views.report import render_study
-
     show = None
     try:
         fmt = StudyFormat.parse(fmt, "--format")
@@ -690,10 +586,10 @@ def study(
             raise CdprError("-o, --n, --workers, --scheduler and --converged are for running a study, not for --report")
         if converged and scheduler:
             raise CdprError("--converged runs on the local workers, not on --scheduler")
-        result = None
-        if study_file is not None:
-            from . import api
-
+        result = text = None
+        if study_file is None:
+            text = api.study_report(report, str(fmt), plot=plot_file)
+        else:
             spec = api.load_study(study_file)
             report = output if output is not None else Path("results") / "studies" / f"{spec.name}.h5"
             show = _Progress(f"study {spec.name}", quiet)
@@ -702,11 +598,8 @@ def study(
                 spec, report, n=n, workers=workers, scheduler=scheduler, progress=show, converged=conv
             )
             show.close()
-        data = read_study(report) if result is None or plot_file is not None else None
-        if plot_file is not None:
-            from .views.study_figure import plot_study
-
-            plot_study(data, plot_file)
+            if plot_file is not None:
+                api.study_report(report, plot=plot_file)
     except KeyboardInterrupt as exc:
         if show:
             show.close()
@@ -717,42 +610,13 @@ def study(
             show.close()
         raise _fail(exc) from None
     with _written(report if result is not None else None, plot_file):
-        if result is None:
-            typer.echo(render_study(data, str(fmt)))
+        if text is not None:
+            typer.echo(text)
         elif not quiet:
-            places = [
-                f"{name} not in the family ({why})"
-                if found is None
-                else f"{name} = design {found}, " + ("on the front" if front else f"dominated by design {by}")
-                for name, found, front, by, why in result["cases"]
-            ]
-            typer.echo(
-                f"{report}: {result['n_designs']} designs on {' x '.join(map(str, reversed(result['shape'])))} points, "
-                f"{result['n_front']} on the Pareto front" + "".join(f"; {p}" for p in places)
-            )
-            if "front_changes" in result:
-                changed = result["front_changes"]
-                listed = ", ".join(map(str, changed[:12])) + (" ..." if len(changed) > 12 else "")
-                typer.echo(
-                    f"converged statistics (rtol {result['converged_rtol']:g}): {result['n_front_converged']} on the "
-                    f"Pareto front; {len(changed)} front membership{'s' if len(changed) != 1 else ''} changed against "
-                    "the grid ranking" + (f" (designs {listed})" if changed else "")
-                )
-            typer.echo(f"print the front with: cdprstiff study --report {report}")
+            for line in _study_line(report, result):
+                typer.echo(line)
         if plot_file is not None and not quiet:
             typer.echo(f"drawn: {plot_file}")
-
-
-def run() -> None:
-    """Console-script entry point: Ctrl-C and SIGTERM stop a sweep in order (exit codes 130
-    and 143, the finished chunks kept)."""
-    interrupt.install()
-    sys.unraisablehook = _unraisable
-    try:
-        app()
-    except KeyboardInterrupt as exc:  # while typer builds the command, before click runs it
-        sys.stderr.write("interrupted: nothing was written\n")
-        sys.exit(getattr(exc, "exit_code", 130))
 
 
 @app.command()
@@ -780,14 +644,21 @@ def integrate(
     ] = 1,
 ) -> None:
     """Converged statistics of Tables 3 and 4 over the grid's box, each as value +- error."""
-    from .analysis.report import format_integration, integration_json
-    from .analysis.robots import integrate_robot
-    from .robot.bundled import resolve
-    from .robot.schema import load_robot
-
     try:
-        model = load_robot(resolve(robot))
-        result = integrate_robot(model, rtol, workers=workers)
+        model = api.load_robot(robot)
+        result = api.integrate(model, rtol, workers=workers)
     except CdprError as exc:
         raise _fail(exc) from None
-    typer.echo(integration_json(model.name, result) if as_json else format_integration(model.name, result))
+    typer.echo(api.integration_text(model.name, result, as_json=as_json))
+
+
+def run() -> None:
+    """Console-script entry point: Ctrl-C and SIGTERM stop a sweep in order (exit codes 130
+    and 143, the finished chunks kept)."""
+    api.install_signal_handlers()
+    sys.unraisablehook = _unraisable
+    try:
+        app()
+    except KeyboardInterrupt as exc:  # while typer builds the command, before click runs it
+        sys.stderr.write("interrupted: nothing was written\n")
+        sys.exit(getattr(exc, "exit_code", 130))

@@ -1,8 +1,8 @@
 """The console script ``cdprstiff``: signals are handled from the first moment, then the CLI.
 
-The handlers of ``run.interrupt`` are installed before typer, rich and the rest of the CLI
-are imported, so that a Ctrl-C or SIGTERM during start-up too ends with exit code 130 or
-143 and one line, not a traceback.
+The handlers of ``run.interrupt`` are installed (``api.install_signal_handlers``) before
+typer, rich and the rest of the CLI are imported, so that a Ctrl-C or SIGTERM during
+start-up too ends with exit code 130 or 143 and one line, not a traceback.
 
 Then the standard streams are made safe to use. A descriptor 0, 1 or 2 that the
 shell closed (``>&-``, ``2>&-``) is opened on /dev/null, so that no file the command opens
@@ -108,16 +108,23 @@ def _lost(out: _Stream) -> int:
     return OUTPUT_FAILED
 
 
-def main() -> None:
-    from .run import interrupt
+def _interrupted(exc: BaseException) -> None:
+    sys.stderr.write("interrupted: nothing was written\n")
+    sys.exit(getattr(exc, "exit_code", 130))
 
-    interrupt.install()
+
+def main() -> None:
+    try:
+        from . import api
+
+        api.install_signal_handlers()
+    except KeyboardInterrupt as exc:  # a Ctrl-C before the handlers were there
+        _interrupted(exc)
     out = guard_streams()
     try:
         from .cli import run
     except KeyboardInterrupt as exc:
-        sys.stderr.write("interrupted: nothing was written\n")
-        sys.exit(getattr(exc, "exit_code", 130))
+        _interrupted(exc)
     try:
         run()
     except OSError:

@@ -3,7 +3,7 @@
 References: exact areas (the classic triangle 3 sqrt(3)/4 m^2, any classic 3-cable robot's
 triangle, a tetrahedron), an exact 1/r integral, the value at a 10 times tighter tolerance
 (the error bars must contain it), and Richardson extrapolation of the paper's grid statistics
-(``views.paper.convergence`` at n = 101 ... 1601).
+(``run.paper.convergence`` at n = 101 ... 1601).
 """
 
 from __future__ import annotations
@@ -95,7 +95,8 @@ def test_agrees_with_richardson_extrapolation_of_the_grids(paper):
     # today's `paper --converge`: grid statistics at n = 101 ... 1601, extrapolated from the
     # three finest; its uncertainty is its own correction (or the last step where the
     # differences do not shrink)
-    from cdprstiff.views.paper import convergence, extrapolate
+    from cdprstiff.run.paper import convergence
+    from cdprstiff.views.paper import extrapolate
 
     series = convergence({name: case(name) for name in CASES}, workers=2)
     for name in CASES:

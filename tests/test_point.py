@@ -15,6 +15,7 @@ from helpers import MINIMAL_YAML, assert_one_error_line, case, invoke, ok, robot
 
 from cdprstiff.errors import CdprError
 from cdprstiff.run import store
+from cdprstiff.run.probe import point_report
 from cdprstiff.run.sweep import run_sweep
 from cdprstiff.views import probe
 
@@ -55,7 +56,7 @@ def test_point_report_equals_the_sweep_at_every_grid_point(swept, name):
     robot, fields = swept[name]
     for i, y in enumerate(fields["y"]):
         for j, x in enumerate(fields["x"]):
-            assert_agrees(probe.point_report(robot, float(x), float(y)), fields, i, j)
+            assert_agrees(point_report(robot, float(x), float(y)), fields, i, j)
 
 
 @pytest.mark.parametrize("name", ["case1", "case4"])
@@ -107,7 +108,7 @@ def test_point_against_the_reference(name):
     robot = case(name)
     rng = np.random.default_rng(5)
     for x, y in rng.uniform(-0.6, 0.6, size=(5, 2)):
-        r = probe.point_report(robot, x, y)
+        r = point_report(robot, x, y)
         want = ref.point(robot, (x, y))
         # closed forms on both sides: agreement to rounding
         np.testing.assert_allclose(r["lengths"], ref.active_lengths(robot, (x, y)), rtol=1e-12)
@@ -120,7 +121,7 @@ def test_point_against_the_reference(name):
 
 
 def test_k_w_and_eigen_are_consistent(case1):
-    r = probe.point_report(case1, 0.13, -0.21)
+    r = point_report(case1, 0.13, -0.21)
     J, K, D = r["J"], r["K"], r["D"]
     np.testing.assert_array_equal(r["W"], -J.T)
     np.testing.assert_allclose(K, J.T @ np.diag(D) @ J, rtol=1e-12)  # Eq. 12, elastic term
@@ -137,8 +138,8 @@ def test_k_w_and_eigen_are_consistent(case1):
 def test_k_scales_with_ea_and_its_eigenvectors_do_not():
     # invariance: K scales with EA, its eigenvectors do not
     data = yaml.safe_load(MINIMAL_YAML)
-    a = probe.point_report(robot_from(data), 0.05, -0.1)
-    b = probe.point_report(robot_from({**data, "cable": {"E": 2.0e11, "A": 1.0e-6}}), 0.05, -0.1)
+    a = point_report(robot_from(data), 0.05, -0.1)
+    b = point_report(robot_from({**data, "cable": {"E": 2.0e11, "A": 1.0e-6}}), 0.05, -0.1)
     scale = 2.0e11 * 1.0e-6 / 1.0e-3
     np.testing.assert_allclose(b["K"], scale * a["K"], rtol=1e-12)
     np.testing.assert_allclose(b["eigenvectors"], a["eigenvectors"], atol=1e-12)
@@ -172,7 +173,7 @@ def test_point_full_model_equals_a_full_sweep(tmp_path, name):
     fields = store.read_fields(path, (*SCALARS, *FLAGS, "tension"))
     for i, y in enumerate(fields["y"]):
         for j, x in enumerate(fields["x"]):
-            report = probe.point_report(robot, float(x), float(y), model="full")
+            report = point_report(robot, float(x), float(y), model="full")
             assert_agrees(report, fields, i, j)
             np.testing.assert_array_equal(report["tension"], fields["tension"][i, j])
             if np.isfinite(report["lambda_min"]):
@@ -227,7 +228,7 @@ def test_point_bad_robot(write_yaml):
 
 def test_point_report_rejects_unknown_model(case1):
     with pytest.raises(CdprError, match="unknown model"):
-        probe.point_report(case1, 0.0, 0.0, model="rigid")
+        point_report(case1, 0.0, 0.0, model="rigid")
 
 
 # ---------------------------------------------------------------- show

@@ -1,22 +1,17 @@
-"""Reproducing the paper: its published Tables 3 and 4, the comparison with tolerances, and a
-grid-convergence study."""
+"""Reproducing the paper, as tables: its published Tables 3 and 4, the comparison with
+tolerances, both stiffness models, the grid-convergence study and the converged statistics
+(``run.paper`` computes them)."""
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from importlib import resources
+from pathlib import Path
 
-import yaml
+from ..run.paper import CASES, CONVERGE_NS, CONVERGED_RTOL
+from ..run.paper import DEFAULT_N as DEFAULT_N  # the paper's grid, as scripts/figures.py reads it
 
-from ..robot.schema import Robot
-
-CASES = tuple(f"case{i}" for i in range(1, 7))
-# Table 4 to a few tenths of a point in about a second for the six cases. Not 1001: that grid
-# puts a point 25 um from the anchors (cos(pi/3), +/-sin(pi/3)) of Cases 1 to 3, where
-# k = EA/l is huge, and that single point moves the mean max stiffness by 8 % (see --converge).
-DEFAULT_N = 801
-CONVERGE_NS = (101, 201, 401, 801, 1601)  # the grid spacing halves from one to the next
 STIFFNESS_RTOL = 0.07  # relative, beyond the printed rounding: two digits and the paper's grid
 COVERAGE_ATOL = 1.0  # percentage points
 
@@ -70,6 +65,8 @@ def _published_from_text(text: str) -> Published:
 
 def published() -> dict[str, dict[str, Published]]:
     """The paper's Tables 3 and 4: {case: {summary key: Published}} in printed units."""
+    import yaml
+
     raw = yaml.safe_load(resources.files("cdprstiff").joinpath("data/paper_tables.yaml").read_text())
     return {
         case: {key: _published_from_text(str(raw[table][case][short])) for key, short, table, _ in STATS}
@@ -111,6 +108,47 @@ def compare(summaries: dict[str, dict]) -> list[Cell]:
             ok = math.isfinite(diff) and abs(diff) <= allowed
             cells.append(Cell(case, key, computed, pub, diff, allowed, ok))
     return cells
+
+
+def verdict(cells: list[Cell]) -> str:
+    """The line of ``paper --check``: passed, or the values outside their tolerance."""
+    failed = [c for c in cells if not c.ok]
+    if not failed:
+        return f"check passed: all {len(cells)} values within their tolerance"
+    names = ", ".join(f"{c.case} {LABELS[c.key]}" for c in failed)
+    return f"check failed: {len(failed)} of {len(cells)} values outside their tolerance: {names}"
+
+
+@dataclass
+class PaperResult:
+    """What ``cdprstiff paper`` computed and printed (``api.paper``).
+
+    n : int
+        Grid points per axis of the sweeps.
+    output : Path
+        The directory of the result files (``case1.h5`` ... ``case6_full.h5``).
+    summaries, full : dict
+        {case: summary} of the sweeps with the elastic and the full model.
+    cells : list of Cell
+        Every value of Tables 3 and 4 against the published one; ``failed`` those outside
+        their tolerance.
+    figures : list of Path
+        The figures written (``figures=True``).
+    text : str
+        Everything printed (the tables, the notes, and the check's line with ``check=True``).
+    """
+
+    n: int
+    output: Path
+    summaries: dict[str, dict]
+    full: dict[str, dict]
+    cells: list[Cell]
+    figures: list[Path] = field(default_factory=list)
+    text: str = ""
+
+    @property
+    def failed(self) -> list[Cell]:
+        return [c for c in self.cells if not c.ok]
 
 
 def _fmt(key: str, value: float) -> str:
@@ -207,30 +245,6 @@ def extrapolate(values: list[float]) -> tuple[float, float | None]:
     return s3 + d2 / (2.0**p - 1.0), p
 
 
-def convergence(robots: dict[str, Robot], workers: int, ns: tuple[int, ...] = CONVERGE_NS) -> dict:
-    """Summary statistics of every robot at each grid size (in memory, no files).
-
-    Returns {case: {summary key: [value at each n]}}.
-    """
-    from ..kernels.kinematics import geometry_from_robot
-    from ..run.sweep import DEFAULT_CHUNK, Statistics, iter_chunks
-
-    out: dict[str, dict[str, list[float]]] = {}
-    for case, robot in robots.items():
-        series: dict[str, list[float]] = {key: [] for key, *_ in STATS}
-        for n in ns:
-            r = robot.with_grid(n=n)
-            xs, ys = r.grid.xs, r.grid.ys
-            stats = Statistics(ys.size, xs.size)
-            for chunk in iter_chunks(geometry_from_robot(r), xs, ys, workers, DEFAULT_CHUNK):
-                stats.add(chunk)
-            summary = stats.summary()
-            for key, *_ in STATS:
-                series[key].append(float(summary[key]))
-        out[case] = series
-    return out
-
-
 def render_convergence(series: dict, ns: tuple[int, ...] = CONVERGE_NS) -> str:
     """One table per statistic: the value at each n, the extrapolated limit and the paper's."""
     table = published()
@@ -249,17 +263,6 @@ def render_convergence(series: dict, ns: tuple[int, ...] = CONVERGE_NS) -> str:
         "'-' where the differences do not shrink steadily, so the last digits are grid noise."
     )
     return "\n\n".join([*blocks, note])
-
-
-CONVERGED_RTOL = 1e-3
-
-
-def converged(robots: dict[str, Robot], rtol: float = CONVERGED_RTOL, workers: int = 1) -> dict:
-    """Every case's statistics of Tables 3 and 4 converged to ``rtol`` with error bars
-    (``analysis.integrate_robot``): {case: Integration}."""
-    from ..analysis import integrate_robot
-
-    return {case: integrate_robot(robot, rtol, workers=workers) for case, robot in robots.items()}
 
 
 def _distance(pub: float, est) -> str:

@@ -1,23 +1,17 @@
-"""One robot and one pose looked at closely: the data behind ``show`` and ``point`` (pure; the CLI prints)."""
+"""One robot and one pose looked at closely, as text and JSON: ``show`` and ``point`` (the
+numbers at a pose are ``run.probe``'s)."""
 
 from __future__ import annotations
 
 import json
 import math
-from typing import Any
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
-import numpy as np
+if TYPE_CHECKING:
+    import numpy as np
 
-from ..errors import CdprError
-from ..kernels.fields import Options, evaluate, evaluate_options
-from ..kernels.kinematics import Geometry, geometry_from_robot, jacobian_rows, singular
-from ..kernels.specs import field_specs
-from ..kernels.stiffness import eigenvalues_sym2, elastic_stiffness, tension_stiffness
-from ..robot.schema import END_EFFECTOR, Robot
-
-# Stiffness models `point` knows: "elastic" is K = J^T D J (the paper's Sect. 4), "full" adds
-# the tension term at the tension distribution (Eq. 12).
-DEFAULT_MODEL = "elastic"
+    from ..robot.schema import Robot
 
 
 # ---------------------------------------------------------------- the robot
@@ -120,6 +114,8 @@ _CLASS_TEXT = {
 
 def format_robot(info: dict[str, Any]) -> str:
     """``describe_robot``'s data as text for the terminal."""
+    from ..robot.schema import END_EFFECTOR
+
     out = [f"{info['name']}" + (f": {info['description']}" if info["description"] else "")]
     if info["path"]:
         out.append(f"file: {info['path']}")
@@ -181,265 +177,16 @@ def format_robot(info: dict[str, Any]) -> str:
     return "\n".join(out)
 
 
-# ---------------------------------------------------------------- one pose
-
-
-def _elastic(geom: Geometry, px, py, jx, jy, k) -> tuple[dict, np.ndarray, np.ndarray | None]:
-    """K = J^T D J (paper, Eq. 12 without the tension term); no tensions are needed.
-
-    Returns the sweep's fields at the point (``fields.evaluate``), K and the tensions (None).
-    """
-    f = {name: v[0] for name, v in evaluate(geom, px, py).items()}
-    kxx, kxy, kyy = (v[0] for v in elastic_stiffness(jx, jy, k))
-    return f, np.array([[kxx, kxy], [kxy, kyy]]), None
-
-
-def _full(geom: Geometry, px, py, jx, jy, k) -> tuple[dict, np.ndarray, np.ndarray | None]:
-    """K = J^T D J + sum_i t_i sum_s (I - u_s u_s^T) / l_s at the tension distribution t
-    (the sweep's ``fields.evaluate_options``, so the fields equal a ``--model full`` sweep's)."""
-    options = Options(model="full")
-    specs = options.specs(geom.n_cables)
-    out = {name: np.empty((1, *spec.extra), dtype=spec.dtype) for name, spec in specs.items()}
-    evaluate_options(geom, px, py, options, options.solver_set(geom), out)
-    f = {name: v[0] for name, v in out.items()}
-    t = f["tension"]
-    exx, exy, eyy = (v[0] for v in elastic_stiffness(jx, jy, k))
-    txx, txy, tyy = (float(np.asarray(v).reshape(-1)[0]) for v in tension_stiffness(geom.anchors, geom.mult, px, py, t))
-    return f, np.array([[exx + txx, exy + txy], [exy + txy, eyy + tyy]]), t
-
-
-_MODELS = {"elastic": _elastic, "full": _full}
-MODELS = tuple(_MODELS)
-
-
-def point_report(
-    robot: Robot,
-    x: float,
-    y: float,
-    model: str = DEFAULT_MODEL,
-    *,
-    z: float | None = None,
-    phi: float | None = None,
-    orientation: tuple[float, float, float] | None = None,
-) -> dict[str, Any]:
-    """Everything at one pose: P = (x, y) [m] for a planar point mass; (x, y, z) for a spatial
-    one; the platform origin at (x, y) with orientation ``phi`` [rad] (default: the robot's)
-    for a planar rigid body; at (x, y, z) with ``orientation`` (roll, pitch, yaw) [rad] for a
-    spatial one.
-
-    The scalar fields (``lambda_min``, ``lambda_max``, ``ratio``, ``wcw``, ``wfw``,
-    ``wfw_margin``, and ``lambda_mid``, ``rot``, ``rot_min``, ``rot_max`` where the class has
-    them) come from the sweep's own compiled kernel, so they equal a sweep's value at the same
-    grid point.
-
-    Returns
-    -------
-    dict with ``robot``, ``robot_class``, ``x``, ``y`` (``z``, ``phi`` or ``orientation``)
-    [m, rad], ``model``, ``singular`` (an attachment point on the ground point of its active
-    segment), ``lengths`` (active lengths l_i, shape (n,)) and ``total_lengths`` [m], ``J``
-    (n x dof) [-, m], ``W`` = -J^T (dof x n), ``D`` (the diagonal k_i = E_i A_i / whole length
-    l_i) [N/m], ``K`` (dof x dof), ``eigenvalues`` and ``eigenvectors`` (rows, unit vectors;
-    of K for a point mass, of the translational stiffness for a rigid body, with
-    ``rot_eigenvalues`` and ``rot_eigenvectors`` of the rotational stiffness), the scalar
-    fields, ``wcw``, ``wfw`` (bool), ``wfw_margin`` [N], ``wcw_margin`` [-], ``wcw_status`` and
-    ``wfw_status`` ("inside", "boundary" or "outside": a margin within the decision tolerance
-    is a boundary point, neither inside nor decided by rounding) and ``tension`` [N] (None for
-    the elastic model). Values without meaning at a singular point are nan.
-    """
-    x, y, z, phi, orientation = _check_pose(robot, x, y, z, phi, orientation)
-    if robot.robot_class != "planar_point":
-        report = _pose_report(robot, x, y, model, z=z, phi=phi, orientation=orientation)
-    else:
-        report = _planar_report(robot, x, y, model)
-    return _with_status(report, robot)
-
-
-def _with_status(report: dict[str, Any], robot: Robot) -> dict[str, Any]:
-    """The report with ``wcw_status`` and ``wfw_status`` after its margins: "inside" (margin
-    above the decision tolerance, the sweep's ``wcw`` / ``wfw``), "boundary" (|margin| within
-    it: a tie, never decided by rounding) or "outside" (below, or a singular pose)."""
-    from ..analysis.margins import BOUNDARY, INSIDE, OUTSIDE, classify
-    from ..kernels.closure import tolerances
-
-    names = {INSIDE: "inside", BOUNDARY: "boundary", OUTSIDE: "outside"}
-    status = {
-        f"{w}_status": names[int(classify(report.get(f"{w}_margin", math.nan), tol))]
-        for w, tol in tolerances(geometry_from_robot(robot)).items()
-    }
-    out: dict[str, Any] = {}
-    for key, value in report.items():
-        if key == "tension":
-            out.update(status)
-        out[key] = value
-    return out
-
-
-def _planar_report(robot: Robot, x: float, y: float, model: str) -> dict[str, Any]:
-    """``point_report`` of a planar point mass."""
-    if model not in _MODELS:
-        raise CdprError(f"--model: unknown model {model!r}; available: {', '.join(MODELS)}")
-    geom = geometry_from_robot(robot)
-    # shape (1,) rather than scalars: the kernels write into their arrays in place
-    px, py = np.array([float(x)]), np.array([float(y)])
-    with np.errstate(divide="ignore", invalid="ignore"):
-        jx, jy, active = jacobian_rows(geom, px, py)
-        # the same expression as fields.evaluate, so K agrees with the sweep's eigenvalues
-        k = [ea / (la + lp) if lp else ea / la for ea, la, lp in zip(geom.ea, active, geom.passive, strict=True)]
-        f, stiff, tension = _MODELS[model](geom, px, py, jx, jy, k)
-    is_singular = singular(geom, px, py) is not None
-    J = np.array([[a[0], b[0]] for a, b in zip(jx, jy, strict=True)])
-    lengths = np.array([v[0] for v in active])
-    D = np.array([v[0] for v in k])
-    if is_singular:
-        stiff = np.full((2, 2), np.nan)
-        D = np.full_like(D, np.nan)
-    lmin, lmax = (float(v) for v in eigenvalues_sym2(stiff[0, 0], stiff[0, 1], stiff[1, 1]))
-    return {
-        "robot": robot.name,
-        "robot_class": robot.robot_class,
-        "x": float(x),
-        "y": float(y),
-        "model": model,
-        "singular": is_singular,
-        "lengths": lengths,
-        "total_lengths": lengths + geom.passive,
-        "J": J,
-        "W": -J.T + 0.0,  # + 0.0: no -0
-        "D": D,
-        "K": stiff,
-        "eigenvalues": np.array([lmin, lmax]),
-        "eigenvectors": _eigenvectors(stiff),
-        "lambda_min": float(f["lambda_min"]),
-        "lambda_max": float(f["lambda_max"]),
-        "ratio": float(f["ratio"]),
-        "wcw": bool(f["wcw"]),
-        "wfw": bool(f["wfw"]),
-        "wfw_margin": float(f["wfw_margin"]),
-        "wcw_margin": float(f["wcw_margin"]),
-        "tension": tension,
-    }
-
-
-def pose_numbers(x, y, z, phi, orientation, who: str = "point"):
-    """The pose as floats (``orientation`` a tuple of three); CdprError naming the argument
-    for one that is not a number (text, None, a list, a bool)."""
-    from ..options import real
-
-    x, y = real(x, f"{who}: X"), real(y, f"{who}: Y")
-    z = None if z is None else real(z, f"{who}: Z")
-    phi = None if phi is None else real(phi, f"{who}: --phi")
-    if orientation is not None:
-        if isinstance(orientation, str | bytes) or not hasattr(orientation, "__len__") or len(orientation) != 3:
-            raise CdprError(f"{who}: --orientation: expected (roll, pitch, yaw), got {orientation!r:.60}")
-        orientation = tuple(real(v, f"{who}: --orientation") for v in orientation)
-    return x, y, z, phi, orientation
-
-
-def _check_pose(robot: Robot, x, y, z, phi, orientation):
-    """The pose as floats; CdprError for a pose the robot's class does not take, or numbers
-    out of range."""
-    from ..robot.schema import LIMITS
-
-    cls = robot.robot_class
-    if z is None and robot.dim == 3:
-        raise CdprError(f"point: a {cls.replace('_', ' ')} robot needs Z: cdprstiff point ROBOT X Y Z")
-    if z is not None and robot.dim == 2:
-        raise CdprError(f"point: Z given, but {robot.name} is planar")
-    if phi is not None and cls != "planar_rigid":
-        raise CdprError(f"point: --phi is for planar rigid bodies; {robot.name} is a {cls.replace('_', ' ')}")
-    if orientation is not None and cls != "spatial_rigid":
-        raise CdprError(f"point: --orientation is for spatial rigid bodies; {robot.name} is a {cls.replace('_', ' ')}")
-    x, y, z, phi, orientation = pose_numbers(x, y, z, phi, orientation)
-    for name, value in (("X", x), ("Y", y), ("Z", z)):
-        if value is not None and not (math.isfinite(value) and abs(value) <= LIMITS["coordinate"]):
-            raise CdprError(f"point: {name} must be a finite number within {LIMITS['coordinate']:g} m, got {value!r}")
-    for name, value in (("--phi", phi), *(("--orientation", v) for v in orientation or ())):
-        if value is not None and not (math.isfinite(value) and abs(value) <= LIMITS["angle"]):
-            raise CdprError(f"point: {name} must be a finite angle within {LIMITS['angle']:g} rad, got {value!r}")
-    return x, y, z, phi, orientation
-
-
-def _pose_report(robot: Robot, x, y, model, *, z, phi, orientation) -> dict[str, Any]:
-    """``point_report`` for the classes other than the planar point mass (``kernels.pose``)."""
-    from ..kernels.pose import pose_report
-
-    if model not in _MODELS:
-        raise CdprError(f"--model: unknown model {model!r}; available: {', '.join(MODELS)}")
-    geom = geometry_from_robot(robot)
-    pose: dict[str, Any] = {"x": float(x), "y": float(y)}
-    if z is not None:
-        pose["z"] = float(z)
-    if phi is not None:
-        pose["phi"] = float(phi)
-    if orientation is not None:
-        pose["orientation"] = tuple(float(v) for v in orientation)
-    tensions = None
-    full = None
-    if model == "full":
-        full = _full_fields(geom, pose)
-        tensions = full.pop("tension")
-    with np.errstate(divide="ignore", invalid="ignore"):
-        r = pose_report(geom, pose, tensions)
-    f = r["fields"] if full is None else full  # the full model's fields are the sweep's
-    out: dict[str, Any] = {"robot": robot.name, "robot_class": robot.robot_class, **pose, "model": model}
-    if robot.rigid and "phi" not in pose and "orientation" not in pose:
-        key = "phi" if robot.dim == 2 else "orientation"
-        out[key] = robot.orientation[0] if robot.dim == 2 else list(robot.orientation)
-    out.update(
-        singular=bool(r["singular"]),
-        lengths=r["lengths"],
-        total_lengths=r["total_lengths"],
-        J=r["J"],
-        W=r["W"] + 0.0,  # + 0.0: no -0
-        D=np.full_like(r["D"], np.nan) if r["singular"] else r["D"],
-        K=r["K"],
-        eigenvalues=r["eigenvalues"],
-        eigenvectors=r["eigenvectors"],
-    )
-    if robot.rigid:
-        out.update(rot_eigenvalues=r["rot_eigenvalues"], rot_eigenvectors=r["rot_eigenvectors"])
-    for name, value in f.items():
-        out[name] = bool(value) if name in ("wcw", "wfw") else float(value)
-    out["tension"] = tensions
-    return out
-
-
-def _full_fields(geom: Geometry, pose: dict) -> dict[str, Any]:
-    """The fields of a ``--model full`` sweep at one pose (``fields.evaluate_options_points``,
-    the sweep's own path): the stiffness values, workspaces, margin and the tensions (n,)."""
-    from ..kernels.fields import evaluate_options_points
-
-    options = Options(model="full")
-    poses = {k: np.atleast_1d(np.asarray(v, dtype=float)) for k, v in pose.items()}
-    if "orientation" in poses:
-        poses["orientation"] = poses["orientation"].reshape(1, -1)
-    out = evaluate_options_points(geom, poses, options, options.solver_set(geom))
-    names = field_specs(geom.robot_class)
-    fields = {name: out[name].reshape(-1)[0].item() for name in names}
-    fields["tension"] = np.asarray(out["tension"], dtype=float).reshape(-1)
-    return fields
-
-
-def _eigenvectors(stiff: np.ndarray) -> np.ndarray:
-    """Unit eigenvectors [v_min, v_max] of a symmetric 2 x 2, the first non-zero entry positive."""
-    if not np.isfinite(stiff).all():
-        return np.full((2, 2), np.nan)
-    _, vecs = np.linalg.eigh(stiff)  # ascending eigenvalues, vectors in the columns
-    out = vecs.T.copy()
-    for v in out:
-        if v[np.flatnonzero(np.abs(v) > 1e-15)[0]] < 0:
-            v *= -1.0
-    return out
-
-
-def _plain(value: Any) -> Any:
+def plain(value: Any) -> Any:
     """JSON-ready: arrays to nested lists, nan and inf to None."""
+    import numpy as np
+
     if isinstance(value, np.ndarray):
-        return _plain(value.tolist())
+        return plain(value.tolist())
     if isinstance(value, dict):
-        return {k: _plain(v) for k, v in value.items()}
+        return {k: plain(v) for k, v in value.items()}
     if isinstance(value, list | tuple):
-        return [_plain(v) for v in value]
+        return [plain(v) for v in value]
     if isinstance(value, np.generic):
         value = value.item()
     if isinstance(value, float) and not math.isfinite(value):
@@ -450,7 +197,7 @@ def _plain(value: Any) -> Any:
 def to_json(report: dict[str, Any]) -> str:
     """One JSON object; nan and inf become null."""
     # a key a line, each value compact: readable, and still one object for jq and friends
-    items = [f"  {json.dumps(k)}: {json.dumps(v, allow_nan=False)}" for k, v in _plain(report).items()]
+    items = [f"  {json.dumps(k)}: {json.dumps(v, allow_nan=False)}" for k, v in plain(report).items()]
     return "{\n" + ",\n".join(items) + "\n}"
 
 
@@ -519,3 +266,111 @@ def format_point(report: dict[str, Any]) -> str:
     out.append(f"WCW: {ws['wcw']}   WFW: {ws['wfw']}   capacity margin {r['wfw_margin']:.6g} {unit}")
     out.append(f"WCW margin {r['wcw_margin']:.6g} (unit columns; > 1e-12 inside)")
     return "\n".join(out)
+
+
+# ---------------------------------------------------------------- the result of the API's point
+
+
+@dataclass(frozen=True)
+class PointResult:
+    """Everything at one pose, as ``cdprstiff point`` prints it.
+
+    robot, robot_class, model : str
+    pose : dict
+        ``x``, ``y`` (``z``) [m]; ``phi`` or ``orientation`` [rad] for rigid bodies.
+    singular : bool
+        An attachment point on the ground point of its active segment (no stiffness).
+    lengths, total_lengths : ndarray (n,) [m]
+        Active lengths, and whole lengths (with the passive segments).
+    J : ndarray (n, dof); W : ndarray (dof, n) = -J^T
+    D : ndarray (n,) [N/m]
+        k_i = E_i A_i / whole length_i.
+    K : ndarray (dof, dof)
+        Stiffness matrix [N/m; N and N m/rad for rigid bodies].
+    eigenvalues, eigenvectors : ndarray (d,), (d, d)
+        Of K (point masses) or of the translational stiffness (rigid bodies); the
+        eigenvectors are the *rows*, unit vectors, smallest eigenvalue first.
+    rot_eigenvalues, rot_eigenvectors : ndarray or None
+        Of the rotational stiffness (rigid bodies), rows again.
+    fields : dict
+        The sweep's scalar fields at the pose (``lambda_min``, ``lambda_max``, ``ratio``,
+        ``wcw``, ``wfw`` (bool), ``wfw_margin`` [N], ...), also as attributes
+        (``result.lambda_min``).
+    tension : ndarray (n,) [N] or None
+        The tension distribution (the full model).
+    """
+
+    robot: str
+    robot_class: str
+    model: str
+    pose: dict[str, Any]
+    singular: bool
+    lengths: np.ndarray
+    total_lengths: np.ndarray
+    J: np.ndarray
+    W: np.ndarray
+    D: np.ndarray
+    K: np.ndarray
+    eigenvalues: np.ndarray
+    eigenvectors: np.ndarray
+    fields: dict[str, Any]
+    tension: np.ndarray | None = None
+    rot_eigenvalues: np.ndarray | None = None
+    rot_eigenvectors: np.ndarray | None = None
+    report: dict[str, Any] = field(default_factory=dict, repr=False)
+
+    @classmethod
+    def from_report(cls, report: dict[str, Any]) -> PointResult:
+        """The result of ``run.probe.point_report``'s ``report``."""
+        import numpy as np
+
+        skip = {"robot", "robot_class", "model", "singular", *_POSE_KEYS, *_ARRAY_KEYS}
+        arrays = {k: (None if report.get(k) is None else np.asarray(report[k])) for k in _ARRAY_KEYS}
+        return cls(
+            robot=report["robot"],
+            robot_class=report["robot_class"],
+            model=report["model"],
+            pose={k: report[k] for k in _POSE_KEYS if k in report},
+            singular=bool(report["singular"]),
+            fields={k: v for k, v in report.items() if k not in skip},
+            report=report,
+            **arrays,
+        )
+
+    def __getattr__(self, name: str) -> Any:
+        fields = self.__dict__.get("fields", {})
+        if name in fields:
+            return fields[name]
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain data, exactly the object ``cdprstiff point --json`` prints (NaN as None,
+        arrays as nested lists; ``eigenvectors`` a list of rows)."""
+        return plain(self.report)
+
+    def to_json(self) -> str:
+        """The text ``cdprstiff point --json`` prints."""
+        return to_json(self.report)
+
+    def to_text(self) -> str:
+        """The text ``cdprstiff point`` prints."""
+        return format_point(self.report)
+
+    def __str__(self) -> str:
+        return self.to_text()
+
+
+_POSE_KEYS = ("x", "y", "z", "phi", "orientation")
+_ARRAY_KEYS = (
+    "lengths",
+    "total_lengths",
+    "J",
+    "W",
+    "D",
+    "K",
+    "eigenvalues",
+    "eigenvectors",
+    "tension",
+    "rot_eigenvalues",
+    "rot_eigenvectors",
+)
