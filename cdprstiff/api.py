@@ -111,6 +111,15 @@ def expression(text: str, option: str) -> float:
         raise CdprError(f"{option}: {exc}") from None
 
 
+def result_files(root: str | os.PathLike = "results") -> list[Path]:
+    """The result files ``cdprstiff table`` reads when given none: ``root/*.h5`` (what
+    ``cdprstiff sweep`` writes), then ``root/paper/*.h5`` (what ``cdprstiff paper`` and ``make
+    paper`` write), each sorted by name. CdprError if there are none."""
+    from .run.paper import result_files as found
+
+    return found(Path(root))
+
+
 # ---------------------------------------------------------------- robots
 
 

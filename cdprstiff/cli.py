@@ -9,7 +9,6 @@ from __future__ import annotations
 import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
-from glob import glob
 from pathlib import Path
 from typing import Annotated
 
@@ -54,7 +53,7 @@ Workers = Annotated[
         metavar="W",
         callback=in_range(1),
         help=f"Worker processes (default: all cores; 1 runs in-process; at most {MAX_WORKERS_PER_CORE} per core, "
-        "and no more than the chunks to compute).",
+        "and no more than there is work for).",
     ),
 ]
 Quiet = Annotated[bool, typer.Option("--quiet", "-q", help="No progress display and no summary.")]
@@ -87,6 +86,10 @@ def _fail(exc: CdprError) -> typer.Exit:
 
 def _note(message: str) -> None:
     typer.echo(f"note: {message}", err=True)
+
+
+def _deprecated(old: str, new: str) -> None:
+    typer.echo(f"note: {old} is deprecated; use {new}", err=True)
 
 
 def _version(value: bool) -> None:
@@ -254,7 +257,7 @@ def sweep(
 def table(
     files: Annotated[
         list[Path] | None,
-        typer.Argument(help="Result files (default: results/*.h5).", metavar="FILES"),
+        typer.Argument(help="Result files (default: results/*.h5, then results/paper/*.h5).", metavar="FILES"),
     ] = None,
     fmt: Annotated[
         str, typer.Option("--format", "-f", metavar=TableFormat.metavar(), help="The table's format.")
@@ -263,10 +266,7 @@ def table(
     """Print the paper's Table 3 (mean min, max, ratio over the WCW) and Table 4 (coverage)."""
     try:
         fmt = TableFormat.parse(fmt, "--format")
-        paths = list(files) if files else [Path(p) for p in sorted(glob("results/*.h5"))]
-        if not paths:
-            raise CdprError("no result files given and results/*.h5 matches nothing; run `cdprstiff sweep` first")
-        text = api.table(paths, fmt)
+        text = api.table(list(files) if files else api.result_files(), fmt)
     except CdprError as exc:
         raise _fail(exc) from None
     typer.echo(text)
@@ -280,15 +280,17 @@ def paper(
             "--n", metavar="N", callback=in_range(2), help="Grid points per axis for the six sweeps (at least 2)."
         ),
     ] = api.PAPER_N,
-    out: Annotated[
+    output: Annotated[
         Path,
         typer.Option(
-            "--out",
+            "--output",
+            "-o",
             metavar="DIR",
             help="Directory for the result files case1.h5 ... case6.h5, case1_full.h5 ... case6_full.h5 "
             "(and the figures).",
         ),
     ] = api.PAPER_DIR,
+    out: Annotated[Path | None, typer.Option("--out", metavar="DIR", hidden=True)] = None,
     check: Annotated[
         bool, typer.Option("--check", help="Exit with code 1 if any value leaves its tolerance of the published one.")
     ] = False,
@@ -296,18 +298,9 @@ def paper(
         bool, typer.Option("--converge", help="Also print every statistic at n = 101 ... 1601 and extrapolated.")
     ] = False,
     figures: Annotated[
-        bool, typer.Option("--figures", help="Also write the paper's Figures 3 to 6 (PNG) into --out.")
+        bool, typer.Option("--figures", help="Also write the paper's Figures 3 to 6 (PNG) into DIR.")
     ] = False,
-    workers: Annotated[
-        int | None,
-        typer.Option(
-            "--workers",
-            "-w",
-            metavar="W",
-            callback=in_range(1),
-            help=f"Worker processes (default: all cores; at most {MAX_WORKERS_PER_CORE} per core).",
-        ),
-    ] = None,
+    workers: Workers = None,
     force: Annotated[
         bool,
         typer.Option(
@@ -326,11 +319,16 @@ def paper(
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress display.")] = False,
 ) -> None:
     """Reproduce the paper: sweep Cases 1 to 6; Tables 3 and 4 beside the published values."""
+    if out is not None:
+        _deprecated("--out", "-o/--output")
+        if output != api.PAPER_DIR:
+            raise _fail(CdprError("give -o/--output once (--out is its old name)"))
+        output = out
     try:
-        with _written(out / "case*.h5"):  # the twelve result files
+        with _written(output / "case*.h5"):  # the twelve result files
             result = api.paper(
                 n,
-                out,
+                output,
                 check=check,
                 converge=converge,
                 converged=converged,
@@ -354,7 +352,6 @@ def plot(
         str,
         typer.Option(
             "--field",
-            "-f",
             metavar="FIELD",
             help="A field of the file (of every robot class): lambda_min, lambda_max, ratio, wcw, wfw, wfw_margin, "
             "wcw_margin; lambda_mid, rot, rot_min, rot_max, wcw_total, wfw_total where the class and grid have them; "
@@ -362,6 +359,7 @@ def plot(
             "error lists the file's.",
         ),
     ] = "lambda_min",
+    field_f: Annotated[str | None, typer.Option("-f", metavar="FIELD", hidden=True)] = None,
     output: Annotated[
         Path | None,
         typer.Option(
@@ -410,6 +408,11 @@ def plot(
     ] = None,
 ) -> None:
     """Draw a field of a result: stiffness over the WCW, or the workspaces, with the robot (z-slices of a 3-D grid)."""
+    if field_f is not None:  # -f is --format in table and study
+        _deprecated("plot -f", "--field")
+        if field != "lambda_min":
+            raise _fail(CdprError("give --field once (-f is its old short name)"))
+        field = field_f
     kwargs = {"robot": robot, "where": where, "cable": cable, "vmin": vmin, "vmax": vmax, "log": log, "dpi": dpi}
     try:
         out = api.plot(result, field, output, pose=pose, **kwargs)
@@ -632,16 +635,7 @@ def integrate(
         ),
     ] = 1e-3,
     as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object (fractions, nan as null).")] = False,
-    workers: Annotated[
-        int,
-        typer.Option(
-            "--workers",
-            "-w",
-            metavar="W",
-            callback=in_range(1),
-            help="Processes sharing the evaluations (1: in-process).",
-        ),
-    ] = 1,
+    workers: Workers = None,
 ) -> None:
     """Converged statistics of Tables 3 and 4 over the grid's box, each as value +- error."""
     try:

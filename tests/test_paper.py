@@ -97,7 +97,7 @@ def test_extrapolate_recovers_a_power_law():
 
 
 def test_paper_check_passes_at_the_default_grid(tmp_path):
-    result = CliRunner().invoke(app, ["paper", "--check", "--out", str(tmp_path), "--quiet"])
+    result = CliRunner().invoke(app, ["paper", "--check", "-o", str(tmp_path), "--quiet"])
     assert result.exit_code == 0, result.output
     assert "check passed" in result.output
     for case in paper.CASES:
@@ -132,20 +132,20 @@ def test_paper_check_passes_at_the_default_grid(tmp_path):
 
 
 def test_paper_without_converged_statistics(tmp_path):
-    result = CliRunner().invoke(app, ["paper", "--n", "21", "--no-converged", "--out", str(tmp_path), "--quiet"])
+    result = CliRunner().invoke(app, ["paper", "--n", "21", "--no-converged", "-o", str(tmp_path), "--quiet"])
     assert result.exit_code == 0, result.output
     assert "Converged statistics" not in result.output
 
 
 def test_paper_check_fails_on_a_coarse_grid(tmp_path):
     # at n = 21 the coverage is several points off: --check must exit 1
-    result = CliRunner().invoke(app, ["paper", "--check", "--n", "21", "--out", str(tmp_path), "--quiet"])
+    result = CliRunner().invoke(app, ["paper", "--check", "--n", "21", "-o", str(tmp_path), "--quiet"])
     assert result.exit_code == 1, result.output
     assert "check failed" in result.output
 
 
 def test_paper_figures_are_written(tmp_path):
-    result = CliRunner().invoke(app, ["paper", "--n", "41", "--out", str(tmp_path), "--figures", "--quiet"])
+    result = CliRunner().invoke(app, ["paper", "--n", "41", "-o", str(tmp_path), "--figures", "--quiet"])
     assert result.exit_code == 0, result.output
     for k in (3, 4, 5, 6):
         png = tmp_path / f"figure{k}.png"

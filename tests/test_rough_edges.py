@@ -139,22 +139,22 @@ def _one_line(proc) -> str:
     return lines[0]
 
 
-def test_paper_out_that_cannot_be_used_says_out_not_o(tmp_path):
-    # issue 30: `paper --out FILE` said "give another path with -o"; paper has no -o
+def test_paper_output_that_cannot_be_used_says_another_directory(tmp_path):
+    # issue 30: `paper --out FILE` said "give another path with -o"; paper's -o (formerly --out) is a directory
     (tmp_path / "FILE").write_text("")
     (tmp_path / "dir" / "case1.h5").mkdir(parents=True)
     (tmp_path / "old").mkdir()
     assert _cli("sweep", "case1", "--n", 5, "-q", "-o", tmp_path / "old" / "case1.h5", cwd=tmp_path).returncode == 0
     for out, says in (
-        ("FILE", "FILE: --out names the directory for the result files, and this is not one"),
+        ("FILE", "FILE: -o names the directory for the result files, and this is not one"),
         ("FILE/sub", "FILE/sub/case1.h5: a parent of it is not a directory"),
         ("dir", "dir/case1.h5: the output exists and is a directory"),
         ("old", "old/case1.h5: exists, made on another grid"),
     ):
-        line = _one_line(_cli("paper", "--out", out, "--n", 11, "-q", "-w", 1, "--no-converged", cwd=tmp_path))
+        line = _one_line(_cli("paper", "-o", out, "--n", 11, "-q", "-w", 1, "--no-converged", cwd=tmp_path))
         assert line.startswith(f"error: {says}"), line
-        assert line.endswith("give another directory with --out"), line
-        assert " -o" not in line
+        assert line.endswith("give another directory with -o"), line
+        assert "another name" not in line
     assert sorted(p.name for p in (tmp_path / "old").iterdir()) == ["case1.h5"]
     assert list((tmp_path / "dir").iterdir()) == [tmp_path / "dir" / "case1.h5"]
 

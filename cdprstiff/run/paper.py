@@ -22,9 +22,20 @@ DEFAULT_N = 801
 CONVERGE_NS = (101, 201, 401, 801, 1601)  # the grid spacing halves from one to the next
 CONVERGED_RTOL = 1e-3
 OUTPUT = Path("results") / "paper"  # where `cdprstiff paper` (and so `make paper`) writes
-HINT = "give another directory with --out"  # the advice of every message about an output it cannot use
+HINT = "give another directory with -o"  # the advice of every message about an output it cannot use
 
 Progress = Callable[[int, int], None] | None
+
+
+def result_files(root: Path) -> list[Path]:
+    """``root/*.h5``, then ``root/paper/*.h5`` (this job's), each sorted by name; CdprError if none."""
+    paths = sorted(root.glob("*.h5")) + sorted((root / OUTPUT.name).glob("*.h5"))
+    if not paths:
+        raise CdprError(
+            f"no result files given and {root}/*.h5 and {root}/{OUTPUT.name}/*.h5 match nothing; "
+            "run `cdprstiff sweep` or `cdprstiff paper` first"
+        )
+    return paths
 
 
 def sweep_cases(
@@ -46,7 +57,7 @@ def sweep_cases(
     from .jobs import sweep_to_file
 
     if out.exists() and not out.is_dir():
-        raise CdprError(f"{out}: --out names the directory for the result files, and this is not one; {HINT}")
+        raise CdprError(f"{out}: -o names the directory for the result files, and this is not one; {HINT}")
     elastic: dict[str, dict] = {}
     full: dict[str, dict] = {}
     for summaries, label, suffix, model in (
