@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import ast
 import csv
 import io
 import math
+import re
+from pathlib import Path
 
 import h5py
 import pytest
@@ -375,3 +378,130 @@ def test_table_reports_the_sweep_summary(results):
     for key in ("mean_lambda_min", "mean_lambda_max", "mean_ratio", "wcw_coverage", "wfw_coverage"):
         assert rows[0][key] == float(attrs[key])
         assert math.isfinite(rows[0][key])
+
+
+# ---------------------------------------------------------------- one set of conventions
+
+
+def test_table_without_files_finds_what_paper_wrote(tmp_path, monkeypatch, results):
+    # `make paper` writes results/paper/: a bare `table` after it found nothing in results/*.h5
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "results" / "paper").mkdir(parents=True)
+    for name in ("case1.h5", "case3.h5"):
+        (tmp_path / "results" / "paper" / name).write_bytes((results / name).read_bytes())
+    rows = strict_json(ok("table", "-f", "json").stdout)
+    assert [r["file"] for r in rows] == ["results/paper/case1.h5", "results/paper/case3.h5"]
+    # results/*.h5 (what `sweep` writes) first, then results/paper/*.h5, each sorted by name
+    (tmp_path / "results" / "two.h5").write_bytes((results / "two.h5").read_bytes())
+    rows = strict_json(ok("table", "-f", "json").stdout)
+    assert [r["file"] for r in rows] == ["results/two.h5", "results/paper/case1.h5", "results/paper/case3.h5"]
+
+
+def test_table_without_any_result_names_both_places(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    result = invoke("table")
+    assert_one_error_line(result)
+    assert "results/*.h5 and results/paper/*.h5 match nothing" in result.stderr
+
+
+def _paper(*args):
+    return invoke("paper", "--n", 11, "--no-converged", "-q", "-w", 1, *args)
+
+
+def test_paper_writes_into_o(tmp_path):
+    result = _paper("-o", tmp_path / "p")
+    assert result.exit_code == 0, result.output
+    assert sorted(p.name for p in (tmp_path / "p").iterdir()) == sorted(
+        f"case{i}{suffix}.h5" for i in range(1, 7) for suffix in ("", "_full")
+    )
+    assert result.stderr == ""
+    assert "Table 3" in result.stdout
+    assert ok("paper", "--help").stdout.count("--output") == 1
+
+
+def test_paper_out_is_deprecated_and_still_works(tmp_path):
+    result = _paper("--out", tmp_path / "p")
+    assert result.exit_code == 0, result.output
+    assert (tmp_path / "p" / "case6_full.h5").is_file()
+    assert result.stderr.strip() == "note: --out is deprecated; use -o/--output"
+    assert not re.search(r"--out\b", ok("paper", "--help").stdout)  # hidden
+    both = _paper("--out", tmp_path / "a", "-o", tmp_path / "b")
+    assert both.exit_code == 2
+    assert "give -o/--output once" in both.stderr
+    assert not (tmp_path / "a").exists()
+    assert not (tmp_path / "b").exists()
+
+
+def test_plot_f_is_deprecated_and_still_draws_the_field(tmp_path, results):
+    new = ok("plot", results / "case1.h5", "--field", "wfw", "-o", tmp_path / "new.png")
+    assert new.stderr == ""
+    old = ok("plot", results / "case1.h5", "-f", "wfw", "-o", tmp_path / "old.png")
+    assert old.stderr.strip() == "note: plot -f is deprecated; use --field"
+    assert old.stdout.strip() == str(tmp_path / "old.png")
+    assert (tmp_path / "old.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert (tmp_path / "old.png").stat().st_size == pytest.approx((tmp_path / "new.png").stat().st_size, rel=0.01)
+    text = ok("plot", "--help").stdout
+    assert not re.search(r"(?<![\w-])-f\b", text)  # -f is --format (table, study): not shown for plot
+
+
+@pytest.mark.parametrize("command", ["sweep", "paper", "study", "integrate"])
+def test_workers_default_to_every_core_in_every_command(command):
+    text = " ".join(ok(command, "--help").stdout.replace("\u2502", " ").split())  # the lines of the box joined
+    assert "--workers -w W Worker processes (default: all cores; 1 runs in-process;" in text
+
+
+def test_integrate_workers_default_to_every_core(monkeypatch):
+    import cdprstiff.analysis.robots as robots
+    from cdprstiff.options import cores
+
+    calls = []
+    real = robots.integrate_robot
+
+    def spy(robot, rtol, *, workers, **options):
+        calls.append(workers)
+        return real(robot, rtol, workers=1, **options)
+
+    monkeypatch.setattr(robots, "integrate_robot", spy)
+    ok("integrate", "case3", "--rtol", "1e-2")
+    ok("integrate", "case3", "--rtol", "1e-2", "-w", 1)
+    assert calls == [cores(), 1]
+
+
+# ---------------------------------------------------------------- the CLI calls the API only
+
+# the design's layers (Cli -> Api -> Views, Run -> Analysis -> Kernels -> Robot): the CLI never
+# imports these parts of the package, only the API, the errors and the options
+BELOW_THE_API = ("robot", "kernels", "analysis", "run", "views", "progress")
+CLI_MODULES = ("cli.py", "console.py", "cli_help.py", "__main__.py")
+CLI_MAY_IMPORT = {"cdprstiff", "cdprstiff.api", "cdprstiff.errors", "cdprstiff.options", "cdprstiff.cli_help"}
+CLI_MAY_IMPORT |= {"cdprstiff.cli", "cdprstiff.console"}
+
+
+def _package_imports(path):
+    """(line, module) of every import of cdprstiff in ``path``, relative imports resolved; a name
+    imported from a package counts as its module where it is one (``from . import api``)."""
+    package = path.parent
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            yield from ((node.lineno, a.name) for a in node.names if a.name.split(".")[0] == "cdprstiff")
+        elif isinstance(node, ast.ImportFrom):
+            base = "cdprstiff" + (f".{node.module}" if node.module else "") if node.level else node.module or ""
+            if base.split(".")[0] != "cdprstiff":
+                continue
+            for a in node.names:
+                name = f"{base}.{a.name}"
+                where = package.joinpath(*name.split(".")[1:])
+                module = where.with_suffix(".py").is_file() or (where / "__init__.py").is_file()
+                yield node.lineno, name if module else base
+
+
+def test_the_cli_imports_nothing_below_the_api():
+    import cdprstiff
+
+    package = Path(cdprstiff.__file__).parent
+    for name in CLI_MODULES:
+        for line, module in _package_imports(package / name):
+            part = module.split(".")[1] if "." in module else ""
+            where = f"{name}:{line} imports {module}"
+            assert part.removesuffix(".py") not in BELOW_THE_API, f"{where}: the CLI calls the API only"
+            assert module in CLI_MAY_IMPORT, where
