@@ -85,7 +85,7 @@ def test_plot_an_empty_wcw(tmp_path, field):
         {"name": "two", "points": {"A": [-1, 0], "B": [1, 0]}, "cables": [["A", "P"], ["B", "P"]], "grid": {"n": 11}}
     )
     run_sweep(robot, tmp_path / "two.h5", workers=1)
-    ok("plot", tmp_path / "two.h5", "-f", field, "-o", tmp_path / "two.png")
+    ok("plot", tmp_path / "two.h5", "--field", field, "-o", tmp_path / "two.png")
     assert_png(tmp_path / "two.png", ONE, inked=0.02)
 
 
@@ -98,10 +98,10 @@ def test_plot_constant_fields_and_a_classic_robot(results, tmp_path):
         f["wfw_margin"][...] = 1.0
     reseal(tmp_path / "flat.h5")  # the readers check the fields against their CRC-32s
     for field in ("ratio", "wfw_margin"):
-        ok("plot", tmp_path / "flat.h5", "-f", field, "-o", tmp_path / f"{field}.png")
+        ok("plot", tmp_path / "flat.h5", "--field", field, "-o", tmp_path / f"{field}.png")
         assert_png(tmp_path / f"{field}.png", ONE)
     run_sweep(case("case3").with_grid(n=N), tmp_path / "case3.h5", workers=1)
-    ok("plot", tmp_path / "case3.h5", "-f", "lambda_max", "-o", tmp_path / "case3.png")
+    ok("plot", tmp_path / "case3.h5", "--field", "lambda_max", "-o", tmp_path / "case3.png")
     assert_png(tmp_path / "case3.png", ONE)
 
 
@@ -115,9 +115,9 @@ def test_plot_default_output_is_beside_the_result(results, tmp_path):
 
 
 def test_plot_pdf_and_svg(results, tmp_path):
-    ok("plot", results / "case1.h5", "-f", "ratio", "-o", tmp_path / "ratio.pdf")
+    ok("plot", results / "case1.h5", "--field", "ratio", "-o", tmp_path / "ratio.pdf")
     assert_pdf(tmp_path / "ratio.pdf", plot.SIZE)
-    ok("plot", results / "case1.h5", "-f", "wfw", "-o", tmp_path / "wfw.SVG")
+    ok("plot", results / "case1.h5", "--field", "wfw", "-o", tmp_path / "wfw.SVG")
     assert_svg(tmp_path / "wfw.SVG", plot.SIZE)
 
 
@@ -129,7 +129,7 @@ def test_plot_without_the_robot(results, tmp_path):
 def test_the_same_result_gives_the_same_file(results, tmp_path):
     # no creation date in the metadata, so a figure is reproducible byte for byte
     for name in ("a.png", "b.png"):
-        ok("plot", results / "case1.h5", "-f", "wfw_margin", "-o", tmp_path / name)
+        ok("plot", results / "case1.h5", "--field", "wfw_margin", "-o", tmp_path / name)
     assert (tmp_path / "a.png").read_bytes() == (tmp_path / "b.png").read_bytes()
 
 
@@ -142,18 +142,18 @@ def test_plot_unknown_format(results, tmp_path, name):
 
 
 def test_plot_unknown_field_lists_the_valid_ones(results, tmp_path):
-    result = invoke("plot", results / "case1.h5", "-f", "lambda_mid", "-o", tmp_path / "a.png")
+    result = invoke("plot", results / "case1.h5", "--field", "lambda_mid", "-o", tmp_path / "a.png")
     assert_one_error_line(result)
     assert "no field 'lambda_mid' (spatial robots have it)" in result.output
     assert "the fields of this file are lambda_min, lambda_max, ratio, wcw, wfw, wfw_margin" in result.output
-    result = invoke("plot", results / "case1.h5", "-f", "tension", "-o", tmp_path / "a.png")
+    result = invoke("plot", results / "case1.h5", "--field", "tension", "-o", tmp_path / "a.png")
     assert_one_error_line(result)
     assert "--model full" in result.output
     assert list(tmp_path.iterdir()) == []
 
 
 def test_plot_a_field_that_is_not_on_the_grid(results, tmp_path):
-    result = invoke("plot", results / "case1.h5", "-f", "x", "-o", tmp_path / "a.png")
+    result = invoke("plot", results / "case1.h5", "--field", "x", "-o", tmp_path / "a.png")
     assert_one_error_line(result)
     assert "not a field on the grid" in result.output
 

@@ -117,7 +117,7 @@ def test_rotational_stiffness_is_in_n_m_per_rad(swept):
 def test_every_grid_kind_writes_a_png(swept, tmp_path, name):
     field = {"lp": "wfw_alpha", "full": "tension", "phi": "wfw"}.get(name, "lambda_min")
     out = tmp_path / f"{name}.png"
-    result = ok("plot", swept[name], "-f", field, "-o", out, "--dpi", DPI)
+    result = ok("plot", swept[name], "--field", field, "-o", out, "--dpi", DPI)
     assert result.output.strip() == str(out)
     width, height = assert_png(out)
     if name in ("planar_rigid5", "lp"):  # one panel
@@ -166,7 +166,7 @@ def test_slice_picks_the_nearest_grid_value(swept):
 
 def test_slice_by_the_cli_and_its_errors(swept, tmp_path):
     out = tmp_path / "slice.png"
-    ok("plot", swept["spatial_point8"], "-f", "wcw", "--slice", "z=1.5", "-o", out, "--dpi", DPI)
+    ok("plot", swept["spatial_point8"], "--field", "wcw", "--slice", "z=1.5", "-o", out, "--dpi", DPI)
     assert_png(out)
     cases = {
         ("z=5",): "outside the grid's z range [0.2, 2.8] m",
@@ -231,10 +231,10 @@ def test_total_orientation_workspaces(swept, tmp_path):
     assert any(t.startswith("WCW for every phi: ") for t in labels)
     assert any(t.startswith("WFW for every phi: ") for t in labels)
     assert "every sampled phi" in fig.get_suptitle().replace("\n", " ")
-    result = invoke("plot", swept["phi"], "-f", "wcw_total", "--slice", "phi=0", "-o", tmp_path / "x.png")
+    result = invoke("plot", swept["phi"], "--field", "wcw_total", "--slice", "phi=0", "-o", tmp_path / "x.png")
     assert_one_error_line(result)
     assert "holds every phi at once" in result.output
-    result = invoke("plot", swept["planar_rigid5"], "-f", "wcw_total", "-o", tmp_path / "x.png")
+    result = invoke("plot", swept["planar_rigid5"], "--field", "wcw_total", "-o", tmp_path / "x.png")
     assert_one_error_line(result)
     assert "orientation sweeps (grid.phi) have it" in result.output
 
@@ -381,13 +381,13 @@ def test_tension_per_cable(swept, tmp_path):
     t = read_fields(swept["full"], ("tension",))["tension"][..., 1]
     assert np.array_equal(shown.filled(np.nan), t, equal_nan=True)
     out = tmp_path / "t.png"
-    ok("plot", swept["full"], "-f", "tension", "--cable", "3", "-o", out, "--dpi", DPI)
+    ok("plot", swept["full"], "--field", "tension", "--cable", "3", "-o", out, "--dpi", DPI)
     assert_png(out)
     for cable, message in (("4", "has cables 1 ... 3, not 4"), ("0", "not 0")):
-        result = invoke("plot", swept["full"], "-f", "tension", "--cable", cable, "-o", tmp_path / "x.png")
+        result = invoke("plot", swept["full"], "--field", "tension", "--cable", cable, "-o", tmp_path / "x.png")
         assert_one_error_line(result)
         assert message in result.output
-    result = invoke("plot", swept["full"], "-f", "wcw", "--cable", "1", "-o", tmp_path / "x.png")
+    result = invoke("plot", swept["full"], "--field", "wcw", "--cable", "1", "-o", tmp_path / "x.png")
     assert_one_error_line(result)
     assert "per-cable fields" in result.output
 
@@ -438,12 +438,12 @@ def test_vmin_vmax_and_log(swept, tmp_path):
     image = next(a for a in panels(fig)[0].get_children() if isinstance(a, AxesImage))
     assert isinstance(image.norm, mcolors.LogNorm)
     out = tmp_path / "log.png"
-    ok("plot", path, "-f", "wfw_margin", "--log", "--vmin", "0.01", "-o", out, "--dpi", DPI)
+    ok("plot", path, "--field", "wfw_margin", "--log", "--vmin", "0.01", "-o", out, "--dpi", DPI)
     assert_png(out)
     errors = {
-        ("-f", "wfw_margin", "--log"): "--log: wfw_margin has values <= 0",
-        ("-f", "wcw", "--log"): "is a 0/1 region field",
-        ("-f", "wfw", "--vmin", "0"): "is a 0/1 region field",
+        ("--field", "wfw_margin", "--log"): "--log: wfw_margin has values <= 0",
+        ("--field", "wcw", "--log"): "is a 0/1 region field",
+        ("--field", "wfw", "--vmin", "0"): "is a 0/1 region field",
         ("--vmin", "2", "--vmax", "1"): "--vmin 2 must be below --vmax 1",
     }
     for args, message in errors.items():
