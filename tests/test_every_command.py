@@ -507,7 +507,7 @@ def test_study_converged(tmp_path, family):
 
 
 def test_paper(tmp_path):
-    out = ok("paper", "--n", "11", "--out", "paper", "--workers", "1", "--no-converged", "--quiet", cwd=tmp_path).stdout
+    out = ok("paper", "--n", "11", "-o", "paper", "--workers", "1", "--no-converged", "--quiet", cwd=tmp_path).stdout
     cases = [f"case{i}" for i in range(1, 7)]
     expected = sorted([f"{c}.h5" for c in cases] + [f"{c}_full.h5" for c in cases])
     assert sorted(p.name for p in (tmp_path / "paper").iterdir()) == expected
@@ -579,8 +579,8 @@ def test_plot_of_a_wrong_field_is_one_error_line(sweeps, tmp_path):
 
 
 def test_paper_into_a_file_is_one_error_line(tmp_path):
-    """paper reads no robot file; its one input that names a file is --out."""
+    """paper reads no robot file; its one input that names a file is -o."""
     (tmp_path / "taken").write_text("", encoding="utf-8")
     before = files_under(tmp_path)
-    proc = cli("paper", "--n", "11", "--out", "taken", "--workers", "1", "--no-converged", "-q", cwd=tmp_path)
-    assert_refused(proc, tmp_path, before, "taken", "--out")
+    proc = cli("paper", "--n", "11", "-o", "taken", "--workers", "1", "--no-converged", "-q", cwd=tmp_path)
+    assert_refused(proc, tmp_path, before, "taken", "-o")
