@@ -53,3 +53,26 @@ def write_yaml(tmp_path: Path) -> Callable[..., Path]:
         return path
 
     return write
+
+
+@pytest.fixture(scope="session")
+def sweep_result(tmp_path_factory) -> Callable:
+    """sweep_result(robot, **options) -> Swept(robot, path, summary): ``robot`` swept in-process
+    (``run_sweep``, one worker) into a result file in a folder of its own, once a session: the
+    same robot (grid included) with the same options gives the same file again. For tests that
+    read results; a test that changes a result file or its folder sweeps its own."""
+    from helpers import Swept
+
+    from cdprstiff.run.sweep import run_sweep
+
+    made: dict[str, Swept] = {}
+
+    def sweep(robot: Robot, **options) -> Swept:
+        key = repr((robot, robot.source, robot.path, sorted(options.items())))
+        if key not in made:
+            path = tmp_path_factory.mktemp("swept") / f"{robot.name}.h5"
+            made[key] = Swept(robot, path, run_sweep(robot, path, workers=1, **options))
+        swept = made[key]
+        return swept._replace(summary=dict(swept.summary))  # a summary of its own to each test
+
+    return sweep

@@ -7,12 +7,11 @@ import json
 import subprocess
 import sys
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 import pytest
 import xarray as xr
-from helpers import CONFIGS, MINIMAL_YAML, assert_same_results, ok
+from helpers import CONFIGS, MINIMAL_YAML, assert_same_results, ok, run_cli
 
 import cdprstiff
 from cdprstiff.errors import CdprError, ResultFileError, RobotFileError
@@ -475,8 +474,7 @@ def test_solver_solves_the_sweeps_lp_through_cvxpy(tmp_path):
         out = tmp_path / f"highs{workers}.h5"
         args = ["sweep", "case1", "--n", "9", "--wfw-method", "lp", "--polygon", "8", "--solver", "highs"]
         # the real command: a banner a solver prints at descriptor 1 would show in its stdout
-        cli = Path(sys.executable).parent / "cdprstiff"
-        proc = subprocess.run([str(cli), *args, "-o", str(out), "-w", str(workers)], capture_output=True, text=True)
+        proc = run_cli(*args, "-o", out, "-w", workers)
         assert proc.returncode == 0, proc.stderr
         assert proc.stdout.splitlines()[0].startswith(f"{out}: 81 points"), proc.stdout  # no banner first
         runs.append(cdprstiff.open_result(out).load())

@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import nbclient  # the dev extra has nbclient, nbformat and ipykernel: no skipping
 import nbformat
 import pytest
+from helpers import ROOT
 
-NOTEBOOK = Path(__file__).resolve().parent.parent / "examples" / "quickstart.ipynb"
+NOTEBOOK = ROOT / "examples" / "quickstart.ipynb"
 
 
 def test_the_committed_notebook_has_no_outputs():

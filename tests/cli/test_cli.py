@@ -11,7 +11,7 @@ from pathlib import Path
 
 import h5py
 import pytest
-from helpers import MINIMAL_YAML, assert_one_error_line, invoke, ok, strict_json
+from helpers import MINIMAL_YAML, assert_one_error_line, invoke, ok, run_cli, strict_json
 
 from cdprstiff import __version__
 from cdprstiff.run.store import read_summary
@@ -230,9 +230,6 @@ LOOP = "a symbolic link loop (too many levels of symbolic links)"
     ],
 )
 def test_a_symbolic_link_loop_is_not_reported_as_a_missing_file(tmp_path, args, name, why):
-    import subprocess
-    import sys
-    from pathlib import Path
 
     stem, suffix = name.split(".") if "." in name else (name, "")
     if stem == "loop":
@@ -241,9 +238,8 @@ def test_a_symbolic_link_loop_is_not_reported_as_a_missing_file(tmp_path, args, 
     else:
         (tmp_path / name).symlink_to(f"gone.{suffix}")
     before = sorted(p.name for p in tmp_path.iterdir())
-    cli = Path(sys.executable).parent / "cdprstiff"
     args = [name if a == "LINK" else a for a in args]
-    proc = subprocess.run([str(cli), *args], capture_output=True, text=True, cwd=tmp_path, timeout=300)
+    proc = run_cli(*args, cwd=tmp_path)
     assert proc.returncode == 2, proc.stderr
     assert proc.stderr == f"error: {name}: {why}\n"
     assert proc.stdout == ""
@@ -430,6 +426,35 @@ def test_paper_out_is_deprecated_and_still_works(tmp_path):
     assert "give -o/--output once" in both.stderr
     assert not (tmp_path / "a").exists()
     assert not (tmp_path / "b").exists()
+
+
+def _one_line(proc) -> str:
+    assert proc.returncode == 2, proc.stderr
+    assert "Traceback" not in proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1, proc.stderr
+    assert lines[0].startswith("error: "), proc.stderr
+    return lines[0]
+
+
+def test_paper_output_that_cannot_be_used_says_another_directory(tmp_path):
+    # issue 30: `paper --out FILE` said "give another path with -o"; paper's -o (formerly --out) is a directory
+    (tmp_path / "FILE").write_text("")
+    (tmp_path / "dir" / "case1.h5").mkdir(parents=True)
+    (tmp_path / "old").mkdir()
+    assert run_cli("sweep", "case1", "--n", 5, "-q", "-o", tmp_path / "old" / "case1.h5", cwd=tmp_path).returncode == 0
+    for out, says in (
+        ("FILE", "FILE: -o names the directory for the result files, and this is not one"),
+        ("FILE/sub", "FILE/sub/case1.h5: a parent of it is not a directory"),
+        ("dir", "dir/case1.h5: the output exists and is a directory"),
+        ("old", "old/case1.h5: exists, made on another grid"),
+    ):
+        line = _one_line(run_cli("paper", "-o", out, "--n", 11, "-q", "-w", 1, "--no-converged", cwd=tmp_path))
+        assert line.startswith(f"error: {says}"), line
+        assert line.endswith("give another directory with -o"), line
+        assert "another name" not in line
+    assert sorted(p.name for p in (tmp_path / "old").iterdir()) == ["case1.h5"]
+    assert list((tmp_path / "dir").iterdir()) == [tmp_path / "dir" / "case1.h5"]
 
 
 def test_plot_f_is_deprecated_and_still_draws_the_field(tmp_path, results):

@@ -36,10 +36,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
+from helpers import ROOT
 
 pytestmark = pytest.mark.slow  # 47 subprocesses, about 80 s of CPU time (1 to 3 s each)
 
-ROOT = Path(__file__).resolve().parent.parent
 TIMEOUT = 300  # s per command; generous, for a loaded machine
 DPI = "50"  # small PNGs: the tests look at the file, not at its detail
 

@@ -22,7 +22,7 @@ from pathlib import Path
 
 import h5py
 import pytest
-from helpers import assert_same_results, ok
+from helpers import CLI, TESTS, assert_same_results, ok
 
 from cdprstiff.robot import load_robot
 from cdprstiff.robot.bundled import resolve
@@ -30,9 +30,7 @@ from cdprstiff.run import sweep
 from cdprstiff.run.files import lock_path, partial_path
 from cdprstiff.run.store import CHUNKS
 
-HERE = Path(__file__).resolve().parent
-DRIVER = HERE / "fault_driver.py"
-CLI = Path(sys.executable).parent / "cdprstiff"
+DRIVER = TESTS / "fault_driver.py"
 N = 301  # grid points per axis of most tests
 CHUNK = N * 8  # 38 chunks of 8 rows
 SLOW = 0.03  # s more per chunk: about 0.6 s for the sweep with 2 workers

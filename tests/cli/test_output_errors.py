@@ -13,10 +13,10 @@ import sys
 from pathlib import Path
 
 import pytest
+from helpers import CLI, ok, run_cli
 
 from cdprstiff.progress import Progress
 
-CLI = Path(sys.executable).parent / "cdprstiff"
 FULL = Path("/dev/full")
 needs_full = pytest.mark.skipif(not FULL.exists(), reason="no /dev/full")
 
@@ -153,6 +153,58 @@ def test_a_broken_pipe_after_a_sweep_keeps_its_file(tmp_path):
     assert proc.returncode == 1
     assert proc.stderr == ""
     assert out.is_file()
+
+
+# ---------------------------------------------------------------- figures and studies that cannot be written
+
+
+def test_a_directory_where_the_temporary_file_goes_is_one_error_line(tmp_path):
+    ok("sweep", "case1", "--n", "11", "-o", tmp_path / "r.h5", "-q")
+    (tmp_path / "p.png.partial").mkdir()
+    (tmp_path / "s.h5.partial").mkdir()
+    for args, out in (
+        (["plot", tmp_path / "r.h5", "-o", tmp_path / "p.png"], tmp_path / "p.png"),
+        (["show", "case1", "--plot", tmp_path / "p.png"], tmp_path / "p.png"),
+        (["study", "study_paper_family", "--n", "5", "-o", tmp_path / "s.h5", "-q"], tmp_path / "s.h5"),
+    ):
+        done = run_cli(*args, cwd=tmp_path)
+        assert "Traceback" not in done.stderr, done.stderr
+        assert done.returncode == 2, done.stderr
+        line = done.stderr.strip().splitlines()[-1]
+        assert line.startswith(f"error: {out}: cannot write: "), done.stderr
+        assert not out.exists()
+
+
+def test_a_read_only_directory_is_one_error_line_for_every_writer(tmp_path):
+    import shutil
+
+    if not shutil.which("unshare") or os.geteuid() != 0:
+        pytest.skip("needs root and unshare to mount a directory read-only")
+    ok("sweep", "case1", "--n", "11", "-o", tmp_path / "ro" / "r.h5", "-q")
+    ro = tmp_path / "ro"
+    commands = [
+        f"plot {ro}/r.h5 -o {ro}/p.png",
+        f"plot {ro}/r.h5",  # the default name beside the result
+        f"show case1 --plot {ro}/p.png",
+        f"study study_paper_family --n 5 -o {ro}/s.h5 -q",
+        f"sweep case1 --n 11 -o {ro}/r2.h5 -q",
+    ]
+    script = f'mount --bind "{ro}" "{ro}" && mount -o remount,ro,bind "{ro}" && for c in "$@"; do '
+    script += f'"{CLI}" $c 2>&1; echo "rc=$?"; done'
+    done = subprocess.run(
+        ["unshare", "-m", "sh", "-c", script, "sh", *commands], capture_output=True, text=True, timeout=600
+    )
+    if "mount:" in done.stdout + done.stderr:
+        pytest.skip("cannot mount here: " + (done.stdout + done.stderr)[:200])
+    assert "Traceback" not in done.stdout, done.stdout
+    # each command: one error line, then its exit code (2)
+    lines = done.stdout.strip().splitlines()
+    codes = [line for line in lines if line.startswith("rc=")]
+    errors = [line for line in lines if not line.startswith("rc=")]
+    assert codes == ["rc=2"] * len(commands), done.stdout
+    assert len(errors) == len(commands), done.stdout
+    assert all(e.startswith("error: ") and e.endswith("Read-only file system") for e in errors), errors
+    assert sorted(p.name for p in ro.iterdir()) == ["r.h5"]
 
 
 # ---------------------------------------------------------------- the library: progress=True without a stderr

@@ -13,11 +13,10 @@ import subprocess
 import sys
 from pathlib import Path
 
+from helpers import ROOT
 from numba.core import caching
 
 from cdprstiff.kernels import _cache, planar_rigid
-
-ROOT = Path(__file__).resolve().parent.parent
 
 PROBE = """
 from numba import njit

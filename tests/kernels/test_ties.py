@@ -12,17 +12,14 @@ from __future__ import annotations
 import json
 import math
 import subprocess
-import sys
 from fractions import Fraction
-from pathlib import Path
 
 import h5py
 import numpy as np
 import pytest
 import reference_general as rg
 import yaml
-from helpers import case, robot_from
-from test_analysis_margins import TIE_ROBOT  # the tie robot
+from helpers import CLI, TIE_ROBOT, case, robot_from
 from test_kernels_classes import CLASSES, random_poses, random_robot
 
 from cdprstiff import api
@@ -32,7 +29,6 @@ from cdprstiff.kernels.compiled import evaluate_points
 from cdprstiff.kernels.geometry import make_geometry
 from cdprstiff.run.sweep import run_sweep
 
-CLI = Path(sys.executable).with_name("cdprstiff")
 CASE3_WCW = 3 * math.sqrt(3) / 16  # the triangle B1 B2 B3 in the square [-1, 1]^2
 
 

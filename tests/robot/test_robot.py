@@ -1,4 +1,5 @@
-"""Robot files: every bad input of issue 2 gives RobotFileError naming the file and the key."""
+"""Robot files: every bad input of issue 2 gives RobotFileError naming the file and the key, and
+the input limits of issue 10 (every limit at its bound and one past it, deep nesting, huge files)."""
 
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ from helpers import CASES, MINIMAL_YAML, assert_one_error_line, case, invoke
 
 from cdprstiff.errors import CdprError, RobotFileError
 from cdprstiff.robot import load_robot, parse_robot
+from cdprstiff.robot.schema import LIMITS
 
 
 def edit(old: str, new: str, text: str = MINIMAL_YAML) -> str:
@@ -89,9 +91,10 @@ def _cli(*args, cwd):
     import os
     import subprocess
     import sys
-    from pathlib import Path
 
-    root = str(Path(__file__).resolve().parent.parent)
+    from helpers import ROOT
+
+    root = str(ROOT)
     env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [root, os.environ.get("PYTHONPATH")]))}
     argv = [sys.executable, "-m", "cdprstiff", *map(str, args)]
     return subprocess.run(argv, cwd=cwd, env=env, capture_output=True, text=True, timeout=300)
@@ -648,7 +651,6 @@ def below(limit: float) -> str:
 
 def _limit_cases():
     """(text, old, new at the bound, new one past it, the key named) for every number limit."""
-    from cdprstiff.robot.schema import LIMITS
 
     c, (m_lo, m_hi), (ea_lo, ea_hi) = LIMITS["coordinate"], LIMITS["modulus"], LIMITS["EA"]
     t, f, m, a = LIMITS["tension"], LIMITS["force"], LIMITS["moment"], LIMITS["angle"]
@@ -803,6 +805,65 @@ def test_a_huge_python_integer_in_a_mapping_is_one_error(key, value):
     data[key] = value
     with pytest.raises(RobotFileError, match=r"an integer of 5001 digits is too large"):
         cdprstiff.load_robot(data)
+
+
+# ---------------------------------------------------------------- issue 10, items 12 and 13
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "points: " + "[" * 10_000 + "]" * 10_000 + "\n",
+        "points: " + "{a: " * 5_000 + "1" + "}" * 5_000 + "\n",
+        "name: x\npoints:\n" + "".join("  " * (i + 1) + f"k{i}:\n" for i in range(40)) + "  " * 41 + "v\n",
+    ],
+    ids=["list 10000 deep", "mapping 5000 deep", "block mapping 40 deep"],
+)
+def test_deep_nesting_is_one_line(write_yaml, text):
+    exc = error_of(write_yaml, text)
+    assert "nested" in str(exc) or "deep" in str(exc), str(exc)
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "key"),
+    [
+        ("B1: [0, 1]", "B1: [1e308, 1]", "points.B1[0]"),
+        ("B1: [0, 1]", "B1: [tan(pi/2), 1]", "points.B1[0]"),  # 1.6e16
+        ("B1: [0, 1]", "B1: [e**700, 1]", "points.B1[0]"),
+        ("grid: {n: 5}", "cable: {E: 1e308}\ngrid: {n: 5}", "cable.E"),
+        ("grid: {n: 5}", "cable: {A: 1e308}\ngrid: {n: 5}", "cable.A"),
+        ("grid: {n: 5}", "cable: {E: 1e-308, A: 1e-308}\ngrid: {n: 5}", "cable.E"),
+        ("grid: {n: 5}", "cable: {E: 1e-10, A: 1e-10}\ngrid: {n: 5}", "cable"),  # E A = 1e-20 N
+        ("grid: {n: 5}", "cable: {E: 1e14, A: 1e14}\ngrid: {n: 5}", "cable"),  # E A = 1e28 N
+        ("grid: {n: 5}", "grid: {x: [-1e308, 1], n: 5}", "grid.x[0]"),
+        ("grid: {n: 5}", "grid: {y: [-1, 2e6], n: 5}", "grid.y[1]"),
+        ("grid: {n: 5}", "tension: {max: 1e300}\ngrid: {n: 5}", "tension.max"),
+        ("grid: {n: 5}", "force: {radius: 1e300}\ngrid: {n: 5}", "force.radius"),
+        ("grid: {n: 5}", "force: {center: [1e300, 0]}\ngrid: {n: 5}", "force.center[0]"),
+        ("- [B2, P]", "- {route: [B2, P], E: 1e300}", "cables[1].E"),
+    ],
+)
+def test_numbers_outside_the_sensible_range_are_refused(write_yaml, old, new, key):
+    exc = error_of(write_yaml, edit(old, new))
+    assert exc.key == key, str(exc)
+    assert "range" in str(exc), str(exc)
+
+
+def test_the_limits_leave_real_robots_alone():
+    # steel cable, 4 mm: E = 200 GPa, A = 1.26e-5 m^2; a 1 km stadium camera; a 1 mm micro-robot
+    for modulus, a, size in ((2e11, 1.26e-5, 1000.0), (1.0, 1e-3, 1.0), (7e10, 1e-8, 1e-3)):
+        text = MINIMAL_YAML.replace("grid: {n: 5}", f"cable: {{E: {modulus!r}, A: {a!r}}}\ngrid: {{n: 5}}")
+        text = text.replace("[0, 1]", f"[0, {size!r}]")
+        robot = parse_robot(text)
+        assert modulus == robot.cables[0].E
+    assert LIMITS["coordinate"] >= 1e4  # a 10 km cable robot still fits
+
+
+def test_load_robot_refuses_a_huge_file(tmp_path):
+    path = tmp_path / "big.yaml"
+    path.write_bytes(b"#" * (17 * 2**20))
+    with pytest.raises(RobotFileError, match="larger than"):
+        load_robot(path)
 
 
 @pytest.mark.parametrize("name", ["case1", "planar_rigid5", "spatial_point8", "spatial_rigid8", "spatial_differential"])

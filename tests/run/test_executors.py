@@ -12,7 +12,7 @@ from pathlib import Path
 
 import h5py
 import pytest
-from helpers import assert_same_results
+from helpers import assert_one_error_line, assert_same_results, invoke, ok
 from typer.testing import CliRunner
 
 from cdprstiff import cli
@@ -20,7 +20,7 @@ from cdprstiff.errors import SweepError
 from cdprstiff.robot import load_robot
 from cdprstiff.robot.bundled import resolve
 from cdprstiff.run import sweep
-from cdprstiff.run.store import CHUNKS, partial_path
+from cdprstiff.run.store import CHUNKS, partial_path, read_summary
 
 BIN = Path(sys.executable).parent
 
@@ -123,6 +123,64 @@ def test_resume_without_partial_starts_over(tmp_path, reference):
     assert result.exit_code == 0, result.output
     assert "starting from the beginning" in result.output
     assert_same_results(out, reference)
+
+
+# ---------------------------------------------------------------- a partial file is never discarded silently
+
+
+def _interrupted(out, monkeypatch, n=101, from_row=50):
+    """A partial file of Case 1 at n x n with the chunks before ``from_row`` done."""
+    with monkeypatch.context() as m:
+        m.setattr(sweep, "evaluate_rows", _failing("raise", from_row))
+        with pytest.raises(SweepError):
+            sweep.run_sweep(load_robot(resolve("case1")).with_grid(n=n), out, workers=1, chunk_size=n * 10)
+    with h5py.File(partial_path(out), "r") as f:
+        done = f[CHUNKS]["done"][...]
+    return int(done.sum()), int(done.size)
+
+
+def test_a_partial_file_is_refused_without_resume_or_force(tmp_path, monkeypatch):
+    out = tmp_path / "r.h5"
+    done, total = _interrupted(out, monkeypatch)
+    assert 0 < done < total
+    result = invoke("sweep", "case1", "--n", 101, "-o", out, "-w", 1, "-q")
+    assert_one_error_line(result)
+    assert f"{partial_path(out)}: an interrupted sweep is there ({done} of {total} chunks done)" in result.output
+    assert "--resume" in result.output
+    assert "--force" in result.output
+    assert not out.exists()
+    with h5py.File(partial_path(out), "r") as f:  # untouched
+        assert int(f[CHUNKS]["done"][...].sum()) == done
+
+
+def test_resume_says_how_many_chunks_it_recovered(tmp_path, monkeypatch):
+    out = tmp_path / "r.h5"
+    done, total = _interrupted(out, monkeypatch)
+    result = ok("sweep", "case1", "--n", 101, "-o", out, "-w", 1, "-q", "--resume")
+    assert f"note: {partial_path(out)}: resuming: {done} of {total} chunks recovered" in result.output
+    assert out.exists()
+
+
+def test_force_starts_over_and_says_so(tmp_path, monkeypatch):
+    out = tmp_path / "r.h5"
+    done, total = _interrupted(out, monkeypatch)
+    result = ok("sweep", "case1", "--n", 101, "-o", out, "-w", 1, "-q", "--force")
+    assert f"{partial_path(out)}: discarded ({done} of {total} chunks done); starting over" in result.output
+    assert read_summary(out)["n_points"] == 101 * 101
+    assert not partial_path(out).exists()
+
+
+def test_a_dead_worker_names_the_one_chunk_it_ran(tmp_path, monkeypatch):
+    out = tmp_path / "r.h5"
+    monkeypatch.setattr(sweep, "evaluate_rows", _failing("die", 60))
+    with pytest.raises(SweepError) as info:
+        sweep.run_sweep(load_robot(resolve("case1")).with_grid(n=101), out, workers=2, chunk_size=101 * 10)
+    message = str(info.value)
+    running = re.search(r"while running the chunk of rows (\d+):(\d+)", message)
+    assert running, message
+    assert int(running.group(1)) >= 60
+    assert "the chunk of rows" in message
+    assert not re.search(r"chunk of rows \d+:\d+, \d+:\d+", message)  # one chunk, not a list
 
 
 # ---------------------------------------------------------------- dask.distributed

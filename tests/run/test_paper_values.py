@@ -1,4 +1,4 @@
-"""Reference values beyond Tables 3 and 4 (those are checked by test_paper.py through `paper --check`).
+"""Reference values beyond Tables 3 and 4 (those are checked by views/test_paper.py through `paper --check`).
 
 Sources: Birglen & Gouttefarde, CableCon 2019, Sect. 4 (stiffness ratios between the cases);
 ../shared/METHODS.md (exact area of the classic triangle); issue 2's measured Case 1 values.

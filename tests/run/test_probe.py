@@ -1,23 +1,27 @@
-"""`cdprstiff point` and `cdprstiff show`: one pose against a sweep and the reference, one robot as text."""
+"""`cdprstiff point` (run.probe, views.probe): one pose, of every class, against a sweep and the reference."""
 
 from __future__ import annotations
 
+import json
 import math
 import subprocess
 import sys
-from pathlib import Path
 
+import h5py
 import numpy as np
 import pytest
 import reference as ref
 import yaml
-from helpers import MINIMAL_YAML, assert_one_error_line, case, invoke, ok, robot_from, strict_json
+from helpers import MINIMAL_YAML, assert_one_error_line, case, invoke, ok, robot_from, run_cli, strict_json
 
 from cdprstiff.errors import CdprError
+from cdprstiff.kernels.compiled import evaluate_points
+from cdprstiff.kernels.geometry import geometry_from_robot
+from cdprstiff.robot import load_robot
+from cdprstiff.robot.bundled import resolve
 from cdprstiff.run import store
 from cdprstiff.run.probe import point_report
 from cdprstiff.run.sweep import run_sweep
-from cdprstiff.views import probe
 
 # point_report takes its scalar fields from the sweep's own kernel on the same coordinates,
 # so they agree to rounding (in practice bitwise); 1e-12 leaves room for nothing else.
@@ -27,13 +31,11 @@ FLAGS = ("wcw", "wfw")
 
 
 @pytest.fixture(scope="module")
-def swept(tmp_path_factory):
+def swept(sweep_result):
     """Case 1 and Case 4 swept on a 9 x 9 grid: the grid holds anchors (singular) and points outside."""
     out = {}
     for name in ("case1", "case4"):
-        path = tmp_path_factory.mktemp(name) / f"{name}.h5"
-        robot = case(name).with_grid(n=9)
-        run_sweep(robot, path, workers=1)
+        robot, path, _ = sweep_result(case(name).with_grid(n=9))
         out[name] = (robot, store.read_fields(path))
     return out
 
@@ -201,8 +203,7 @@ def test_point_not_finite(value):
 
 
 def test_point_takes_expressions_for_x_y_and_z_as_for_phi():
-    cli = Path(sys.executable).parent / "cdprstiff"
-    done = subprocess.run([str(cli), "point", "case1", "deg(10)", "0.1*2", "--json"], capture_output=True, text=True)
+    done = run_cli("point", "case1", "deg(10)", "0.1*2", "--json")
     assert done.returncode == 0, done.stderr
     got = strict_json(done.stdout)
     assert (got["x"], got["y"]) == (math.radians(10), 0.1 * 2)
@@ -231,64 +232,6 @@ def test_point_report_rejects_unknown_model(case1):
         point_report(case1, 0.0, 0.0, model="rigid")
 
 
-# ---------------------------------------------------------------- show
-
-
-def test_show_case4():
-    out = ok("show", "case4").output
-    for words in (
-        "case4: 3-differential cables with distinct segments",
-        "ground points [m] (9)",
-        "B1 - P - E1 - M1 - P",
-        "active:  B1-P, P-E1, M1-P  (3)",
-        "passive: E1-M1 1 m",
-        "E 1 Pa, A 0.001 m^2, EA 0.001 N, tension 0.1 .. 1 N",
-        "force disk: radius 0.1 N around (0, 0) N",
-        "grid: x [-1, 1] m, y [-1, 1] m, 401 x 401 = 160801 points",
-        "note: E1 = B2 coincide",
-    ):
-        assert words in out, words
-
-
-def test_describe_robot_routes():
-    robot = robot_from(
-        {
-            "name": "routes",
-            "points": {"B1": [0, 1], "B2": [-1, -1], "E2": [-1, 1], "B3": [1, -1], "E3": [1, 1]},
-            "cables": [
-                ["P", "B1"],  # written from P: the winch is B1
-                ["E2", "B2", "P"],  # a passive segment first
-                {"route": ["B3", "P", "E3"], "E": 3.0, "tension": {"min": 0.2, "max": 2.0}},
-            ],
-        }
-    )
-    info = probe.describe_robot(robot)
-    c1, c2, c3 = info["cables"]
-    assert c1["winch"] == "B1"
-    assert c1["passive"] == []
-    assert c2["winch"] == "E2"
-    assert c2["active"] == [["B2", "P"]]
-    assert c2["passive"] == [{"segment": ["E2", "B2"], "length": 2.0, "on_platform": False}]
-    assert (c3["E"], c3["EA"], c3["tmin"], c3["tmax"]) == (3.0, 3.0 * 0.001, 0.2, 2.0)
-    assert info["coincident"] == []
-    text = probe.format_robot(info)
-    assert "passive: none" in text
-    assert "passive: E2-B2 2 m" in text
-
-
-def test_show_missing_robot():
-    result = invoke("show", "no_such_robot")
-    assert_one_error_line(result)
-    assert "bundled" in result.output
-
-
-def test_show_bad_robot_file(write_yaml):
-    path = write_yaml(MINIMAL_YAML.replace("[B2, P]", "[B2, P, Q]"))
-    result = invoke("show", path)
-    assert_one_error_line(result)
-    assert "unknown point 'Q'" in result.output
-
-
 @pytest.mark.parametrize("args", [["point", "case1", "0", "0", "--json"], ["show", "case1"]])
 def test_point_and_show_do_not_import_matplotlib(args):
     code = (
@@ -299,3 +242,79 @@ def test_point_and_show_do_not_import_matplotlib(args):
     )
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=False)
     assert done.returncode == 0, done.stderr
+
+
+# ---------------------------------------------------------------- every class
+
+POSES = {
+    "spatial_point8": ["0.1", "0.2", "1.4"],
+    "spatial_differential": ["0.05", "-0.1", "0.4"],
+    "planar_rigid5": ["0.1", "0.2", "--phi", "deg(5)"],
+    "spatial_rigid8": ["0.1", "0.2", "1.0", "--orientation", "0", "0", "deg(5)"],
+}
+
+
+@pytest.mark.parametrize("config", list(POSES))
+def test_point_reports_every_class(config):
+    report = json.loads(ok("point", config, *POSES[config], "--json").output)
+    robot = load_robot(resolve(config))
+    dof = robot.dof
+    assert report["robot_class"] == robot.robot_class
+    assert np.shape(report["J"]) == (robot.n_cables, dof)
+    assert np.shape(report["W"]) == (dof, robot.n_cables)
+    k = np.array(report["K"])
+    np.testing.assert_allclose(k, k.T, rtol=1e-12, atol=0)
+    assert isinstance(report["wcw"], bool)
+    # the scalar fields are the sweep kernel's at the same pose
+    poses = {"x": np.array([float(report["x"])]), "y": np.array([float(report["y"])])}
+    if "z" in report:
+        poses["z"] = np.array([report["z"]])
+    if robot.robot_class == "planar_rigid":
+        poses["phi"] = np.array([report["phi"]])
+        assert report["phi"] == pytest.approx(math.radians(5))
+    if robot.robot_class == "spatial_rigid":
+        poses["orientation"] = np.array([report["orientation"]])
+    fields = evaluate_points(geometry_from_robot(robot), poses)
+    for name, value in fields.items():
+        assert report[name] == value[0], name
+    text = ok("point", config, *POSES[config]).output
+    assert "WCW:" in text
+    assert ("rotational stiffness" in text) == robot.rigid
+
+
+@pytest.mark.parametrize(
+    ("args", "words"),
+    [
+        (["spatial_point8", "0", "0"], "needs Z"),
+        (["case1", "0", "0", "1"], "planar"),
+        (["case1", "0", "0", "--phi", "0.1"], "--phi is for planar rigid"),
+        (["planar_rigid5", "0", "0", "--orientation", "0", "0", "0"], "--orientation is for spatial rigid"),
+        (["case1", "1e308", "1e308"], "within"),
+        (["case1", "nan", "0"], "finite"),
+        (["planar_rigid5", "0", "0", "--phi", "deg("], "--phi"),
+        (["planar_rigid5", "0", "0", "--phi", "1e9"], "within"),
+    ],
+)
+def test_point_refuses_a_pose_the_class_does_not_take(args, words):
+    result = invoke("point", *args)
+    assert_one_error_line(result)
+    assert words in result.output, result.output
+
+
+@pytest.mark.parametrize("config", list(POSES))
+def test_point_with_the_full_model_is_the_sweeps(config, tmp_path):
+    # point --model full at a grid pose gives the --model full sweep's fields there, bitwise
+    robot = load_robot(resolve(config)).with_grid(n=3)
+    out = tmp_path / "full.h5"
+    run_sweep(robot, out, workers=1, model="full")
+    with h5py.File(out, "r") as f:
+        centre = tuple(1 for _ in robot.grid.shape)  # the middle grid point
+        want = {name: f[name][centre] for name in ("lambda_min", "lambda_max", "ratio", "wcw", "wfw_margin")}
+        tension = f["tension"][centre]
+        coords = [float(f[a][1]) for a in ("x", "y", "z") if a in f]
+    args = [f"{v!r}" for v in coords]
+    report = json.loads(ok("point", config, *args, "--model", "full", "--json").output)
+    for name, value in want.items():
+        got = report[name]
+        assert (got is None and np.isnan(value)) or got == value, name
+    np.testing.assert_array_equal(np.array(report["tension"], dtype=float), tension)

@@ -12,7 +12,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 import pytest
-from helpers import CONFIGS, assert_one_error_line, assert_same_results, invoke, read_file
+from helpers import CONFIGS, TESTS, assert_one_error_line, assert_same_results, invoke, ok, read_file, run_cli
 
 from cdprstiff import __version__
 from cdprstiff.errors import CdprError, ResultFileError, SweepError
@@ -21,7 +21,7 @@ from cdprstiff.robot import load_robot
 from cdprstiff.run import store, sweep
 from cdprstiff.run.files import check_output, lock_path, partial_path
 
-DATA = Path(__file__).resolve().parent / "data"
+DATA = TESTS / "data"
 
 
 # ---------------------------------------------------------------- a synthetic N-D grid
@@ -309,15 +309,11 @@ def test_a_compressed_sweep_resumes(tmp_path, reference):
 
 @pytest.mark.parametrize(("first", "then"), [(None, "lzf"), ("gzip", None), ("gzip", "lzf")])
 def test_a_resume_that_asks_for_another_compression_says_it_keeps_the_files(tmp_path, reference, first, then):
-    import subprocess
-    import sys
 
     out = tmp_path / "c.h5"
     _failed_at_row_150(out, first, workers=1)
-    cli = Path(sys.executable).parent / "cdprstiff"
     extra = ["--compress", then] if then else []
-    cmd = [str(cli), "sweep", "case1", "--n", "301", "-w", "2", "-o", str(out), "--resume", "-q", *extra]
-    done = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    done = run_cli("sweep", "case1", "--n", "301", "-w", "2", "-o", out, "--resume", "-q", *extra, timeout=120)
     assert done.returncode == 0, done.stderr
     kept = f"compressed with {first}" if first else "uncompressed"
     asked = f"--compress {then}" if then else "no --compress"
@@ -425,8 +421,6 @@ def test_crafted_result_files_are_one_error_line(tmp_path, small, craft):
 
 @pytest.mark.parametrize("field", ["lambda_min", "wcw"])
 def test_a_flipped_byte_in_a_finished_file_is_found_by_every_reader(tmp_path, field):
-    import subprocess
-    import sys
 
     import cdprstiff
 
@@ -445,9 +439,8 @@ def test_a_flipped_byte_in_a_finished_file_is_found_by_every_reader(tmp_path, fi
         fh.seek(at)
         fh.write(bytes([byte[0] ^ 0x10]))
     message = f"{path}: damaged: field {field!r} does not match its checksum in rows 20:30; sweep it again"
-    cli = Path(sys.executable).parent / "cdprstiff"
     for args in (["table", str(path)], ["plot", str(path), "--field", field, "-o", str(tmp_path / "p.png")]):
-        done = subprocess.run([str(cli), *args], capture_output=True, text=True, timeout=120)
+        done = run_cli(*args, timeout=120)
         assert done.returncode == 2, (args, done.stderr)
         assert done.stderr == f"error: {message}\n", args
         assert done.stdout == ""
@@ -547,6 +540,30 @@ def test_an_output_that_is_not_a_regular_file_is_refused(tmp_path):
     partial_dir.mkdir()
     with pytest.raises(CdprError, match="the partial file exists and is a directory"):
         check_output(tmp_path / "p.h5")
+
+
+def test_a_result_of_another_grid_robot_or_model_is_not_overwritten(tmp_path):
+    out = tmp_path / "r.h5"
+    ok("sweep", "case1", "--n", 11, "-o", out, "-w", 1, "-q")
+    before = out.read_bytes()
+    for args, why in (
+        (["case1", "--n", 13], "made on another grid (11 x 11 (x, y), not 13 x 13 (x, y))"),
+        (["case4", "--n", 11], "made from another robot file (case1 from"),
+        (["case1", "--n", 11, "--model", "full"], "made with the elastic model, not full"),
+        (["case1", "--n", 11, "--wfw-method", "lp"], "made with --wfw-method exact, not lp"),
+    ):
+        result = invoke("sweep", *args, "-o", out, "-w", 1, "-q")
+        assert_one_error_line(result)
+        assert f"error: {out}: exists, {why}" in result.output
+        assert "--force replaces it" in result.output
+        assert out.read_bytes() == before
+    ok("sweep", "case1", "--n", 11, "-o", out, "-w", 1, "-q")  # the same sweep again: replaced
+    ok("sweep", "case1", "--n", 13, "-o", out, "-w", 1, "-q", "--force")
+    assert store.read_summary(out)["n_points"] == 169
+    (tmp_path / "notes.h5").write_text("not a result")
+    result = invoke("sweep", "case1", "--n", 11, "-o", tmp_path / "notes.h5", "-w", 1, "-q")
+    assert_one_error_line(result)
+    assert "is not a cdprstiff result this sweep may replace" in result.output
 
 
 @pytest.mark.parametrize("length", [250, 300])

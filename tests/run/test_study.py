@@ -11,7 +11,7 @@ import h5py
 import numpy as np
 import pytest
 import yaml
-from helpers import CONFIGS, assert_one_error_line, invoke, ok, strict_json
+from helpers import CONFIGS, assert_one_error_line, invoke, ok, run_cli, strict_json
 
 from cdprstiff.errors import ResultFileError, RobotFileError
 from cdprstiff.kernels.kinematics import geometry_from_robot
@@ -600,21 +600,15 @@ def test_designs_on_a_dask_cluster(family):
 )
 def test_a_family_far_too_large_is_refused_at_once(tmp_path, anchors, shapes):
     # main enumerated the cables first: 43 s and 1.8 GB for 3000 anchors, forever for 100000
-    import subprocess
-    import sys
     import time
-    from pathlib import Path
 
     study = {"name": "big", "anchors": {"circle": {"count": anchors}}, "cables": 3}
     if shapes:
         study["shapes"] = shapes
     path = tmp_path / "big.yaml"
     path.write_text(yaml.safe_dump(study))
-    cli = Path(sys.executable).parent / "cdprstiff"
     t0 = time.monotonic()
-    result = subprocess.run(
-        [str(cli), "study", str(path), "-o", str(tmp_path / "s.h5")], capture_output=True, text=True, timeout=30
-    )
+    result = run_cli("study", path, "-o", tmp_path / "s.h5", timeout=30)
     assert time.monotonic() - t0 < 10  # a hang guard, not a timing test: the count is arithmetic
     assert result.returncode == 2, result.stderr
     assert result.stderr.startswith(f"error: {path}: max_designs: the family has ")

@@ -9,11 +9,16 @@ from datetime import datetime
 import h5py
 import numpy as np
 import pytest
-from helpers import robot_from
+from helpers import ok, robot_from
 
 from cdprstiff import __version__
+from cdprstiff.errors import CdprError
 from cdprstiff.kernels.fields import evaluate
 from cdprstiff.kernels.kinematics import geometry_from_robot
+from cdprstiff.robot import load_robot
+from cdprstiff.robot.bundled import resolve
+from cdprstiff.run import sweep
+from cdprstiff.run.store import CHUNKS
 from cdprstiff.run.sweep import run_sweep
 
 FIELD_DTYPES = {
@@ -297,3 +302,112 @@ def test_a_short_last_chunk_is_recorded_in_its_own_slot(case1, tmp_path):
     with h5py.File(fresh, "r") as f:  # the complete file keeps the record: every chunk done
         assert f[store.CHUNKS]["done"][...].tolist() == [1, 1, 1, 1]
         assert np.array_equal(f[store.CHUNKS]["crc32"][...], crc)
+
+
+# ---------------------------------------------------------------- small grids use every worker
+
+
+@pytest.mark.parametrize(
+    ("n", "method", "workers", "least"),
+    [(201, "lp", 2, 8), (61, "lp", 2, 8), (401, "exact", 2, 8), (51, "exact", 2, 1), (801, "exact", 1, 1)],
+)
+def test_the_chunking_is_chosen_from_the_work_per_point_and_the_workers(n, method, workers, least):
+    robot = load_robot(resolve("case1")).with_grid(n=n)
+    size = sweep.choose_chunk_size(robot, workers, method)
+    chunks = len(sweep.plan_chunks(n, n, size))
+    assert chunks >= least
+    assert size <= (sweep.SOLVER_CHUNK if method == "lp" else sweep.DEFAULT_CHUNK)
+    if workers == 1:
+        assert size == sweep.DEFAULT_CHUNK
+    if method == "exact":
+        assert size >= min(sweep.MIN_TASK_POINTS, n * n)  # a task is worth its messages
+
+
+def test_an_lp_sweep_of_a_small_grid_is_spread_over_both_workers(tmp_path):
+    out = tmp_path / "lp.h5"
+    ok("sweep", "case1", "--n", 41, "--wfw-method", "lp", "--polygon", 8, "-o", out, "-w", 2, "-q")
+    with h5py.File(out, "r") as f:
+        assert f[CHUNKS].attrs["n_chunks"] >= 8
+
+
+# ---------------------------------------------------------------- the options: a SweepOptions or the old keywords
+
+
+def _file_contents(path) -> dict:
+    """Every dataset's bytes and every attribute of a result file, but the time it was made."""
+    import h5py
+
+    out = {}
+
+    def bits(value):
+        if isinstance(value, h5py.Reference):
+            return f[value].name  # a dimension scale: the dataset it names
+        a = np.asarray(value)
+        if a.dtype.names:  # REFERENCE_LIST: (dataset, dimension) records
+            return [tuple(bits(r[n]) for n in a.dtype.names) for r in a.reshape(-1)]
+        if a.dtype.kind == "O":
+            return [bits(v) for v in a.reshape(-1)]
+        return (a.dtype.str, a.tolist()) if a.dtype.kind in "SU" else (a.dtype.str, a.tobytes())
+
+    def visit(name, obj):
+        out[name, "attrs"] = {k: bits(v) for k, v in obj.attrs.items() if k != "created"}
+        if isinstance(obj, h5py.Dataset):
+            out[name] = (obj.dtype.str, obj.shape, obj[()].tobytes())
+
+    with h5py.File(path, "r") as f:
+        visit("/", f)
+        f.visititems(visit)
+    return out
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        {"workers": 1},
+        {"workers": 2, "chunk_size": 21 * 4, "model": "full"},
+        {"workers": 1, "wfw_method": "lp", "polygon": 8, "compress": "lzf"},
+    ],
+)
+def test_run_sweep_takes_the_options_or_the_old_keywords(case1, tmp_path, kwargs):
+    from cdprstiff.options import SweepOptions
+    from cdprstiff.run.sweep import run_sweep, sweep_memory
+
+    robot = case1.with_grid(n=21)
+    old = run_sweep(robot, tmp_path / "old.h5", **kwargs)
+    new = run_sweep(robot, tmp_path / "new.h5", SweepOptions(**kwargs))
+    assert old == new
+    a, b = _file_contents(tmp_path / "old.h5"), _file_contents(tmp_path / "new.h5")
+    assert a.keys() == b.keys()
+    for key in a:
+        assert a[key] == b[key], key
+    kwargs.pop("compress", None)
+    memory = sweep_memory(robot, SweepOptions(**kwargs))
+    assert memory.summary == sweep_memory(robot, **kwargs).summary == new
+    with pytest.raises(TypeError, match="not both"):
+        run_sweep(robot, tmp_path / "both.h5", SweepOptions(), workers=1)
+
+
+def test_run_sweep_checks_the_old_keywords_as_the_cli(case1, tmp_path):
+    from cdprstiff.run.sweep import run_sweep
+
+    robot = case1.with_grid(n=5)
+    with pytest.raises(CdprError, match="--executor: unknown executor 'slurm'; choose one of local, dask"):
+        run_sweep(robot, tmp_path / "x.h5", executor="slurm")
+    with pytest.raises(CdprError, match="--polygon: at most 1024 vertices, got 2000"):
+        run_sweep(robot, tmp_path / "x.h5", wfw_method="lp", polygon=2000)
+    with pytest.raises(CdprError, match="--solver: names the solver of the LP"):
+        run_sweep(robot, tmp_path / "x.h5", solver="HIGHS")
+    assert not list(tmp_path.iterdir())
+
+
+def test_choose_chunk_size_takes_a_compute_or_the_old_texts(case1):
+    from cdprstiff.options import Compute
+    from cdprstiff.run.sweep import choose_chunk_size
+
+    robot = case1.with_grid(n=201)
+    for method, model in (("exact", "elastic"), ("lp", "elastic"), ("exact", "full")):
+        compute = Compute(model=model, wfw_method=method)
+        want = choose_chunk_size(robot, 2, compute)
+        assert choose_chunk_size(robot, 2, method, model) == want
+        assert choose_chunk_size(robot, 2, wfw_method=method, model=model) == want
+    assert choose_chunk_size(robot, 2) == choose_chunk_size(robot, 2, Compute())

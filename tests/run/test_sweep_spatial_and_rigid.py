@@ -38,11 +38,9 @@ def small(name: str):
 
 
 @pytest.fixture(scope="module", params=list(SMALL))
-def swept(request, tmp_path_factory):
-    robot = small(request.param)
-    out = tmp_path_factory.mktemp("sweep") / f"{request.param}.h5"
-    summary = run_sweep(robot, out, workers=1)
-    return robot, out, summary
+def swept(request, sweep_result):
+    """(robot, result file, summary) of each class's small grid."""
+    return sweep_result(small(request.param))
 
 
 def test_fields_have_the_grid_shape_and_scales(swept):

@@ -12,12 +12,11 @@ from pathlib import Path
 import h5py
 import numpy as np
 import pytest
-from helpers import ok
+from helpers import ROOT, ok
 
-ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "scripts"))
 
-import same_numbers  # noqa: E402
+import same_numbers
 
 
 @pytest.fixture(scope="module")

@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 
 import pytest
+from helpers import ok
 from typer.testing import CliRunner
 
 from cdprstiff.cli import app
@@ -142,6 +143,21 @@ def test_paper_check_fails_on_a_coarse_grid(tmp_path):
     result = CliRunner().invoke(app, ["paper", "--check", "--n", "21", "-o", str(tmp_path), "--quiet"])
     assert result.exit_code == 1, result.output
     assert "check failed" in result.output
+
+
+def test_paper_writes_its_own_directory_and_prints_its_verdict_with_the_tables(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    result = CliRunner().invoke(app, ["paper", "--n", "11", "--check", "--quiet", "-w", "1"])
+    assert result.exit_code == 1, result.output  # a coarse grid leaves the tolerances
+    assert "check failed:" in result.stdout  # stdout: `make paper-check` tees it into results/paper-tables.txt
+    assert "check failed" not in result.stderr
+    made = sorted(p.name for p in (tmp_path / "results" / "paper").iterdir())
+    assert made == sorted([f"case{i}.h5" for i in range(1, 7)] + [f"case{i}_full.h5" for i in range(1, 7)])
+    assert not (tmp_path / "results" / "case1.h5").exists()  # `cdprstiff sweep case1` keeps its own file
+    result = CliRunner().invoke(app, ["paper", "--n", "13", "--quiet", "-w", "1"])
+    assert result.exit_code == 2
+    assert "made on another grid" in result.output
+    ok("paper", "--n", 13, "--quiet", "-w", 1, "--force")
 
 
 def test_paper_figures_are_written(tmp_path):

@@ -15,8 +15,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 import pytest
-from helpers import MINIMAL_YAML, assert_one_error_line, case, invoke, ok, reseal, robot_from
-from PIL import Image
+from helpers import MINIMAL_YAML, assert_one_error_line, assert_png, case, invoke, ok, reseal, robot_from
 
 from cdprstiff.errors import CdprError, ResultFileError
 from cdprstiff.kernels.fields import FIELDS
@@ -26,21 +25,6 @@ from cdprstiff.views import plot
 N = 41  # grid points per axis: enough for contours, fast to sweep and draw
 ONE = (round(plot.SIZE[0] * plot.DPI), round(plot.SIZE[1] * plot.DPI))
 PAIR = (round(plot.PAIR_SIZE[0] * plot.DPI), round(plot.PAIR_SIZE[1] * plot.DPI))
-
-
-def assert_png(path: Path, size: tuple[int, int], inked: float = 0.1) -> None:
-    """A PNG of ``size`` pixels with real content: many colours, not one flat tone, and at
-    least the fraction ``inked`` of its pixels drawn on (not white)."""
-    assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", path
-    with Image.open(path) as im:
-        assert im.format == "PNG"
-        assert im.size == size
-        pixels = np.asarray(im.convert("RGB"))
-    packed = pixels.astype(np.uint32) @ np.array([1 << 16, 1 << 8, 1], dtype=np.uint32)
-    colours = np.unique(packed).size
-    assert colours > 100, f"{path}: only {colours} colours"
-    assert pixels.std() > 20, f"{path}: nearly blank"
-    assert (pixels.min(axis=2) < 235).mean() > inked, path
 
 
 def assert_pdf(path: Path, size_in: tuple[float, float]) -> None:

@@ -16,11 +16,9 @@ from pathlib import Path
 import h5py
 import numpy as np
 import pytest
-from helpers import CONFIGS, assert_one_error_line, invoke
-from PIL import Image
+from helpers import CONFIGS, assert_one_error_line, assert_png, invoke
 
 from cdprstiff.robot import load_robot
-from cdprstiff.run.sweep import run_sweep
 from cdprstiff.views import plot
 
 DPI = 30  # small PNGs: the checks look at content, not at detail
@@ -29,18 +27,17 @@ BY_CLI = "planar_rigid5"  # drawn through `python -m cdprstiff plot`, one proces
 REGIONS = ("wcw", "wfw", "tension_feasible", "unsolved")  # 0/1 (and bit) fields: filled regions
 OPTIONS = ("wfw_alpha", "tension", "tension_feasible", "unsolved")
 ONE = (round(plot.SIZE[0] * DPI), round(plot.SIZE[1] * DPI))
+LEAST = (ONE[0], 0.8 * ONE[1])  # a figure of one panel, or wider; a row of panels is lower
 
 
 @pytest.fixture(scope="module")
-def swept(tmp_path_factory) -> dict[str, Path]:
+def swept(sweep_result) -> dict[str, Path]:
     """Every class swept once, with the full model and the LP WFW: every optional field."""
-    folder = tmp_path_factory.mktemp("every_field")
     out = {}
     for name in CLASSES:
         robot = load_robot(CONFIGS / f"{name}.yaml")
         robot = robot.with_grid(n=5 if robot.dim == 3 else 9)
-        out[name] = folder / f"{name}.h5"
-        run_sweep(robot, out[name], workers=1, wfw_method="lp", polygon=8, model="full")
+        out[name] = sweep_result(robot, wfw_method="lp", polygon=8, model="full").path
     return out
 
 
@@ -66,24 +63,6 @@ def slice_of(path: Path) -> str | None:
     return f"z={float(z[np.argmax(wcw.sum(axis=(1, 2)))])!r}"
 
 
-def assert_png(path: Path) -> tuple[int, int]:
-    """A valid PNG of a non-trivial size with real content; returns its size in pixels."""
-    data = path.read_bytes()
-    assert data[:8] == b"\x89PNG\r\n\x1a\n", path
-    assert len(data) > 5_000, f"{path}: {len(data)} bytes"
-    with Image.open(path) as im:
-        im.verify()
-    with Image.open(path) as im:
-        assert im.format == "PNG"
-        pixels = np.asarray(im.convert("RGB"))
-    height, width = pixels.shape[:2]
-    assert width >= ONE[0], (path, width)  # a figure of one panel, or wider
-    assert height >= 0.8 * ONE[1], (path, height)  # a row of panels is lower
-    assert pixels.std() > 20, f"{path}: nearly blank"
-    assert (pixels.min(axis=2) < 235).mean() > 0.03, path
-    return width, height
-
-
 def assert_field_drawn(fig, field: str) -> None:
     """Every panel shows the field as an image whose pixels vary (not blank, not one colour)."""
     axes = [ax for ax in fig.axes if ax.get_visible() and ax.get_label() != "<colorbar>"]
@@ -107,7 +86,7 @@ def draw(path: Path, field: str, out: Path) -> None:
     if field not in REGIONS:
         assert_field_drawn(fig, field)
     plot.save_figure(fig, out, "png", dpi=DPI)
-    size = assert_png(out)
+    size = assert_png(out, least=LEAST, inked=0.03)
     if field != "tension":
         assert size == ONE, (field, size)
 
@@ -139,7 +118,7 @@ def test_every_field_draws_through_the_cli(swept, tmp_path):
         )
         assert done.returncode == 0, (field, done.stdout, done.stderr)
         assert done.stdout.strip() == str(out)
-        assert_png(out)
+        assert_png(out, least=LEAST, inked=0.03)
         # the same file as the checked figure of views.plot (a figure is reproducible byte for byte)
         mine = tmp_path / f"{field}_api.png"
         draw(path, field, mine)

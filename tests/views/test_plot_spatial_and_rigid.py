@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from helpers import CONFIGS, assert_one_error_line, case, invoke, ok, robot_from
+from helpers import CONFIGS, ROOT, assert_one_error_line, assert_png, case, invoke, ok, robot_from
 from matplotlib import colors as mcolors
 from matplotlib.image import AxesImage
 from matplotlib.patches import Circle, Polygon
@@ -40,33 +40,16 @@ def phi_sweep_robot():
 
 
 @pytest.fixture(scope="module")
-def swept(tmp_path_factory) -> dict[str, Path]:
+def swept(sweep_result) -> dict[str, Path]:
     """Small sweeps of every class, an orientation sweep, and Case 1 with the LP and full model."""
-    folder = tmp_path_factory.mktemp("classes")
     out = {}
     for name in CLASSES:
         robot = load_robot(CONFIGS / f"{name}.yaml")
-        robot = robot.with_grid(n=7 if robot.dim == 3 else 15)
-        out[name] = folder / f"{name}.h5"
-        run_sweep(robot, out[name], workers=1)
-    run_sweep(phi_sweep_robot(), folder / "phi.h5", workers=1)
-    out["phi"] = folder / "phi.h5"
-    run_sweep(case("case1").with_grid(n=13), folder / "lp.h5", workers=1, wfw_method="lp")
-    out["lp"] = folder / "lp.h5"
-    run_sweep(case("case1").with_grid(n=13), folder / "full.h5", workers=1, model="full")
-    out["full"] = folder / "full.h5"
+        out[name] = sweep_result(robot.with_grid(n=7 if robot.dim == 3 else 15)).path
+    out["phi"] = sweep_result(phi_sweep_robot()).path
+    out["lp"] = sweep_result(case("case1").with_grid(n=13), wfw_method="lp").path
+    out["full"] = sweep_result(case("case1").with_grid(n=13), model="full").path
     return out
-
-
-def assert_png(path: Path, dpi: float = DPI) -> tuple[int, int]:
-    """A PNG with real content (many colours, not blank); returns its size in pixels."""
-    with Image.open(path) as im:
-        assert im.format == "PNG"
-        pixels = np.asarray(im.convert("RGB"))
-    packed = pixels.astype(np.uint32) @ np.array([1 << 16, 1 << 8, 1], dtype=np.uint32)
-    assert np.unique(packed).size > 50, path
-    assert (pixels.min(axis=2) < 235).mean() > 0.03, path
-    return pixels.shape[1], pixels.shape[0]
 
 
 def panels(fig) -> list:
@@ -517,7 +500,7 @@ def test_frame_is_the_circle_through_the_ground_points_or_their_hull(case1):
 
 
 def test_readme_figures_are_committed_small_pngs():
-    root = Path(__file__).resolve().parent.parent
+    root = ROOT
     readme = (root / "README.md").read_text(encoding="utf-8")
     import re
 

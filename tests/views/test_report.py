@@ -2,9 +2,9 @@
 line, on known results, a grid with nx != ny, and an LP sweep through every reader.
 
 Known results: Case 3 at n = 101 has 3204 WCW points (31.41 % of 10201) and 87 WCW ties (the
-column x = 0.5 of its tie segment; counted in tests/test_ties.py), and its WCW is the
+column x = 0.5 of its tie segment; counted in tests/kernels/test_ties.py), and its WCW is the
 triangle of its anchors, 3 sqrt(3)/16 of the square [-1, 1]^2 (the boundary-accurate area is
-within 5e-4 of it at n = 101, tests/test_ties.py).
+within 5e-4 of it at n = 101, tests/kernels/test_ties.py).
 """
 
 from __future__ import annotations
