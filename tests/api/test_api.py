@@ -466,6 +466,7 @@ def test_the_lp_is_a_cvxpy_model_that_gives_the_sweeps_alpha_and_takes_constrain
         assert lp.solve() == pytest.approx(want, rel=1e-6)
 
 
+@pytest.mark.slow
 def test_solver_solves_the_sweeps_lp_through_cvxpy(tmp_path):
     native = tmp_path / "native.h5"
     ok("sweep", "case1", "--n", 9, "--wfw-method", "lp", "--polygon", 8, "-o", native, "-w", 1, "-q")

@@ -21,6 +21,7 @@ def test_the_committed_notebook_has_no_outputs():
 
 
 # jupyter_client warns about its own configuration paths; nothing of cdprstiff's
+@pytest.mark.slow
 @pytest.mark.filterwarnings("ignore::DeprecationWarning")
 @pytest.mark.filterwarnings("ignore::RuntimeWarning")
 def test_the_quickstart_notebook_runs(tmp_path):

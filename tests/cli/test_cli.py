@@ -437,6 +437,7 @@ def _one_line(proc) -> str:
     return lines[0]
 
 
+@pytest.mark.slow
 def test_paper_output_that_cannot_be_used_says_another_directory(tmp_path):
     # issue 30: `paper --out FILE` said "give another path with -o"; paper's -o (formerly --out) is a directory
     (tmp_path / "FILE").write_text("")

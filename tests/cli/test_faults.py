@@ -30,6 +30,8 @@ from cdprstiff.run import sweep
 from cdprstiff.run.files import lock_path, partial_path
 from cdprstiff.run.store import CHUNKS
 
+pytestmark = pytest.mark.slow  # every test runs the real CLI in subprocesses and stops it: seconds each
+
 DRIVER = TESTS / "fault_driver.py"
 N = 301  # grid points per axis of most tests
 CHUNK = N * 8  # 38 chunks of 8 rows
@@ -453,7 +455,6 @@ def _recovered(stderr: str) -> tuple[int, int]:
     return int(got), int(total)
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("model", ["elastic", "full"])
 @pytest.mark.parametrize("which", list(CLASSES))
 def test_every_class_resumes_every_finished_chunk_after_kill_9_and_sigterm(tmp_path, shm_clean, which, model):

@@ -2,7 +2,9 @@
 
 A command whose output cannot be written (stdout closed, ``> /dev/full``) exits with code 1
 and one ``error:`` line on stderr, never 0 and never a traceback; a broken pipe (``| head``)
-ends it silently; a closed or failing stderr loses the messages, not the work.
+ends it silently; a closed or failing stderr loses the messages, not the work. A figure or a
+study whose file cannot be written (a directory in the way, a read-only directory) is one
+``error:`` line with exit code 2, and nothing is left behind.
 """
 
 from __future__ import annotations
@@ -158,6 +160,7 @@ def test_a_broken_pipe_after_a_sweep_keeps_its_file(tmp_path):
 # ---------------------------------------------------------------- figures and studies that cannot be written
 
 
+@pytest.mark.slow
 def test_a_directory_where_the_temporary_file_goes_is_one_error_line(tmp_path):
     ok("sweep", "case1", "--n", "11", "-o", tmp_path / "r.h5", "-q")
     (tmp_path / "p.png.partial").mkdir()
@@ -175,6 +178,7 @@ def test_a_directory_where_the_temporary_file_goes_is_one_error_line(tmp_path):
         assert not out.exists()
 
 
+@pytest.mark.slow
 def test_a_read_only_directory_is_one_error_line_for_every_writer(tmp_path):
     import shutil
 

@@ -13,6 +13,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
 from helpers import ROOT
 from numba.core import caching
 
@@ -48,6 +49,7 @@ def _run(pkg_parent: Path, cache: Path) -> str:
     return proc.stdout.strip()
 
 
+@pytest.mark.slow
 def test_an_edit_of_an_imported_module_alone_recompiles_the_cached_function(tmp_path):
     """The probe's own file stays the same; only closure.py (whose constant it freezes)
     changes between the runs: the second run must see the new value, not the cached one."""
@@ -135,9 +137,8 @@ def _can_mount_read_only(tmp: Path) -> bool:
     return subprocess.run(["unshare", "-m", "sh", "-c", probe], capture_output=True).returncode == 0
 
 
+@pytest.mark.slow
 def test_a_read_only_cache_directory_that_holds_the_kernels_is_used_without_compiling(tmp_path):
-    import pytest
-
     if not _can_mount_read_only(tmp_path):
         pytest.skip("needs root and unshare to mount a directory read-only")
     pkg = _copy_package(tmp_path / "src")

@@ -231,6 +231,7 @@ def test_area_in_slabs_equals_the_whole_field():
         assert parts[key] == pytest.approx(whole[key], rel=1e-12), key
 
 
+@pytest.mark.slow
 def test_point_reports_the_tie_as_a_boundary(tmp_path):
     path = tmp_path / "tie.yaml"
     path.write_text(yaml.safe_dump(TIE_ROBOT, sort_keys=False))

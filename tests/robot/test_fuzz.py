@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 
+import pytest
 import yaml
 from helpers import invoke
 from hypothesis import HealthCheck, given, settings
@@ -144,6 +145,7 @@ def robot_files(draw) -> str:
     return text
 
 
+@pytest.mark.slow
 @settings(
     max_examples=150,
     deadline=None,

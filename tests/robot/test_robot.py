@@ -807,7 +807,7 @@ def test_a_huge_python_integer_in_a_mapping_is_one_error(key, value):
         cdprstiff.load_robot(data)
 
 
-# ---------------------------------------------------------------- issue 10, items 12 and 13
+# ---------------------------------------------------------------- issue 10, items 12 and 13: nesting, ranges, file size
 
 
 @pytest.mark.parametrize(

@@ -252,6 +252,7 @@ DASK_WARNINGS = (
 )
 
 
+@pytest.mark.slow
 @DASK_WARNINGS[0]
 @DASK_WARNINGS[1]
 def test_sweep_on_a_dask_cluster_equals_the_local_run(tmp_path, dask_cluster, reference):
@@ -262,6 +263,7 @@ def test_sweep_on_a_dask_cluster_equals_the_local_run(tmp_path, dask_cluster, re
     assert_same_results(out, reference)
 
 
+@pytest.mark.slow
 @DASK_WARNINGS[0]
 @DASK_WARNINGS[1]
 def test_local_dask_executor_equals_the_local_run(tmp_path, reference):
@@ -361,6 +363,7 @@ def test_a_result_larger_than_the_free_space_is_refused_and_force_goes_on(tmp_pa
     monkeypatch.setattr(files.os, "statvfs", real)
 
 
+@pytest.mark.slow
 def test_an_in_memory_sweep_larger_than_the_memory_available_is_refused(monkeypatch):
     import cdprstiff
     from cdprstiff.errors import CdprError

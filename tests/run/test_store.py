@@ -494,6 +494,7 @@ def test_a_damaged_global_heap_is_one_error_line(tmp_path, small):
         assert_one_error_line(invoke(*args))
 
 
+@pytest.mark.slow
 def test_random_damage_never_gives_a_traceback(tmp_path, small):
     data = small.read_bytes()
     rng = np.random.default_rng(12)

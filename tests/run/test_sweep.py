@@ -1,4 +1,5 @@
-"""Sweeps: results independent of workers and chunking, the HDF5 contract, atomic output."""
+"""Sweeps: results independent of workers and chunking, the HDF5 contract, atomic output, the chunking
+of small grids, and the options as one SweepOptions or the old keywords."""
 
 from __future__ import annotations
 

@@ -54,6 +54,7 @@ def _tracked_clean() -> bool:
     return proc.returncode == 0
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(
     subprocess.run(["git", "-C", str(ROOT), "rev-parse", "HEAD"], capture_output=True).returncode != 0,
     reason="not a git checkout",

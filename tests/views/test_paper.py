@@ -97,6 +97,7 @@ def test_extrapolate_recovers_a_power_law():
     assert limit == 2.1
 
 
+@pytest.mark.slow
 def test_paper_check_passes_at_the_default_grid(tmp_path):
     result = CliRunner().invoke(app, ["paper", "--check", "-o", str(tmp_path), "--quiet"])
     assert result.exit_code == 0, result.output
@@ -138,6 +139,7 @@ def test_paper_without_converged_statistics(tmp_path):
     assert "Converged statistics" not in result.output
 
 
+@pytest.mark.slow
 def test_paper_check_fails_on_a_coarse_grid(tmp_path):
     # at n = 21 the coverage is several points off: --check must exit 1
     result = CliRunner().invoke(app, ["paper", "--check", "--n", "21", "-o", str(tmp_path), "--quiet"])
@@ -145,6 +147,7 @@ def test_paper_check_fails_on_a_coarse_grid(tmp_path):
     assert "check failed" in result.output
 
 
+@pytest.mark.slow
 def test_paper_writes_its_own_directory_and_prints_its_verdict_with_the_tables(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     result = CliRunner().invoke(app, ["paper", "--n", "11", "--check", "--quiet", "-w", "1"])
@@ -160,6 +163,7 @@ def test_paper_writes_its_own_directory_and_prints_its_verdict_with_the_tables(t
     ok("paper", "--n", 13, "--quiet", "-w", 1, "--force")
 
 
+@pytest.mark.slow
 def test_paper_figures_are_written(tmp_path):
     result = CliRunner().invoke(app, ["paper", "--n", "41", "-o", str(tmp_path), "--figures", "--quiet"])
     assert result.exit_code == 0, result.output

@@ -100,12 +100,14 @@ def test_the_plot_fields_are_the_files(swept, name):
     assert fields["tension"].extra == (load_robot(CONFIGS / f"{name}.yaml").n_cables,)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", [c for c in CLASSES if c != BY_CLI])
 def test_every_field_draws(swept, tmp_path, name):
     for field in grid_datasets(swept[name]):  # the file's own, not what plot says it has
         draw(swept[name], field, tmp_path / f"{field}.png")
 
 
+@pytest.mark.slow
 def test_every_field_draws_through_the_cli(swept, tmp_path):
     path = swept[BY_CLI]
     for field in grid_datasets(path):
@@ -126,7 +128,7 @@ def test_every_field_draws_through_the_cli(swept, tmp_path):
 
 
 def test_tension_of_a_spatial_grid_needs_a_cable_or_a_slice(swept, tmp_path):
-    result = invoke("plot", swept["spatial_point8"], "-f", "tension", "-o", tmp_path / "t.png")
+    result = invoke("plot", swept["spatial_point8"], "--field", "tension", "-o", tmp_path / "t.png")
     assert_one_error_line(result)
     assert "give --cable 1 ... 8 (that cable's slices) or --slice z=VALUE (every cable at that slice)" in result.output
     assert not (tmp_path / "t.png").exists()

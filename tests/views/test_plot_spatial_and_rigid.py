@@ -259,7 +259,7 @@ def test_show_plot_every_class(tmp_path):
         out = tmp_path / f"{name}.png"
         result = ok("show", name, "--plot", out, "--dpi", DPI)
         assert f"drawn: {out}" in result.output
-        assert_png(out)
+        assert_png(out, inked=0.03)  # lines on white
 
 
 def test_show_plot_of_a_spatial_robot_is_3d():
@@ -510,4 +510,4 @@ def test_readme_figures_are_committed_small_pngs():
         path = root / "docs" / "figures" / name
         assert path.is_file(), path
         assert path.stat().st_size < 250_000, path  # small enough for the repository
-        assert_png(path)
+        assert_png(path, inked=0.03)  # the robots drawn are lines on white

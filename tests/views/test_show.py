@@ -9,7 +9,7 @@ from helpers import MINIMAL_YAML, PLANAR_RIGID, assert_one_error_line, invoke, o
 from cdprstiff.robot import parse_robot
 from cdprstiff.views import probe
 
-# ---------------------------------------------------------------- the paper's robots
+# ---------------------------------------------------------------- the planar point mass
 
 
 def test_show_case4():
