@@ -13,6 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from .geometry import Geometry
+from .registry import class_of
 
 
 def positions(geom: Geometry, poses: dict) -> np.ndarray:
@@ -24,12 +25,14 @@ def positions(geom: Geometry, poses: dict) -> np.ndarray:
 
 def rotations(geom: Geometry, poses: dict, count: int) -> np.ndarray:
     """R of every pose, (N, dim, dim) (a broadcast view where the orientation is fixed)."""
-    if geom.robot_class == "planar_rigid" and poses.get("phi") is not None:
-        phi = np.broadcast_to(np.asarray(poses["phi"], dtype=float).reshape(-1), (count,))
+    rc = class_of(geom)
+    given = rc.orientation_key is not None and poses.get(rc.orientation_key) is not None
+    if given and rc.orientation_size == 1:
+        phi = np.broadcast_to(np.asarray(poses[rc.orientation_key], dtype=float).reshape(-1), (count,))
         c, s = np.cos(phi), np.sin(phi)
         return np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)
-    if geom.robot_class == "spatial_rigid" and poses.get("orientation") is not None:
-        ang = np.broadcast_to(np.asarray(poses["orientation"], dtype=float).reshape(-1, 3), (count, 3))
+    if given:
+        ang = np.broadcast_to(np.asarray(poses[rc.orientation_key], dtype=float).reshape(-1, 3), (count, 3))
         cr, cp, cy = np.cos(ang).T
         sr, sp, sy = np.sin(ang).T
         # Rz(yaw) Ry(pitch) Rx(roll), as geometry.rotation_matrix writes it out

@@ -1,7 +1,6 @@
 """A robot compiled for the kernels: the frozen ``Geometry`` of every robot class.
 
-One ``Geometry`` serves the four classes of the robot model (``planar_point``,
-``spatial_point``, ``planar_rigid``, ``spatial_rigid``). Its unit is the *distinct active
+One ``Geometry`` serves every class of the robot model (``registry.ROBOT_CLASSES``). Its unit is the *distinct active
 segment*: a (ground point G, platform point b) pair that some cable runs between, with b in
 the platform's body frame (zeros for a point mass, whose platform is the single point ``P``
 at its origin). For a point mass the active segments are the ground points themselves, in
@@ -15,14 +14,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-END_EFFECTOR = "P"  # the platform point of a point mass (robot.schema.END_EFFECTOR)
+from .registry import DOF, END_EFFECTOR, ROBOT_CLASSES, class_for, class_of
+
+__all__ = ["DOF", "END_EFFECTOR", "ROBOT_CLASSES", "SINGULAR_RTOL", "Geometry", "geometry_from_robot", "make_geometry"]
 
 # An attachment point within this distance of the ground point of its active segment is
 # singular (relative to the robot's size): the segment has no direction there.
 SINGULAR_RTOL = 1e-9
-
-ROBOT_CLASSES = ("planar_point", "spatial_point", "planar_rigid", "spatial_rigid")
-DOF = {"planar_point": 2, "spatial_point": 3, "planar_rigid": 3, "spatial_rigid": 6}
 
 
 @dataclass(frozen=True, eq=False)
@@ -87,7 +85,7 @@ class Geometry:
 
     @property
     def rigid(self) -> bool:
-        return self.robot_class.endswith("_rigid")
+        return class_of(self.robot_class).rigid
 
     # the names the planar point-mass code has always used
     @property
@@ -113,11 +111,10 @@ class Geometry:
 def rotation_matrix(robot_class: str, orientation) -> np.ndarray:
     """R for an orientation: planar (phi,) -> Rz(phi) 2 x 2; spatial (roll, pitch, yaw) ->
     Rz(yaw) Ry(pitch) Rx(roll) 3 x 3; identity for point masses."""
-    if robot_class == "planar_point":
-        return np.eye(2)
-    if robot_class == "spatial_point":
-        return np.eye(3)
-    if robot_class == "planar_rigid":
+    rc = class_of(robot_class)
+    if rc.orientation_size == 0:
+        return np.eye(rc.dim)
+    if rc.orientation_size == 1:
         (phi,) = orientation or (0.0,)
         c, s = math.cos(phi), math.sin(phi)
         return np.array([[c, -s], [s, c]])
@@ -142,10 +139,6 @@ def _length(a, b) -> float:
     return math.sqrt(sum((bi - ai) ** 2 for ai, bi in zip(a, b, strict=True)))
 
 
-def _class_of(dim: int, rigid: bool) -> str:
-    return ("planar" if dim == 2 else "spatial") + ("_rigid" if rigid else "_point")
-
-
 def geometry_from_robot(robot) -> Geometry:
     """Compile a validated robot (any class): distinct active segments, multiplicities,
     passive lengths, EA, tension limits, the required wrench set and the orientation.
@@ -158,7 +151,7 @@ def geometry_from_robot(robot) -> Geometry:
     platform = dict(getattr(robot, "platform", None) or {})
     dim = int(getattr(robot, "dim", None) or len(next(iter(points.values()))))
     rigid = bool(platform)
-    robot_class = getattr(robot, "robot_class", None) or _class_of(dim, rigid)
+    robot_class = getattr(robot, "robot_class", None) or class_for(dim, rigid).name
     dof = DOF[robot_class]
     body_of = {END_EFFECTOR: (0.0,) * dim, **{k: tuple(map(float, v)) for k, v in platform.items()}}
 
@@ -191,10 +184,8 @@ def geometry_from_robot(robot) -> Geometry:
     scale = max(1.0, *(abs(v) for v in coords), *map(abs, extents))
 
     orientation = tuple(float(v) for v in (getattr(robot, "orientation", None) or ()))
-    if robot_class == "planar_rigid" and not orientation:
-        orientation = (0.0,)
-    if robot_class == "spatial_rigid" and not orientation:
-        orientation = (0.0, 0.0, 0.0)
+    if not orientation:
+        orientation = class_of(robot_class).default_orientation
     moment_center = np.array(getattr(robot, "moment_center", None) or (), dtype=float)
     if moment_center.size == 0 and dof > dim:
         moment_center = np.zeros(dof - dim)
@@ -244,11 +235,11 @@ def make_geometry(
     mult = np.atleast_2d(np.asarray(mult, dtype=np.int64))
     n = mult.shape[0]
     rigid = body is not None if rigid is None else rigid
-    robot_class = _class_of(dim, rigid)
-    dof = DOF[robot_class]
+    rc = class_for(dim, rigid)
+    robot_class, dof = rc.name, rc.dof
     body = np.zeros_like(ground) if body is None else np.asarray(body, dtype=float).reshape(ground.shape)
-    if rigid and not orientation:
-        orientation = (0.0,) if dim == 2 else (0.0, 0.0, 0.0)
+    if not orientation:
+        orientation = rc.default_orientation
 
     def arr(v, default):
         return np.full(n, default, dtype=float) if v is None else np.asarray(v, dtype=float).reshape(n)

@@ -24,6 +24,7 @@ import math
 import numpy as np
 
 from ..errors import CdprError
+from .registry import class_of
 
 MAX_VARIABLES = 20000  # tension variables of one point's LP (n_cables x vertices)
 
@@ -62,7 +63,7 @@ def ball_vertices(dim: int, radius: float, m: int) -> np.ndarray:
 
 def min_vertices(robot_class: str) -> int:
     """The fewest vertices of ``--polygon``: 3 for a disk (planar classes), 4 for a ball."""
-    return 3 if robot_class.startswith("planar") else 4
+    return 3 if class_of(robot_class).dim == 2 else 4
 
 
 def required_vertices(geom, m: int) -> np.ndarray:
@@ -93,7 +94,7 @@ def check_polygon(geom, m: int) -> None:
         shape = "polygon" if need == 3 else "sphere's polytope"
         raise CdprError(f"--polygon: a {shape} needs at least {need} vertices, got {m}")
     if geom.force_radius <= 0.0 and (geom.dof == geom.dim or geom.moment_radius <= 0.0):
-        what = "force disk" if geom.robot_class == "planar_point" else "required wrench set"
+        what = "force disk" if geom.dof == 2 else "required wrench set"
         raise CdprError(f"--wfw-method lp: the {what} has radius 0, so the polygon has no size")
     count = vertex_count(geom, m)
     if count * geom.n_cables > MAX_VARIABLES:

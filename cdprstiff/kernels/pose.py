@@ -14,14 +14,15 @@ from __future__ import annotations
 import numpy as np
 
 from .geometry import Geometry, rotation_matrix
+from .registry import class_of
 
 
 def rotation_at(geom: Geometry, pose: dict) -> np.ndarray:
     """R at the pose (dim x dim)."""
-    if geom.robot_class == "planar_rigid" and pose.get("phi") is not None:
-        return rotation_matrix("planar_rigid", (float(pose["phi"]),))
-    if geom.robot_class == "spatial_rigid" and pose.get("orientation") is not None:
-        return rotation_matrix("spatial_rigid", tuple(float(v) for v in pose["orientation"]))
+    key = class_of(geom).orientation_key
+    if key is not None and pose.get(key) is not None:
+        angles = np.atleast_1d(np.asarray(pose[key], dtype=float))
+        return rotation_matrix(geom.robot_class, tuple(float(v) for v in angles))
     return np.asarray(geom.rotation, dtype=float)
 
 

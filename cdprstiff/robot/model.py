@@ -20,9 +20,7 @@ from typing import Any
 
 import numpy as np
 
-END_EFFECTOR = "P"  # the single platform point of a point mass, at the platform origin
-ROBOT_CLASSES = ("planar_point", "spatial_point", "planar_rigid", "spatial_rigid")
-DOF = {"planar_point": 2, "spatial_point": 3, "planar_rigid": 3, "spatial_rigid": 6}
+from ..kernels.registry import DOF, END_EFFECTOR, ROBOT_CLASSES, class_for  # noqa: F401  (re-exported: the one table)
 
 
 @dataclass(frozen=True)
@@ -212,7 +210,7 @@ class Robot:
     @property
     def robot_class(self) -> str:
         """``planar_point``, ``spatial_point``, ``planar_rigid`` or ``spatial_rigid``."""
-        return ("planar" if self.dim == 2 else "spatial") + ("_rigid" if self.rigid else "_point")
+        return class_for(self.dim, self.rigid).name
 
     @property
     def dof(self) -> int:
