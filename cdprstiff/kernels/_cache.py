@@ -1,8 +1,8 @@
 """numba's on-disk cache keyed on every source of the compiled code, not on one file.
 
 numba keys a cached function on the hash of the file that defines it. A class kernel
-(planar_rigid.py, ...) inlines functions and constants of _shared.py, _common.py and
-closure.py, so an edit or an upgrade of those alone would load stale machine code. Every
+(planar_rigid.py, ...) inlines functions and constants of _common.py, closure.py and the
+topic modules behind _shared.py, so an edit or an upgrade of those alone would load stale machine code. Every
 locator numba tries is wrapped here so that, for a function of this package, the stamp also
 holds the hash of every module under cdprstiff/kernels/ and cdprstiff/analysis/; functions
 of other packages keep numba's own stamp. ``install()`` must run before the first

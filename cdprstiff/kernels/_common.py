@@ -10,9 +10,10 @@ Numerical rules (one place, so that a tolerance could be added here later; see i
 - ZERO_COLUMN: a column of W shorter than this is zero (it spans nothing, and is on no side
   of any hyperplane); a (d-1)-subset of columns whose normal (wedge product) is shorter than
   this is linearly dependent and spans no facet.
-- PARALLEL_RTOL: W has lost rank when the sum over its d-subsets of columns of |det| is at
-  most this times the sum of their Hadamard bounds (the products of their column lengths;
-  in 2-D: every non-zero column parallel), or when no (d-1)-subset is independent.
+- PARALLEL_RTOL (``closure``'s): W has lost rank when the sum over its d-subsets of columns
+  of |det| is at most this times the sum of their Hadamard bounds (the products of their
+  column lengths; in 2-D: every non-zero column parallel), or when no (d-1)-subset is
+  independent.
 - Workspace decisions are margin > tolerance (``closure``: DECISION_RTOL for the WCW margin,
   ``wfw_tolerance`` for the capacity margin); a pose within it is a boundary point.
 """
@@ -25,18 +26,42 @@ import numpy as np
 from numba import njit
 
 from ._cache import install as _install_cache
+from .closure import PARALLEL_RTOL, SAME_DIRECTION  # noqa: F401  (PARALLEL_RTOL: one definition, closure's)
 
 _install_cache()  # before the first njit(cache=True): see _cache
 
+jit = njit(cache=True, error_model="numpy")
+jit_inline = njit(cache=True, error_model="numpy", inline="always")  # a stage of a tile: inlined in numba's IR
+
 ZERO_COLUMN = 1e-12
 ZERO_COLUMN2 = ZERO_COLUMN * ZERO_COLUMN
-PARALLEL_RTOL = 1e-12
 # K is singular (stiffness NaN) where its smallest pivot, relative to its largest diagonal
 # entry, is at most this (see ``stiffness_tolerance`` in the class modules' docstrings).
 SINGULAR_K_RTOL = 1e-12
 
 SQRT3 = math.sqrt(3.0)
 TILE = 128  # points per tile: the work buffers of 24 cables stay within L2
+
+# ---------------------------------------------------------------- layouts of the general kernels
+
+# Rows of prm, the float parameters of every general kernel.
+P_RF, P_RM, P_ZERO_MARGIN, P_TOL, P_POINT, P_WFW_TOL = 0, 1, 2, 3, 4, 5
+N_PRM = 6
+
+# Members of ws, the workspace accumulators of a tile (a tuple of separate (T,) arrays: LLVM
+# vectorises a loop that writes several of them only when they are distinct allocations,
+# not rows of one 2-D array): the best facet so far (X, |n|^2), the running WCW margin (the
+# least facet value so far, ``_close_wcw``), the sum of |det| over the d-subsets, the
+# elementary symmetric sums e_1 .. e_d of the column lengths (e_d: the sum of the d-subsets'
+# Hadamard bounds) and a scratch row.
+W_XB, W_NB, W_WM, W_SDET, W_E = 0, 1, 2, 3, 4
+W_SC = W_E + 6  # scratch: a facet's product of rinv (6-D)
+N_WS = W_SC + 1
+CHUNK = 3  # columns folded into a facet's accumulators per pass
+# twins are rare: |u_a - u_b| >= sin of their angle = |J_a x J_b| / (|J_a| |J_b|), so the exact
+# twin test (``drop_twins``) runs only in a tile where some pair's sine is within 2
+# SAME_DIRECTION (rounding is far smaller), counted in the facets' close (``facets3``)
+NEAR2 = 4.0 * SAME_DIRECTION * SAME_DIRECTION
 
 
 @njit(cache=True, error_model="numpy", inline="always")

@@ -15,10 +15,10 @@ normal, so it is the same for W and -W):
 (unit columns: the margin's scale is 1). The kernels fold it into their pass over the facets
 of the capacity margin: with s_i = n.J_i the facet's values on J's own columns, c_S.u_i =
 s_i / (|J_i| prod_(s in S) |J_s|) (the cofactor is multilinear), so only the weights
-1 / |J_i| (0 for a column left out: ``_shared.wcw_weights``) and four sums per facet are
-added (``_shared._chunk``, ``_shared._close_wcw``; ``planar_point._tile``).
+1 / |J_i| (0 for a column left out: ``_workspace.wcw_weights``) and four sums per facet are
+added (``_facets3._chunk``, ``_facets3._close_wcw``; ``planar_point._fold_facet``).
 
-The constants are those of ``analysis.margins`` (a test checks that they are equal).
+The constants are defined here only; ``analysis.margins`` and ``_common`` import them.
 """
 
 from __future__ import annotations
