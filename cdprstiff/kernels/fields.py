@@ -11,7 +11,8 @@ import numpy as np
 
 from .compiled import evaluate_points, evaluate_rows
 from .kinematics import Geometry, jacobian_rows, singular
-from .specs import PLANAR_POINT, STIFFNESS_FIELDS, FieldSpec, field_specs
+from .registry import class_of
+from .specs import PLANAR_POINT, FieldSpec, field_specs
 from .stiffness import eigenvalues_sym2, elastic_stiffness
 from .workspace import column_crosses
 
@@ -414,23 +415,18 @@ def _general_options(geom: Geometry, poses: dict, options: Options, solvers, out
 
 
 def _stiffness_from_k(geom: Geometry, k: np.ndarray, none: np.ndarray, out: dict[str, np.ndarray]) -> None:
-    """The class's stiffness fields of K (N, dof, dof) by its compiled kernel's own code, NaN where ``none``."""
+    """The class's stiffness fields of K (N, dof, dof) by its compiled kernel's own code
+    (``stiffness_fields`` of ``registry.KernelModule``), NaN where ``none``."""
     from . import batch
-    from .compiled import kernel_module
 
-    cls = geom.robot_class
+    rc = class_of(geom)
     count = k.shape[0]
     bk = batch.packed(k)
     sing = np.ascontiguousarray(none, dtype=np.uint8)
-    res = {name: np.empty(count) for name in STIFFNESS_FIELDS[cls]}
-    mod = kernel_module(cls)
+    res = {name: np.empty(count) for name in rc.stiffness}
+    mod = rc.kernel()
     if count:
-        if cls == "spatial_point":
-            mod.stiffness_fields(bk, sing, count, *(res[name] for name in mod.STIFF), 0)
-        elif cls == "planar_rigid":
-            mod.stiffness_fields(bk, sing, count, *(res[name] for name in mod.STIFF), 0, False)
-        else:
-            scratch = np.empty((44, count))
-            mod.stiffness_fields(bk, sing, count, scratch, tuple(res[name] for name in mod.STIFF), 0, False)
+        scratch = np.empty((mod.STIFFNESS_SCRATCH, count))
+        mod.stiffness_fields(bk, sing, count, scratch, tuple(res[name] for name in rc.stiffness), 0, False)
     for name, v in res.items():
         out[name][...] = v

@@ -7,8 +7,9 @@ product). K = J^T D J; the translational stiffness under a pure force is the Sch
 complement K_tt - K_tr K_rr^-1 K_rt (the inverse of the translational block of K^-1):
 ``lambda_min`` <= ``lambda_max`` [N/m] and ``ratio``; ``rot`` = K_rr - K_rt K_tt^-1 K_tr
 [N m/rad] the rotational stiffness under a pure moment. NaN where K is singular (a pivot of
-the elimination, phi first, at most SINGULAR_K_RTOL times its diagonal entry of K). The workspace part is the
-3-D one of ``_shared`` (pairs of columns) with the required set force disk x moment interval.
+the elimination, phi first, at most SINGULAR_K_RTOL times its diagonal entry of K). The
+workspace part is the 3-D one of ``_shared`` (pairs of columns) with the required set force
+disk x moment interval. The contract: ``registry.KernelModule``.
 """
 
 from __future__ import annotations
@@ -20,20 +21,20 @@ import numpy as np
 from . import _shared as sh
 from ._common import SINGULAR_K_RTOL, as_f8, tile_for
 
-FIELD_NAMES = ("lambda_min", "lambda_max", "ratio", "rot", "wcw", "wfw", "wfw_margin", "wcw_margin")
-STIFF = ("lambda_min", "lambda_max", "ratio", "rot")
 DOF, DIM = 3, 2
+STIFFNESS_SCRATCH = 0
 
 
 @sh.jit
-def stiffness_fields(bk, sing, T, l0, l1, l2, l3, o0, definite):
-    """The stiffness fields from K (packed rows bk (6, T)) into the outputs at o0 + t, in
-    closed form; NaN where ``sing`` or K is singular: a pivot of the elimination (phi first)
-    at most SINGULAR_K_RTOL times its diagonal entry of K (``definite``: the elastic K), or
-    for the full model's K, which may be indefinite, |pivot| at most SINGULAR_K_RTOL |K_kk|
-    (of either elimination order). Shared by the tile and the full model (``fields``)."""
+def stiffness_fields(bk, sing, T, scratch, o_f, o0, definite):
+    """The stiffness fields from K (packed rows bk (6, T)) into o_f = (lambda_min, lambda_max,
+    ratio, rot) at o0 + t, in closed form; NaN where ``sing`` or K is singular: a pivot of
+    the elimination (phi first) at most SINGULAR_K_RTOL times its diagonal entry of K
+    (``definite``: the elastic K), or for the full model's K, which may be indefinite,
+    |pivot| at most SINGULAR_K_RTOL |K_kk| (of either elimination order). Shared by the tile
+    and the full model (``fields``); ``scratch`` unused (the contract's signature)."""
     rtol = SINGULAR_K_RTOL
-    l0, l1, l2, l3 = l0[o0:], l1[o0:], l2[o0:], l3[o0:]  # views from 0: see planar_point._tile
+    l0, l1, l2, l3 = o_f[0][o0:], o_f[1][o0:], o_f[2][o0:], o_f[3][o0:]  # views from 0: see planar_point._tile
     for t in range(T):
         # K = [[ka, kb, kc], [kb, kd, ke], [kc, ke, kf]] in (x, y, phi); eliminate phi, then x, y
         ka = bk[0, t]
@@ -121,40 +122,18 @@ def _offsets(co, si, bx, by):
 
 
 @sh.jit
-def _tile(
-    px,
-    py,
-    cphi,
-    sphi,
-    rb,
-    fixed,
-    t0,
-    t1,
-    gx,
-    gy,
-    bx,
-    by,
-    mult,
-    ea,
-    passive,
-    tmid,
-    half,
-    c,
-    prm,
-    tabs,
-    bufs,
-    o_f,
-    o_b,
-    o0,
-):
-    bu, bj, bla, bnorm, bnz, sing, bk, kj, ws, cr, dd, acc = bufs
+def _tile(px, py, cphi, sphi, rb, fixed, t0, t1, args, bufs, o_f, o_b, o0):
+    """Every field of the poses t0:t1 (px, py, cos and sin of phi, or ``rb`` where ``fixed``)
+    into the outputs at o0 + 0 .. o0 + (t1 - t0)."""
+    gx, gy, bx, by, mult, ea, passive, tmid, half, c, prm, tabs, _ = args
+    bu, bj, bla, bnorm, bnz, sing, bk, kj, ws, cr, dd, acc, scratch = bufs
     pairs, trips, inc = tabs
     n = ea.size
     T = t1 - t0
     _units(px, py, cphi, sphi, t0, T, gx, gy, bx, by, prm[sh.P_TOL], bu, sing, rb, fixed)
     sh.rows_of_j(bu, mult, n, DOF, T, bj, bla)
     sh.elastic_k(bj, bla, ea, passive, n, DOF, T, bk, kj)
-    stiffness_fields(bk, sing, T, o_f[0], o_f[1], o_f[2], o_f[3], o0, True)
+    stiffness_fields(bk, sing, T, scratch, o_f[:4], o0, True)
     sh.column_norms(bj, n, DOF, T, bnorm, bnz, ws)
     sh.wcw_scale(n, T, bnorm, ws[sh.W_SC])  # bnorm: now 1 / |J_i|; twins: in facets3
     sh.facets3_rigid(bj, n, T, tmid, half, c, prm, ws, cr, dd, acc, pairs, trips, inc, bnorm)
@@ -177,37 +156,16 @@ def _buffers(s, n, npairs, ntrips, T):
         (np.empty((npairs, T)), np.empty((npairs, T)), np.empty((npairs, T))),
         np.zeros((max(ntrips, 1), T)),
         sh.acc6(T),
+        np.empty((STIFFNESS_SCRATCH, T)),
     )
 
 
 @sh.jit
-def _rows(
-    xs,
-    ys,
-    phis,
-    gx,
-    gy,
-    bx,
-    by,
-    mult,
-    ea,
-    passive,
-    tmid,
-    half,
-    c,
-    prm,
-    tabs,
-    T,
-    lmin,
-    lmax,
-    ratio,
-    rot,
-    margin,
-    wcm,
-    wcw,
-    wfw,
-):
-    """Grid rows (y, phi) = (ys[r], phis[r]) across xs, tiled over the flattened grid."""
+def _rows(xs, ys, phis, args, outs):
+    """Grid rows (y, phi) = (ys[r], phis[r]) across xs, tiled over the flattened grid, into
+    the (rows, nx) outputs ``outs`` (``RobotClass.kernel_order``)."""
+    gx, _gy, bx, by, _mult, ea, _passive, _tmid, _half, _c, _prm, tabs, T = args
+    lmin, lmax, ratio, rot, margin, wcm, wcw, wfw = outs
     nx = xs.size
     N = ys.size * nx
     bufs = _buffers(gx.size, ea.size, tabs[0].shape[0], tabs[1].shape[0], T)
@@ -233,61 +191,14 @@ def _rows(
             py[t] = ys[r]
             cphi[t] = cr[r]
             sphi[t] = sr[r]
-        _tile(
-            px,
-            py,
-            cphi,
-            sphi,
-            rb,
-            fixed,
-            0,
-            m,
-            gx,
-            gy,
-            bx,
-            by,
-            mult,
-            ea,
-            passive,
-            tmid,
-            half,
-            c,
-            prm,
-            tabs,
-            bufs,
-            o_f,
-            o_b,
-            f0,
-        )
+        _tile(px, py, cphi, sphi, rb, fixed, 0, m, args, bufs, o_f, o_b, f0)
 
 
 @sh.jit
-def _points(
-    px,
-    py,
-    phi,
-    gx,
-    gy,
-    bx,
-    by,
-    mult,
-    ea,
-    passive,
-    tmid,
-    half,
-    c,
-    prm,
-    tabs,
-    T,
-    lmin,
-    lmax,
-    ratio,
-    rot,
-    margin,
-    wcm,
-    wcw,
-    wfw,
-):
+def _points(px, py, phi, args, outs):
+    """Arbitrary poses px, py, phi (N,) into the (N,) outputs ``outs``."""
+    gx, _gy, bx, _by, _mult, ea, _passive, _tmid, _half, _c, _prm, tabs, T = args
+    lmin, lmax, ratio, rot, margin, wcm, wcw, wfw = outs
     N = px.size
     bufs = _buffers(gx.size, ea.size, tabs[0].shape[0], tabs[1].shape[0], T)
     cphi = np.empty(N)
@@ -300,35 +211,7 @@ def _points(
     o_b = (wcw, wfw)
     for x0 in range(0, N, T):
         x1 = min(x0 + T, N)
-        _tile(
-            px,
-            py,
-            cphi,
-            sphi,
-            rb,
-            False,
-            x0,
-            x1,
-            gx,
-            gy,
-            bx,
-            by,
-            mult,
-            ea,
-            passive,
-            tmid,
-            half,
-            c,
-            prm,
-            tabs,
-            bufs,
-            o_f,
-            o_b,
-            x0,
-        )
-
-
-ORDER = (*STIFF, "wfw_margin", "wcw_margin", "wcw", "wfw")
+        _tile(px, py, cphi, sphi, rb, False, x0, x1, args, bufs, o_f, o_b, x0)
 
 
 def kernel_args(geom) -> tuple:
@@ -352,20 +235,18 @@ def kernel_args(geom) -> tuple:
     )
 
 
-def rows(geom, xs, coords: dict, out: dict, args: tuple | None = None) -> None:
+def row_inputs(geom, xs, coords: dict) -> tuple:
     """Grid rows: y = coords["y"] (rows,) [m] and phi = coords.get("phi") (rows,) [rad]
-    (default: the robot's orientation) across xs (nx,) [m], into ``out`` ((rows, nx) arrays)."""
-    args = args or kernel_args(geom)
+    (default: the robot's orientation) across xs (nx,) [m]."""
     ys = as_f8(coords["y"]).reshape(-1)
     phis = coords.get("phi")
     phis = np.full(ys.size, geom.orientation[0]) if phis is None else as_f8(phis).reshape(-1)
-    _rows(as_f8(xs), ys, phis, *args, *(out[name] for name in ORDER))
+    return as_f8(xs), ys, phis
 
 
-def points(geom, poses: dict, out: dict, args: tuple | None = None) -> None:
-    """Arbitrary poses: poses["x"], ["y"] [m] and optionally ["phi"] [rad] (N,), into ``out``."""
-    args = args or kernel_args(geom)
+def point_inputs(geom, poses: dict) -> tuple:
+    """Arbitrary poses: poses["x"], ["y"] [m] and optionally ["phi"] [rad] (N,)."""
     px, py = (as_f8(poses[k]).reshape(-1) for k in ("x", "y"))
     phi = poses.get("phi")
     phi = np.full(px.size, geom.orientation[0]) if phi is None else np.broadcast_to(as_f8(phi), px.shape).copy()
-    _points(px, py, phi.reshape(-1), *args, *(out[name] for name in ORDER))
+    return px, py, phi.reshape(-1)

@@ -5,7 +5,7 @@ i's active segments (from the ground points to P); K = J^T D J; ``lambda_min`` <
 ``lambda_mid`` <= ``lambda_max`` its eigenvalues (closed form, ``_common.eig_sym3``) and
 ``ratio`` = min / max; WCW and the capacity margin over the facets of the
 3-D zonotope (pairs of columns, normals their cross products), see ``_shared`` and ``_common``
-for the rules of zero, parallel and rank-deficient columns.
+for the rules of zero, parallel and rank-deficient columns. The contract: ``registry.KernelModule``.
 """
 
 from __future__ import annotations
@@ -15,17 +15,17 @@ import numpy as np
 from . import _shared as sh
 from ._common import as_f8, tile_for
 
-FIELD_NAMES = ("lambda_min", "lambda_mid", "lambda_max", "ratio", "wcw", "wfw", "wfw_margin", "wcw_margin")
-STIFF = ("lambda_min", "lambda_mid", "lambda_max", "ratio")
 DOF, DIM = 3, 3
+STIFFNESS_SCRATCH = 0
 
 
 @sh.jit
-def stiffness_fields(bk, sing, T, lmin, lmid, lmax, ratio, o0):
-    """The stiffness fields from K (packed rows bk (6, T)) into the outputs at o0 + t; NaN
-    where ``sing``. Shared by the tile and the full model (``options``)."""
+def stiffness_fields(bk, sing, T, scratch, o_f, o0, definite):
+    """The stiffness fields from K (packed rows bk (6, T)) into o_f = (lambda_min, lambda_mid,
+    lambda_max, ratio) at o0 + t; NaN where ``sing``. Shared by the tile and the full model
+    (``fields``); ``scratch`` and ``definite`` unused (the contract's signature)."""
     # views from 0 and loads outside the selects: see _common.vmax
-    l0, l1, l2, rt = lmin[o0:], lmid[o0:], lmax[o0:], ratio[o0:]
+    l0, l1, l2, rt = o_f[0][o0:], o_f[1][o0:], o_f[2][o0:], o_f[3][o0:]
     sh.eig3_rows(bk[0], bk[1], bk[2], bk[3], bk[4], bk[5], l0, l1, l2, T)
     for t in range(T):
         s = sing[t] != 0
@@ -67,15 +67,17 @@ def _units(px, py, pz, t0, T, gx, gy, gz, tol, bu, sing):
 
 
 @sh.jit
-def _tile(px, py, pz, t0, t1, gx, gy, gz, mult, ea, passive, tmid, half, c, prm, tabs, bufs, o_f, o_b, o0):
-    bu, bj, bla, bnorm, bnz, sing, bk, kj, ws, cr, dd, acc = bufs
+def _tile(px, py, pz, t0, t1, args, bufs, o_f, o_b, o0):
+    """Every field of the points t0:t1 of px, py, pz into the outputs at o0 + 0 .. o0 + (t1 - t0)."""
+    gx, gy, gz, mult, ea, passive, tmid, half, c, prm, tabs, _ = args
+    bu, bj, bla, bnorm, bnz, sing, bk, kj, ws, cr, dd, acc, scratch = bufs
     pairs, trips, inc = tabs
     n = ea.size
     T = t1 - t0
     _units(px, py, pz, t0, T, gx, gy, gz, prm[sh.P_TOL], bu, sing)
     sh.rows_of_j(bu, mult, n, DOF, T, bj, bla)
     sh.elastic_k(bj, bla, ea, passive, n, DOF, T, bk, kj)
-    stiffness_fields(bk, sing, T, o_f[0], o_f[1], o_f[2], o_f[3], o0)
+    stiffness_fields(bk, sing, T, scratch, o_f[:4], o0, True)
     sh.column_norms(bj, n, DOF, T, bnorm, bnz, ws)
     sh.wcw_scale(n, T, bnorm, ws[sh.W_SC])  # bnorm: now 1 / |J_i|; twins: in facets3
     sh.facets3_point(bj, n, T, tmid, half, c, prm, ws, cr, dd, acc, pairs, trips, inc, bnorm)
@@ -98,37 +100,16 @@ def _buffers(s, n, npairs, ntrips, T):
         (np.empty((npairs, T)), np.empty((npairs, T)), np.empty((npairs, T))),
         np.zeros((max(ntrips, 1), T)),
         sh.acc6(T),
+        np.empty((STIFFNESS_SCRATCH, T)),
     )
 
 
 @sh.jit
-def _rows(
-    xs,
-    ys,
-    zs,
-    gx,
-    gy,
-    gz,
-    mult,
-    ea,
-    passive,
-    tmid,
-    half,
-    c,
-    prm,
-    tabs,
-    T,
-    lmin,
-    lmid,
-    lmax,
-    ratio,
-    margin,
-    wcm,
-    wcw,
-    wfw,
-):
+def _rows(xs, ys, zs, args, outs):
     """Grid rows (y, z) = (ys[r], zs[r]) across xs, tiled over the flattened grid (a tile
-    may span rows), into the (rows, nx) outputs."""
+    may span rows), into the (rows, nx) outputs ``outs`` (``RobotClass.kernel_order``)."""
+    gx, _gy, _gz, _mult, ea, _passive, _tmid, _half, _c, _prm, tabs, T = args
+    lmin, lmid, lmax, ratio, margin, wcm, wcw, wfw = outs
     nx = xs.size
     N = ys.size * nx
     bufs = _buffers(gx.size, ea.size, tabs[0].shape[0], tabs[1].shape[0], T)
@@ -144,45 +125,21 @@ def _rows(
             px[t] = xs[f0 + t - r * nx]
             py[t] = ys[r]
             pz[t] = zs[r]
-        _tile(px, py, pz, 0, m, gx, gy, gz, mult, ea, passive, tmid, half, c, prm, tabs, bufs, o_f, o_b, f0)
+        _tile(px, py, pz, 0, m, args, bufs, o_f, o_b, f0)
 
 
 @sh.jit
-def _points(
-    px,
-    py,
-    pz,
-    gx,
-    gy,
-    gz,
-    mult,
-    ea,
-    passive,
-    tmid,
-    half,
-    c,
-    prm,
-    tabs,
-    T,
-    lmin,
-    lmid,
-    lmax,
-    ratio,
-    margin,
-    wcm,
-    wcw,
-    wfw,
-):
+def _points(px, py, pz, args, outs):
+    """Arbitrary points px, py, pz (N,) into the (N,) outputs ``outs``."""
+    gx, _gy, _gz, _mult, ea, _passive, _tmid, _half, _c, _prm, tabs, T = args
+    lmin, lmid, lmax, ratio, margin, wcm, wcw, wfw = outs
     N = px.size
     bufs = _buffers(gx.size, ea.size, tabs[0].shape[0], tabs[1].shape[0], T)
     o_f = (lmin, lmid, lmax, ratio, margin, wcm)
     o_b = (wcw, wfw)
     for x0 in range(0, N, T):
         x1 = min(x0 + T, N)
-        _tile(px, py, pz, x0, x1, gx, gy, gz, mult, ea, passive, tmid, half, c, prm, tabs, bufs, o_f, o_b, x0)
-
-
-ORDER = (*STIFF, "wfw_margin", "wcw_margin", "wcw", "wfw")
+        _tile(px, py, pz, x0, x1, args, bufs, o_f, o_b, x0)
 
 
 def kernel_args(geom) -> tuple:
@@ -205,17 +162,11 @@ def kernel_args(geom) -> tuple:
     )
 
 
-def rows(geom, xs, coords: dict, out: dict, args: tuple | None = None) -> None:
-    """Grid rows: (y, z) = (coords["y"], coords["z"]) (rows,) [m] across xs (nx,) [m], into
-    ``out`` (FIELD_NAMES -> C-contiguous (rows, nx) arrays)."""
-    args = args or kernel_args(geom)
-    ys = as_f8(coords["y"]).reshape(-1)
-    zs = as_f8(coords["z"]).reshape(-1)
-    _rows(as_f8(xs), ys, zs, *args, *(out[name] for name in ORDER))
+def row_inputs(geom, xs, coords: dict) -> tuple:
+    """Grid rows: (y, z) = (coords["y"], coords["z"]) (rows,) [m] across xs (nx,) [m]."""
+    return as_f8(xs), as_f8(coords["y"]).reshape(-1), as_f8(coords["z"]).reshape(-1)
 
 
-def points(geom, poses: dict, out: dict, args: tuple | None = None) -> None:
-    """Arbitrary poses: poses["x"], ["y"], ["z"] (N,) [m], into ``out`` ((N,) arrays)."""
-    args = args or kernel_args(geom)
-    px, py, pz = (as_f8(poses[k]).reshape(-1) for k in ("x", "y", "z"))
-    _points(px, py, pz, *args, *(out[name] for name in ORDER))
+def point_inputs(geom, poses: dict) -> tuple:
+    """Arbitrary poses: poses["x"], ["y"], ["z"] (N,) [m]."""
+    return tuple(as_f8(poses[k]).reshape(-1) for k in ("x", "y", "z"))

@@ -8,7 +8,8 @@ translational stiffness under a pure force is the Schur complement K_tt - K_tr K
 ``lambda_min`` <= ``lambda_mid`` <= ``lambda_max`` [N/m], ``ratio``; the rotational one
 under a pure moment, K_rr - K_rt K_tt^-1 K_tr: ``rot_min``, ``rot_max`` [N m/rad]. NaN where
 K is singular. The workspace part is the 6-D one of ``_shared``: facets of 5 columns, normals
-their cofactor vectors, built as incremental wedge products.
+their cofactor vectors, built as incremental wedge products. The contract:
+``registry.KernelModule``.
 """
 
 from __future__ import annotations
@@ -20,20 +21,8 @@ import numpy as np
 from . import _shared as sh
 from ._common import as_f8, tile_for
 
-FIELD_NAMES = (
-    "lambda_min",
-    "lambda_mid",
-    "lambda_max",
-    "ratio",
-    "rot_min",
-    "rot_max",
-    "wcw",
-    "wfw",
-    "wfw_margin",
-    "wcw_margin",
-)
-STIFF = ("lambda_min", "lambda_mid", "lambda_max", "ratio", "rot_min", "rot_max")
 DOF, DIM = 6, 3
+STIFFNESS_SCRATCH = 44
 
 
 @sh.jit
@@ -63,7 +52,7 @@ def stiffness_fields(bk, sing, T, scratch, o_f, o0, definite):
     """The stiffness fields from K (packed rows bk (21, T)) into o_f = (lambda_min,
     lambda_mid, lambda_max, ratio, rot_min, rot_max) at o0 + t; NaN where ``sing`` or K is
     singular (``_shared.schur_soa``; ``definite``: the elastic K, else the full model's).
-    scratch (44, T). Shared by the tile and the full model (``fields``)."""
+    scratch (STIFFNESS_SCRATCH, T). Shared by the tile and the full model (``fields``)."""
     work = scratch[:42]
     inv = scratch[42]
     bad = scratch[43]
@@ -157,7 +146,10 @@ def _offsets(r3, b):
 
 
 @sh.jit
-def _tile(px, py, pz, rot, rb, fixed, t0, t1, g, b, mult, ea, passive, tmid, half, c, prm, tabs, bufs, o_f, o_b, o0):
+def _tile(px, py, pz, rot, rb, fixed, t0, t1, args, bufs, o_f, o_b, o0):
+    """Every field of the poses t0:t1 (px, py, pz and the rotations ``rot``, or ``rb`` where
+    ``fixed``) into the outputs at o0 + 0 .. o0 + (t1 - t0)."""
+    g, b, mult, ea, passive, tmid, half, c, prm, tabs, _ = args
     bu, bj, bla, bnorm, bnz, sing, bk, kj, ws, dd, acc, scratch, wb = bufs
     inc, wtabs, _ = tabs
     n = ea.size
@@ -195,41 +187,17 @@ def _buffers(s, n, nsix, T):
         sh.ws_buffers(T),
         np.zeros((max(nsix, 1), T)),
         sh.acc9(T),
-        np.empty((44, T)),
+        np.empty((STIFFNESS_SCRATCH, T)),
         (np.empty((15, T)), np.empty((20, T)), np.empty((15, T)), np.empty((6, T))),
     )
 
 
 @sh.jit
-def _rows(
-    xs,
-    ys,
-    zs,
-    angles,
-    g,
-    b,
-    mult,
-    ea,
-    passive,
-    tmid,
-    half,
-    c,
-    prm,
-    tabs,
-    T,
-    lmin,
-    lmid,
-    lmax,
-    ratio,
-    rmin,
-    rmax,
-    margin,
-    wcm,
-    wcw,
-    wfw,
-):
+def _rows(xs, ys, zs, angles, args, outs):
     """Grid rows (y, z) = (ys[r], zs[r]) across xs at the orientation ``angles``, tiled over
-    the flattened grid."""
+    the flattened grid, into the (rows, nx) outputs ``outs`` (``RobotClass.kernel_order``)."""
+    g, b, _mult, ea, _passive, _tmid, _half, _c, _prm, tabs, T = args
+    lmin, lmid, lmax, ratio, rmin, rmax, margin, wcm, wcw, wfw = outs
     nx = xs.size
     N = ys.size * nx
     bufs = _buffers(g.shape[0], ea.size, tabs[2], T)
@@ -256,37 +224,15 @@ def _rows(
             px[t] = xs[f0 + t - r * nx]
             py[t] = ys[r]
             pz[t] = zs[r]
-        _tile(px, py, pz, rot, rb, True, 0, m, g, b, mult, ea, passive, tmid, half, c, prm, tabs, bufs, o_f, o_b, f0)
+        _tile(px, py, pz, rot, rb, True, 0, m, args, bufs, o_f, o_b, f0)
 
 
 @sh.jit
-def _points(
-    px,
-    py,
-    pz,
-    angles,
-    g,
-    b,
-    mult,
-    ea,
-    passive,
-    tmid,
-    half,
-    c,
-    prm,
-    tabs,
-    T,
-    lmin,
-    lmid,
-    lmax,
-    ratio,
-    rmin,
-    rmax,
-    margin,
-    wcm,
-    wcw,
-    wfw,
-):
+def _points(px, py, pz, angles, args, outs):
+    """Arbitrary poses px, py, pz (N,) at the orientations ``angles`` (N, 3) into the (N,)
+    outputs ``outs``."""
+    g, b, _mult, ea, _passive, _tmid, _half, _c, _prm, tabs, T = args
+    lmin, lmid, lmax, ratio, rmin, rmax, margin, wcm, wcw, wfw = outs
     N = px.size
     bufs = _buffers(g.shape[0], ea.size, tabs[2], T)
     rot = np.empty((9, N))
@@ -299,10 +245,9 @@ def _points(
     o_b = (wcw, wfw)
     for x0 in range(0, N, T):
         x1 = min(x0 + T, N)
-        _tile(px, py, pz, rot, rb, False, x0, x1, g, b, mult, ea, passive, tmid, half, c, prm, tabs, bufs, o_f, o_b, x0)
+        _tile(px, py, pz, rot, rb, False, x0, x1, args, bufs, o_f, o_b, x0)
 
 
-ORDER = (*STIFF, "wfw_margin", "wcw_margin", "wcw", "wfw")
 _WTABS = (*sh.WEDGE6[0], sh.WEDGE6[1])
 
 
@@ -324,20 +269,18 @@ def kernel_args(geom) -> tuple:
     )
 
 
-def rows(geom, xs, coords: dict, out: dict, args: tuple | None = None) -> None:
+def row_inputs(geom, xs, coords: dict) -> tuple:
     """Grid rows: (y, z) = (coords["y"], coords["z"]) (rows,) [m] across xs (nx,) [m] at the
-    robot's orientation, into ``out`` (FIELD_NAMES -> C-contiguous (rows, nx) arrays)."""
-    args = args or kernel_args(geom)
+    robot's orientation."""
     ys = as_f8(coords["y"]).reshape(-1)
     zs = as_f8(coords["z"]).reshape(-1)
-    _rows(as_f8(xs), ys, zs, as_f8(geom.orientation), *args, *(out[name] for name in ORDER))
+    return as_f8(xs), ys, zs, as_f8(geom.orientation)
 
 
-def points(geom, poses: dict, out: dict, args: tuple | None = None) -> None:
+def point_inputs(geom, poses: dict) -> tuple:
     """Arbitrary poses: poses["x"], ["y"], ["z"] (N,) [m], optionally poses["orientation"]
-    (N, 3) or (3,) (roll, pitch, yaw) [rad] (default: the robot's), into ``out``."""
-    args = args or kernel_args(geom)
+    (N, 3) or (3,) (roll, pitch, yaw) [rad] (default: the robot's)."""
     px, py, pz = (as_f8(poses[k]).reshape(-1) for k in ("x", "y", "z"))
     ang = poses.get("orientation")
     ang = np.broadcast_to(as_f8(geom.orientation if ang is None else ang), (px.size, 3)).copy()
-    _points(px, py, pz, ang, *args, *(out[name] for name in ORDER))
+    return px, py, pz, ang
