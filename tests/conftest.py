@@ -16,7 +16,7 @@ import pytest
 if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:
     signal.signal(signal.SIGINT, signal.default_int_handler)
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))  # helpers.py and reference.py
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # helpers.py and reference/
 
 from helpers import CASES, case
 

@@ -10,8 +10,8 @@ from __future__ import annotations
 import numpy as np
 
 from cdprstiff.kernels.fields import empty_fields
-from cdprstiff.kernels.kinematics import Geometry, jacobian_rows, singular
-from cdprstiff.kernels.stiffness import eigenvalues_sym2, elastic_stiffness
+from cdprstiff.kernels.geometry import Geometry
+from cdprstiff.kernels.planar_point_twin import eigenvalues_sym2, elastic_stiffness, jacobian_rows, singular
 
 # A column of W shorter than this is zero: e.g. a [B, P, E] cable with P on the segment BE,
 # whose two unit vectors cancel up to rounding and leave a column of noise (about 1e-16)

@@ -32,9 +32,7 @@ from cdprstiff.kernels import fields
 from cdprstiff.kernels.closure import wfw_tolerance
 from cdprstiff.kernels.compiled import evaluate_points
 from cdprstiff.kernels.geometry import geometry_from_robot, make_geometry
-from cdprstiff.kernels.kinematics import singular
-from cdprstiff.kernels.stiffness import min_norm_tensions_3
-from cdprstiff.kernels.workspace import column_crosses
+from cdprstiff.kernels.planar_point_twin import column_crosses, min_norm_tensions_3, singular
 
 IMPLEMENTATIONS = {"compiled": fields.evaluate, "numpy reference": reference_numpy.evaluate}
 both = pytest.mark.parametrize("evaluate", IMPLEMENTATIONS.values(), ids=IMPLEMENTATIONS.keys())
@@ -283,7 +281,7 @@ def test_three_columns_with_an_exact_tie_do_not_close(evaluate, order, third):
 @pytest.mark.parametrize("center", [(-5.0, 0.0), (0.0, 4.0), (3.0, -3.0)])
 def test_two_columns_at_an_angle_margin_is_the_facets(evaluate, center):
     # two columns about 0.5 rad apart (full rank, |cross| < 1): Z is a parallelogram, and with the
-    # centre far outside it the margin is the facets' (tests/reference.py), with no segment ends
+    # centre far outside it the margin is the facets' (tests/reference/), with no segment ends
     data = {
         "name": "two",
         "points": {"A": [-1.0, 0.0], "C": [-float(np.cos(0.5)), -float(np.sin(0.5))]},
@@ -306,7 +304,7 @@ def test_two_columns_at_an_angle_margin_is_the_facets(evaluate, center):
 )
 def test_per_cable_limits_with_one_shared_half_range_or_mid(evaluate, limits):
     # the kernel's shortcuts for tension ranges of one width or one centre must not mix them up:
-    # the margin against tests/reference.py, the other two cables at [0.25, 1] (binary fractions:
+    # the margin against tests/reference/, the other two cables at [0.25, 1] (binary fractions:
     # the half-ranges or mid-tensions are equal exactly)
     cables = [{"route": [a, "P"], "tension": {"min": lo, "max": hi}} for a, (lo, hi) in zip("AB", limits, strict=True)]
     data = {

@@ -5,7 +5,7 @@ stiffness k_i = E_i A_i / l_ti(p0), the whole cable's length at the point p0 (th
 the elastic model, the paper's "unstrained length equal to the strained one" of Sect. 4),
 with an unstrained length l0_i = l_ti(p0) - t_i / k_i fixed so that the tensions at p0 are
 t. Then t_i(p) = k_i (l_ti(p) - l0_i) and -f(p) = J(p)^T t(p) (Eqs. 3 and 10), and
-K = d(-f)/dp at p0 (Eq. 13). J and the lengths come from tests/reference.py, not from the
+K = d(-f)/dp at p0 (Eq. 13). J and the lengths come from tests/reference/, not from the
 package's kernels.
 """
 
@@ -20,9 +20,15 @@ from typer.testing import CliRunner
 
 from cdprstiff.cli import app
 from cdprstiff.kernels.fields import Options, evaluate_options
-from cdprstiff.kernels.kinematics import geometry_from_robot, jacobian_rows
-from cdprstiff.kernels.stiffness import eigenvalues_sym2, elastic_stiffness, min_norm_tensions_3, tension_stiffness
-from cdprstiff.kernels.workspace import column_crosses
+from cdprstiff.kernels.geometry import geometry_from_robot
+from cdprstiff.kernels.planar_point_twin import (
+    column_crosses,
+    eigenvalues_sym2,
+    elastic_stiffness,
+    jacobian_rows,
+    min_norm_tensions_3,
+    tension_stiffness,
+)
 from cdprstiff.robot import parse_robot
 from cdprstiff.run.sweep import run_sweep
 

@@ -1,6 +1,6 @@
 """Kernels: J and K against finite differences, batch against a plain loop, workspace geometry.
 
-The plain single-point reference is tests/reference.py (written from the paper, not from the
+The plain single-point reference is tests/reference/ (written from the paper, not from the
 kernels). Random points come from seeded generators; hypothesis runs derandomised.
 """
 
@@ -16,10 +16,11 @@ import reference as ref
 from helpers import CASES, case, robot_from
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from reference.planar_numpy import jacobian
 
 from cdprstiff.kernels.fields import FIELDS, evaluate
-from cdprstiff.kernels.kinematics import geometry_from_robot, jacobian
-from cdprstiff.kernels.stiffness import elastic_stiffness
+from cdprstiff.kernels.geometry import geometry_from_robot
+from cdprstiff.kernels.planar_point_twin import elastic_stiffness
 from cdprstiff.robot import parse_robot
 from cdprstiff.run.sweep import run_sweep
 

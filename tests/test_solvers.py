@@ -23,10 +23,9 @@ from cdprstiff.cli import app
 from cdprstiff.errors import CdprError
 from cdprstiff.kernels import solvers
 from cdprstiff.kernels.fields import evaluate
-from cdprstiff.kernels.kinematics import geometry_from_robot, jacobian_rows
+from cdprstiff.kernels.geometry import geometry_from_robot
+from cdprstiff.kernels.planar_point_twin import column_crosses, jacobian_rows, min_norm_tensions_3
 from cdprstiff.kernels.solvers import INFEASIBLE, SOLVED, UNSOLVED, SolverError, TensionQP, WfwLP
-from cdprstiff.kernels.stiffness import min_norm_tensions_3
-from cdprstiff.kernels.workspace import column_crosses
 from cdprstiff.run.store import read_summary
 from cdprstiff.run.sweep import run_sweep
 from cdprstiff.views.report import render, solver_note

@@ -7,7 +7,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..kernels.fields import evaluate
-from ..kernels.kinematics import Geometry, jacobian_rows, singular
+from ..kernels.geometry import Geometry
+from ..kernels.planar_point_twin import jacobian_rows, singular
 from .adaptive import Singularity
 from .margins import wcw_margin, wcw_tolerance, wfw_tolerance
 

@@ -1,7 +1,9 @@
 """Every per-point field of a planar point-mass sweep (the compiled kernel), and the sweep options
 of every robot class (LP wrench feasibility, the full stiffness model) with their
 solver-backed fields: ``evaluate_options_rows`` (rows of a grid) and
-``evaluate_options_points`` (any poses), the planar point mass's ``evaluate_options``."""
+``evaluate_options_points`` (any poses), through the class's numpy twin (``registry``:
+``batch`` for the classes on the common one, ``planar_point_twin.evaluate_options`` for
+the planar point mass)."""
 
 from __future__ import annotations
 
@@ -9,12 +11,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..options import DEFAULT_POLYGON, Model, WfwMethod
 from .compiled import evaluate_points, evaluate_rows
-from .kinematics import Geometry, jacobian_rows, singular
-from .registry import class_of
-from .specs import PLANAR_POINT, FieldSpec, field_specs
-from .stiffness import eigenvalues_sym2, elastic_stiffness
-from .workspace import column_crosses
+from .geometry import Geometry
+from .planar_point_twin import evaluate_options
+from .registry import PLANAR_POINT, FieldSpec, class_of, field_specs
 
 __all__ = [
     "DTYPES",
@@ -31,8 +32,8 @@ __all__ = [
     "evaluate_options_rows",
 ]
 
-# The planar point mass's fields (every class's: ``specs.field_specs``).
-SPECS = PLANAR_POINT
+# The planar point mass's fields (every class's: ``registry.field_specs``).
+SPECS = dict(PLANAR_POINT.fields)
 FIELDS = tuple(SPECS)
 DTYPES = {name: spec.dtype for name, spec in SPECS.items()}
 UNITS = {name: spec.units for name, spec in SPECS.items()}
@@ -65,7 +66,7 @@ def evaluate(
     (P on the ground point of an active segment) are outside both workspaces with nan
     stiffness and margin.
     """
-    if geom.robot_class != "planar_point":
+    if geom.dim != 2 or geom.rigid:  # the (x, y) of a point mass
         from ..errors import CdprError
 
         raise CdprError(
@@ -84,9 +85,8 @@ def evaluate(
 
 # ---------------------------------------------------------------- options: LP WFW, full model
 
-WFW_METHODS = ("exact", "lp")
-MODELS = ("elastic", "full")
-DEFAULT_POLYGON = 32
+WFW_METHODS = WfwMethod.choices()
+MODELS = Model.choices()
 
 # Fields a sweep adds with its options (``tension`` has a trailing axis of n cables).
 UNSOLVED_LP, UNSOLVED_QP = 1, 2  # bits of ``unsolved``
@@ -104,18 +104,6 @@ OPTION_SPECS = {
     "unsolved": FieldSpec(
         np.uint8, "1", "bit 1: the WFW LP did not solve; bit 2: the tension QP did not solve (counted in the summary)"
     ),
-}
-
-
-# the same fields in the words of a rigid body's wrench (force, moment)
-_RIGID_OPTION_TEXT = {
-    "wfw_alpha": "largest scale of the polytope about the required wrench set the cables can apply (LP); "
-    "wfw = alpha >= 1; -inf: the LP is infeasible (the centre wrench is not available); nan: not solved or singular",
-    "tension": "minimum 2-norm tensions t with W t = (force centre, moment centre), tmin <= t <= tmax; nan where none",
-}
-_SPATIAL_POINT_TEXT = {
-    "wfw_alpha": "largest scale of the polytope about the force ball the cables can apply (LP); wfw = alpha >= 1; "
-    "-inf: the LP is infeasible (the centre force is not available); nan: not solved or singular",
 }
 
 
@@ -150,7 +138,7 @@ class Options:
             raise CdprError(f"--model: unknown model {self.model!r}; choose one of {', '.join(MODELS)}")
         if self.wfw_method == "lp" and self.polygon < 3:
             raise CdprError(f"--polygon: a polygon needs at least 3 vertices, got {self.polygon}")
-        if self.wfw_method == "lp" and geom is not None and geom.robot_class != "planar_point":
+        if self.wfw_method == "lp" and geom is not None and class_of(geom).twin is None:  # else: its twin's LP
             from .polytope import check_polygon
 
             check_polygon(geom, self.polygon)
@@ -160,14 +148,10 @@ class Options:
         where the tension distribution has a closed form)."""
         return self.wfw_method == "lp" or (self.model == "full" and n_cables != dof + 1)
 
-    def specs(self, n_cables: int, robot_class: str = "planar_point") -> dict[str, FieldSpec]:
+    def specs(self, n_cables: int, robot_class: str = PLANAR_POINT.name) -> dict[str, FieldSpec]:
         """Every stored field of a sweep of a ``robot_class`` with these options."""
         out = field_specs(robot_class)
-        words = {}
-        if robot_class.endswith("rigid"):
-            words = _RIGID_OPTION_TEXT
-        elif robot_class == "spatial_point":
-            words = _SPATIAL_POINT_TEXT
+        words = class_of(robot_class).option_text
         if self.wfw_method == "lp":
             a = OPTION_SPECS["wfw_alpha"]
             out["wfw_alpha"] = FieldSpec(a.dtype, a.units, words.get("wfw_alpha", a.long_name))
@@ -186,7 +170,7 @@ class Options:
         from .solvers import SolverSet
 
         lp = self.wfw_method == "lp"
-        if geom.robot_class == "planar_point":
+        if class_of(geom).twin is not None:  # its twin's LP: the m-gon about the force disk
             return SolverSet(
                 geom.tmin, geom.tmax, geom.center, geom.radius, self.polygon, lp=lp, qp=self.model == "full"
             )
@@ -213,89 +197,6 @@ def empty_option_fields(geom: Geometry, options: Options, shape: tuple[int, ...]
     return {name: np.empty((*shape, *spec.extra), dtype=spec.dtype) for name, spec in specs.items()}
 
 
-def evaluate_options(
-    geom: Geometry, px: np.ndarray, py: np.ndarray, options: Options, solvers, out: dict[str, np.ndarray]
-) -> dict[str, np.ndarray]:
-    """``evaluate`` plus what ``options`` ask for, into ``out`` (every field of ``options.specs``).
-
-    With wfw_method "lp", ``wfw`` is the LP's decision (alpha >= 1) and ``wfw_alpha`` its
-    optimum, while ``wfw_margin`` stays the exact capacity margin. With model "full",
-    ``lambda_min``, ``lambda_max`` and ``ratio`` are those of K = J^T D J + (dJ^T/dp) t
-    (Eq. 12), D as in ``evaluate`` (k_i = E_i A_i / whole cable length), t the tension
-    distribution: the closed form for three cables, the QP otherwise and where W is
-    rank-deficient; nan where no feasible t exists. Points whose LP or QP did not solve
-    have their bit set in ``unsolved``, are outside the WFW (LP) or have no tensions (QP),
-    and nan values. Singular points are skipped (nan, outside, bit clear).
-    """
-    from .solvers import SOLVED, UNSOLVED
-    from .stiffness import min_norm_tensions_3, tension_stiffness
-
-    if geom.robot_class != "planar_point":
-        from ..errors import CdprError
-
-        raise CdprError(
-            f"fields.evaluate_options takes the (x, y) of planar point masses; use evaluate_options_rows or "
-            f"evaluate_options_points for {geom.robot_class}"
-        )
-
-    px = np.asarray(px, dtype=float)
-    py = np.asarray(py, dtype=float)
-    shape = np.broadcast_shapes(px.shape, py.shape)
-    evaluate(geom, px, py, out={name: out[name] for name in FIELDS})
-    unsolved = np.zeros(shape, dtype=np.uint8)
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        jx, jy, active = jacobian_rows(geom, px, py)
-    jx = tuple(np.broadcast_to(v, shape) for v in jx)
-    jy = tuple(np.broadcast_to(v, shape) for v in jy)
-    sing = singular(geom, px, py)
-    regular = np.ones(shape, bool) if sing is None else ~np.broadcast_to(sing, shape)
-    flat_unsolved = unsolved.reshape(-1)
-
-    if options.wfw_method == "lp":
-        todo = np.flatnonzero(regular)
-        alpha = np.full(shape, np.nan)
-        a, status = solvers.lp.solve(jx, jy, todo)
-        alpha.reshape(-1)[todo] = a
-        flat_unsolved[todo[status == UNSOLVED]] |= UNSOLVED_LP
-        np.copyto(out["wfw_alpha"], alpha)
-        np.greater_equal(alpha, 1.0, out=out["wfw"], casting="unsafe")  # nan, -inf: outside
-
-    if options.model == "full":
-        n = geom.n_cables
-        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            if n == 3:
-                t3, feasible, decided = min_norm_tensions_3(
-                    jx, jy, column_crosses(jx, jy), geom.tmin, geom.tmax, geom.center
-                )
-                tension = np.stack(t3, axis=-1)
-                need = regular & ~decided
-            else:
-                tension = np.full((*shape, n), np.nan)
-                feasible = np.zeros(shape, bool)
-                need = regular
-        feasible = feasible & regular
-        todo = np.flatnonzero(need)
-        if todo.size:
-            tq, status = solvers.qp.solve(jx, jy, todo)
-            tension.reshape(-1, n)[todo] = tq
-            feasible.reshape(-1)[todo] = status == SOLVED
-            flat_unsolved[todo[status == UNSOLVED]] |= UNSOLVED_QP
-        tension[~feasible] = np.nan
-        t = tuple(tension[..., i] for i in range(n))
-        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            k = [ea / (la + lp) if lp else ea / la for ea, la, lp in zip(geom.ea, active, geom.passive, strict=True)]
-            e = elastic_stiffness(jx, jy, k)
-            s = tension_stiffness(geom.anchors, geom.mult, px, py, t)
-            lmin, lmax = eigenvalues_sym2(e[0] + s[0], e[1] + s[1], e[2] + s[2])
-            np.copyto(out["lambda_min"], np.where(feasible, lmin, np.nan))
-            np.copyto(out["lambda_max"], np.where(feasible, lmax, np.nan))
-            np.divide(out["lambda_min"], out["lambda_max"], out=out["ratio"])
-        np.copyto(out["tension"], tension)
-        np.copyto(out["tension_feasible"], feasible)
-    np.copyto(out["unsolved"], unsolved)
-    return out
-
-
 def evaluate_options_points(
     geom: Geometry, poses: dict, options: Options, solvers, out: dict[str, np.ndarray] | None = None
 ) -> dict[str, np.ndarray]:
@@ -317,7 +218,8 @@ def evaluate_options_points(
     sum_i t_i Hess(l_i) at the tension distribution t (closed form where n = dof + 1 and W
     has full rank, the QP otherwise), NaN where no feasible t exists or K is singular.
     Points whose LP or QP did not solve have their bit set in ``unsolved``. Singular poses
-    are skipped (nan, outside, bit clear). The planar point mass runs ``evaluate_options``.
+    are skipped (nan, outside, bit clear). A class with its own numpy twin (the planar point
+    mass) runs the twin's (``planar_point_twin.evaluate_options``).
     """
     count = np.asarray(poses["x"]).size
     if out is None:
@@ -330,10 +232,9 @@ def evaluate_options_points(
             flat[name] = a.reshape(count, *spec.extra)  # a view
         else:
             flat[name] = copies[name] = np.empty((count, *spec.extra), dtype=spec.dtype)
-    if geom.robot_class == "planar_point":
-        px = np.asarray(poses["x"], dtype=float).reshape(-1)
-        py = np.asarray(poses["y"], dtype=float).reshape(-1)
-        evaluate_options(geom, px, py, options, solvers, flat)
+    twin = class_of(geom).twin_module()
+    if twin is not None:
+        twin.options_points(geom, poses, options, solvers, flat)
     else:
         _general_options(geom, poses, options, solvers, flat)
     for name, tmp in copies.items():
@@ -347,15 +248,16 @@ def evaluate_options_rows(
     """``evaluate_options_points`` for rows of a grid: ``xs`` (nx,) [m] and ``coords`` the
     rows' leading coordinates as for ``compiled.evaluate_rows`` ("y"; "z" for spatial
     classes; "phi" for a planar rigid body, optional); ``out`` arrays (rows, nx) (``tension``
-    (rows, nx, n)). Returns ``out``. The planar point mass's rows are ``evaluate_options``
-    on the grid, bitwise as before."""
+    (rows, nx, n)). Returns ``out``. A class with its own numpy twin (the planar point mass)
+    runs the twin's rows (``planar_point_twin.options_rows``: ``evaluate_options`` on the grid)."""
     xs = np.asarray(xs, dtype=float).reshape(-1)
     ys = np.asarray(coords["y"], dtype=float).reshape(-1)
     shape = (ys.size, xs.size)
     if out is None:
         out = empty_option_fields(geom, options, shape)
-    if geom.robot_class == "planar_point":
-        return evaluate_options(geom, xs[None, :], ys[:, None], options, solvers, out)
+    twin = class_of(geom).twin_module()
+    if twin is not None:
+        return twin.options_rows(geom, xs, coords, options, solvers, out)
     poses = {"x": np.tile(xs, ys.size), "y": np.repeat(ys, xs.size)}
     for key in ("z", "phi"):
         if coords.get(key) is not None:
@@ -369,8 +271,7 @@ def _general_options(geom: Geometry, poses: dict, options: Options, solvers, out
     from .compiled import evaluate_points
     from .solvers import SOLVED, UNSOLVED
 
-    cls = geom.robot_class
-    evaluate_points(geom, poses, {name: out[name] for name in field_specs(cls)})
+    evaluate_points(geom, poses, {name: out[name] for name in field_specs(geom.robot_class)})
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         jac, active, sing = batch.jacobians(geom, poses)
     count = jac.shape[0]

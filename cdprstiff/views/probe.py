@@ -10,9 +10,10 @@ import numpy as np
 
 from ..errors import CdprError
 from ..kernels.fields import Options, evaluate, evaluate_options
-from ..kernels.kinematics import Geometry, geometry_from_robot, jacobian_rows, singular
+from ..kernels.geometry import Geometry, geometry_from_robot
+from ..kernels.planar_point_twin import eigenvalues_sym2, elastic_stiffness, jacobian_rows, singular, tension_stiffness
+from ..kernels.registry import class_of
 from ..kernels.specs import field_specs
-from ..kernels.stiffness import eigenvalues_sym2, elastic_stiffness, tension_stiffness
 from ..robot.schema import END_EFFECTOR, Robot
 
 # Stiffness models `point` knows: "elastic" is K = J^T D J (the paper's Sect. 4), "full" adds
@@ -110,20 +111,12 @@ def _tuple(values) -> str:
     return "(" + ", ".join(_g(v) for v in values) + ")"
 
 
-_CLASS_TEXT = {
-    "planar_point": "planar point mass (pose x, y; force 2)",
-    "spatial_point": "spatial point mass (pose x, y, z; force 3)",
-    "planar_rigid": "planar rigid body (pose x, y, phi; force 2, moment 1)",
-    "spatial_rigid": "spatial rigid body (pose x, y, z and orientation; force 3, moment 3)",
-}
-
-
 def format_robot(info: dict[str, Any]) -> str:
     """``describe_robot``'s data as text for the terminal."""
     out = [f"{info['name']}" + (f": {info['description']}" if info["description"] else "")]
     if info["path"]:
         out.append(f"file: {info['path']}")
-    out.append(f"class: {_CLASS_TEXT[info['robot_class']]}")
+    out.append(f"class: {class_of(info).description}")
     width = max(len(n) for n in [*info["points"], *info["platform"]])
 
     def rows(points: dict) -> list[str]:
@@ -247,7 +240,7 @@ def point_report(
     the elastic model). Values without meaning at a singular point are nan.
     """
     x, y, z, phi, orientation = _check_pose(robot, x, y, z, phi, orientation)
-    if robot.robot_class != "planar_point":
+    if class_of(robot).twin is None:  # the common twin (kernels.pose); else the planar point mass's
         report = _pose_report(robot, x, y, model, z=z, phi=phi, orientation=orientation)
     else:
         report = _planar_report(robot, x, y, model)
@@ -345,9 +338,9 @@ def _check_pose(robot: Robot, x, y, z, phi, orientation):
         raise CdprError(f"point: a {cls.replace('_', ' ')} robot needs Z: cdprstiff point ROBOT X Y Z")
     if z is not None and robot.dim == 2:
         raise CdprError(f"point: Z given, but {robot.name} is planar")
-    if phi is not None and cls != "planar_rigid":
+    if phi is not None and not class_of(cls).takes("phi"):
         raise CdprError(f"point: --phi is for planar rigid bodies; {robot.name} is a {cls.replace('_', ' ')}")
-    if orientation is not None and cls != "spatial_rigid":
+    if orientation is not None and not class_of(cls).takes("orientation"):
         raise CdprError(f"point: --orientation is for spatial rigid bodies; {robot.name} is a {cls.replace('_', ' ')}")
     x, y, z, phi, orientation = pose_numbers(x, y, z, phi, orientation)
     for name, value in (("X", x), ("Y", y), ("Z", z)):
@@ -472,7 +465,7 @@ def _where(r: dict[str, Any]) -> str:
     """The pose as text: P = (x, y) m, or the platform at (x, y, z) m, phi 10 deg."""
     pos = [r["x"], r["y"]] + ([r["z"]] if "z" in r else [])
     at = "(" + ", ".join(f"{v:.6g}" for v in pos) + ") m"
-    if r.get("robot_class", "planar_point").endswith("_point"):
+    if class_of(r).point:
         return f"P = {at}"
     if "phi" in r:
         return f"the platform at {at}, phi {math.degrees(r['phi']):.6g} deg"
@@ -484,7 +477,7 @@ def format_point(report: dict[str, Any]) -> str:
     """``point_report``'s data as text for the terminal."""
     r = report
     yes = {True: "yes", False: "no"}
-    rigid = r.get("robot_class", "planar_point").endswith("_rigid")
+    rigid = class_of(r).rigid
     out = [f"{r['robot']} at {_where(r)}, {r['model']} model"]
     if r["singular"]:
         what = "an attachment point" if rigid else "P"
