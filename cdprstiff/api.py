@@ -562,14 +562,16 @@ def table(results, fmt: TableFormat | str = "text") -> str:
 
 
 def _check_pose_args(robot: Robot, z, phi, orientation) -> None:
+    from .kernels.registry import class_of
+
     cls = robot.robot_class
     if z is None and robot.dim == 3:
         raise CdprError(f"a {cls.replace('_', ' ')} robot needs z")
     if z is not None and robot.dim == 2:
         raise CdprError(f"z given, but {robot.name} is planar")
-    if phi is not None and cls != "planar_rigid":
+    if phi is not None and not class_of(cls).takes("phi"):
         raise CdprError(f"phi is for planar rigid bodies; {robot.name} is a {cls.replace('_', ' ')}")
-    if orientation is not None and cls != "spatial_rigid":
+    if orientation is not None and not class_of(cls).takes("orientation"):
         raise CdprError(f"orientation is for spatial rigid bodies; {robot.name} is a {cls.replace('_', ' ')}")
 
 
@@ -624,7 +626,7 @@ def evaluate(
     import numpy as np
     import xarray as xr
 
-    from .kernels.kinematics import geometry_from_robot
+    from .kernels.geometry import geometry_from_robot
     from .robot.schema import LIMITS
 
     robot = load_robot(robot)
@@ -907,6 +909,7 @@ def wfw_lp_problem(
 
     from .kernels.geometry import geometry_from_robot
     from .kernels.pose import wrench_matrix
+    from .kernels.registry import class_of
     from .kernels.solvers import polygon_vertices, wfw_lp_model
     from .views.probe import pose_numbers
 
@@ -925,7 +928,7 @@ def wfw_lp_problem(
     if orientation is not None:
         pose["orientation"] = tuple(float(v) for v in orientation)
     center = np.array([*robot.force_center, *robot.moment_center], dtype=float)
-    if robot.robot_class == "planar_point":
+    if class_of(robot).twin is not None:  # its twin's LP: the m-gon about the force disk
         if not robot.force_radius > 0:
             raise CdprError("--wfw-method lp: the force disk has radius 0, so the polygon has no size")
         vertices = polygon_vertices(center, robot.force_radius, polygon)

@@ -15,12 +15,12 @@ def integrand(robot: Robot):
 
     Raises CdprError for the classes whose point evaluators are not written yet.
     """
-    if robot.robot_class != "planar_point":
+    if robot.dim != 2 or robot.rigid:  # the planar point mass's evaluator only, so far
         raise CdprError(
             f"{robot.path or robot.name}: integrate supports planar point masses until the evaluators of "
             f"the other robot classes are in; this robot is a {robot.robot_class}"
         )
-    from ..kernels.kinematics import geometry_from_robot
+    from ..kernels.geometry import geometry_from_robot
     from .planar import PlanarEvaluator, singularities
 
     geom = geometry_from_robot(robot)

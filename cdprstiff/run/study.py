@@ -66,7 +66,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import CdprError, RobotFileError
-from ..kernels.kinematics import Geometry, geometry_from_robot
+from ..kernels.geometry import Geometry, geometry_from_robot
 from ..robot.schema import (
     _NAME,
     DEFAULT_TENSION,
@@ -514,7 +514,7 @@ def _cases(c: _Checker, data: _Map, path: str, dim: int = 2) -> tuple[Robot, ...
         if not where.is_file():
             c.fail(f"cases[{j}]", f"no robot file or bundled robot {item!r}", c.line_of(raw, j))
         robot = load_robot(where)
-        if robot.robot_class != ("planar_point" if dim == 2 else "spatial_point"):
+        if robot.rigid or robot.dim != dim:  # a family of point masses
             kind = "planar" if dim == 2 else "spatial"
             c.fail(f"cases[{j}]", f"{item} is a {robot.robot_class.replace('_', ' ')}; the family is {kind}", line)
         robots.append(robot)

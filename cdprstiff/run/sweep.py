@@ -24,8 +24,10 @@ from ..kernels.compiled import empty_fields as empty_class_fields
 from ..kernels.compiled import evaluate_rows as kernel_rows
 from ..kernels.compiled import warm_up
 from ..kernels.fields import FIELDS, SPECS, Options, empty_fields
-from ..kernels.kinematics import Geometry, geometry_from_robot
+from ..kernels.geometry import Geometry, geometry_from_robot
+from ..kernels.registry import REGISTRY
 from ..kernels.specs import field_specs
+from ..options import MAX_POLYGON
 from ..robot.schema import Robot
 from . import interrupt
 from .executors import default_workers, open_executor
@@ -44,17 +46,11 @@ __all__ = [
 ]
 
 DEFAULT_CHUNK = 65536  # grid points per task
-MAX_POLYGON = 1024  # vertices: beyond, the polygon is within 5e-6 of the disk's radius
 SOLVER_CHUNK = 2048  # at most this many per task when every point costs an LP or QP (about 0.5 s)
 _BLOCK = 15000  # grid points per kernel call: arrays under 128 KiB stay off mmap and in cache
 STAT_FIELDS = ("lambda_min", "lambda_max", "ratio")  # the paper's Table 3: every class has them
 # The further fields of each class whose means over the WCW a sweep keeps.
-CLASS_STATS = {
-    "planar_point": (),
-    "spatial_point": ("lambda_mid",),
-    "planar_rigid": ("rot",),
-    "spatial_rigid": ("lambda_mid", "rot_min", "rot_max"),
-}
+CLASS_STATS = {name: rc.stats[len(STAT_FIELDS) :] for name, rc in REGISTRY.items()}
 
 
 def stat_fields(robot_class: str = "planar_point") -> tuple[str, ...]:
@@ -345,14 +341,14 @@ class RowTask:
 
 def _task_and_specs(geom: Geometry, xs, ys, options: Options | None, grid=None, solvers=None):
     """The picklable chunk task and the stored fields of a sweep with ``options`` (``grid``:
-    the robot's grid, for the classes other than the planar point mass; ``solvers``: the
-    solver set, default ``options.solver_set(geom)``)."""
-    if geom.robot_class != "planar_point" and (options is None or options.plain):
+    the robot's grid, or None for a planar grid given by ``xs`` and ``ys`` alone; ``solvers``:
+    the solver set, default ``options.solver_set(geom)``)."""
+    if grid is not None and (options is None or options.plain):
         return RowTask(geom, grid), field_specs(geom.robot_class)
     if options is None or options.plain:
         return partial(evaluate_rows, geom, xs, ys), SPECS
     solvers = solvers if solvers is not None else options.solver_set(geom)
-    if geom.robot_class == "planar_point":
+    if grid is None:  # a planar grid given by its axes (iter_chunks)
         task = OptionsTask(geom, None, options, solvers, xs=xs, ys=ys)
     else:
         task = OptionsTask(geom, grid, options, solvers)

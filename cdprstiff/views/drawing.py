@@ -18,6 +18,7 @@ from matplotlib.ticker import MaxNLocator
 
 from ..errors import CdprError
 from ..kernels.geometry import rotation_matrix
+from ..kernels.registry import class_of
 from ..robot.schema import END_EFFECTOR, LIMITS, Robot
 from .probe import coincident_points
 
@@ -82,7 +83,7 @@ def check_pose(robot: Robot, position=None, orientation=None) -> None:
         if not all(math.isfinite(v) and abs(v) <= limit for v in position):
             raise CdprError(f"--pose: coordinates must be finite numbers within {limit:g} m, got {tuple(position)}")
     if orientation is not None:
-        want = {"planar_rigid": 1, "spatial_rigid": 3}.get(robot.robot_class)
+        want = class_of(robot).orientation_size or None
         if want is None:
             raise CdprError(f"an orientation is for rigid bodies; {robot.name} is a {_class(robot)}")
         option = "--phi" if want == 1 else "--orientation"
@@ -115,10 +116,11 @@ def robot_pose(robot: Robot, orientation: tuple[float, ...] | None = None) -> Po
     axes = [np.linspace(lo, hi, n) for lo, hi in ranges]
     mesh = [a.reshape(-1) for a in np.meshgrid(*axes, indexing="ij")]
     poses = dict(zip(("x", "y", "z"), mesh, strict=False))
-    if robot.robot_class == "planar_rigid":
+    key = class_of(robot).orientation_key
+    if key == "phi":
         poses["phi"] = np.full(mesh[0].size, orientation[0])
-    elif robot.robot_class == "spatial_rigid":
-        poses["orientation"] = np.asarray(orientation, dtype=float)
+    elif key is not None:
+        poses[key] = np.asarray(orientation, dtype=float)
     with np.errstate(all="ignore"):
         wcw = evaluate_points(geometry_from_robot(robot), poses)["wcw"].astype(bool)
     centre = np.array([(lo + hi) / 2 for lo, hi in ranges])

@@ -212,7 +212,7 @@ def convergence(robots: dict[str, Robot], workers: int, ns: tuple[int, ...] = CO
 
     Returns {case: {summary key: [value at each n]}}.
     """
-    from ..kernels.kinematics import geometry_from_robot
+    from ..kernels.geometry import geometry_from_robot
     from ..run.sweep import DEFAULT_CHUNK, Statistics, iter_chunks
 
     out: dict[str, dict[str, list[float]]] = {}

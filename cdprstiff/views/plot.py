@@ -24,6 +24,7 @@ from matplotlib.patches import Patch
 from matplotlib.ticker import FuncFormatter, MaxNLocator
 
 from ..errors import CdprError, ResultFileError
+from ..kernels.registry import class_of
 from ..kernels.specs import STIFFNESS_FIELDS, FieldSpec, field_specs
 from ..robot.schema import Robot, parse_robot
 from .drawing import (
@@ -313,9 +314,9 @@ def robot_pose_at(
     planar rigid body or ``orientation`` (roll, pitch, yaw) [rad] of a spatial one, as given;
     what is not given from ``robot_pose`` (the position) or the sweep (the orientation)."""
     cls = robot.robot_class.replace("_", " ")
-    if phi is not None and robot.robot_class != "planar_rigid":
+    if phi is not None and not class_of(robot).takes("phi"):
         raise CdprError(f"--phi is for planar rigid bodies; {robot.name} is a {cls}")
-    if orientation is not None and robot.robot_class != "spatial_rigid":
+    if orientation is not None and not class_of(robot).takes("orientation"):
         raise CdprError(f"--orientation is for spatial rigid bodies; {robot.name} is a {cls}")
     angles = (phi,) if phi is not None else tuple(orientation) if orientation is not None else None
     check_pose(robot, position, angles)
@@ -407,10 +408,7 @@ def _file_fields(path: Path, robot: Robot, axes: tuple[str, ...]) -> tuple[tuple
     except ResultFileError:
         attrs = {}
     method, model = attrs.get("wfw_method", "exact"), attrs.get("model", "elastic")
-    if robot.robot_class == "planar_point":
-        names = list(Options(wfw_method=method, model=model).specs(robot.n_cables))
-    else:
-        names = list(field_specs(robot.robot_class))
+    names = list(Options(wfw_method=method, model=model).specs(robot.n_cables, robot.robot_class))
     if "phi" in axes:
         names += TOTALS
     return tuple(names), method == "lp"
