@@ -22,10 +22,10 @@ from itertools import combinations
 
 import numpy as np
 
-ZERO_RTOL = 1e-12  # a column this short, relative to the longest, is zero
-PARALLEL_RTOL = 1e-12  # a facet normal this short, relative to the product of its columns, is zero
-DECISION_RTOL = 1e-12  # margins within this, relative to the problem's scale, are boundary points
-SAME_DIRECTION = 1e-12  # unit columns this close are one direction
+# the kernels' own: a column shorter than ZERO_RTOL x the longest is zero; a facet normal shorter
+# than PARALLEL_RTOL x the product of its columns is zero; margins within DECISION_RTOL x the
+# problem's scale are boundary points; unit columns within SAME_DIRECTION are one direction
+from ..kernels.closure import DECISION_RTOL, PARALLEL_RTOL, SAME_DIRECTION, ZERO_RTOL
 
 INSIDE, BOUNDARY, OUTSIDE = 1, 0, -1
 

@@ -28,9 +28,9 @@ from typing import Any
 import numpy as np
 
 from ..errors import CdprError
+from ..options import DEFAULT_POLYGON
 
 SOLVED, INFEASIBLE, UNSOLVED = 0, 1, 2
-DEFAULT_POLYGON = 32
 MAX_ITER = 50  # clarabel takes about 8 iterations here (Case 1); this bounds a hopeless point's cost
 
 
