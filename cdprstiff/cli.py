@@ -20,6 +20,7 @@ except ImportError:  # pragma: no cover
 from . import __version__
 from .errors import CdprError
 from .options import (
+    DEFAULT_POLYGON,
     MAX_WORKERS_PER_CORE,
     Compression,
     Executor,
@@ -314,7 +315,7 @@ def sweep(
     polygon: Annotated[
         int,
         typer.Option("--polygon", metavar="M", help="Vertices of the polygon about the force disk (lp; 3 to 1024)."),
-    ] = 32,
+    ] = DEFAULT_POLYGON,
     solver: Annotated[
         str | None,
         typer.Option(
@@ -536,8 +537,10 @@ def plot(
         typer.Option(
             "--field",
             "-f",
-            help="A field of the file: lambda_min, lambda_max, ratio, wcw, wfw, wfw_margin; lambda_mid, rot, "
-            "rot_min, rot_max, wcw_total, wfw_total, tension, wfw_alpha, ... where the file has them.",
+            help="A field of the file (of every robot class): lambda_min, lambda_max, ratio, wcw, wfw, wfw_margin, "
+            "wcw_margin; lambda_mid, rot, rot_min, rot_max, wcw_total, wfw_total where the class and grid have them; "
+            "wfw_alpha (--wfw-method lp), tension, tension_feasible (--model full), unsolved. An unknown field's "
+            "error lists the file's.",
         ),
     ] = "lambda_min",
     output: Annotated[
@@ -554,7 +557,12 @@ def plot(
         ),
     ] = None,
     cable: Annotated[
-        int | None, typer.Option("--cable", help="Cable I (1 ... n) of a per-cable field (tension).")
+        int | None,
+        typer.Option(
+            "--cable",
+            help="Cable I (1 ... n) of a per-cable field (tension), over the slices of a spatial grid. Default: one "
+            "panel per cable, of a planar grid or of the one --slice of a spatial grid (give --cable or --slice).",
+        ),
     ] = None,
     vmin: Annotated[float | None, typer.Option("--vmin", help="Lower end of the colour scale.")] = None,
     vmax: Annotated[float | None, typer.Option("--vmax", help="Upper end of the colour scale.")] = None,
@@ -812,7 +820,7 @@ def study(
             show.close()
         data = read_study(report) if result is None or plot_file is not None else None
         if plot_file is not None:
-            from .run.study import plot_study
+            from .views.study_figure import plot_study
 
             plot_study(data, plot_file)
     except KeyboardInterrupt as exc:

@@ -21,7 +21,7 @@ from .batch import RANK_RTOL
 from .geometry import Geometry
 
 if TYPE_CHECKING:
-    from .fields import Options
+    from ..options import Compute
 
 __all__ = [
     "RANK_RTOL",
@@ -268,9 +268,9 @@ def column_crosses(jx, jy) -> dict[tuple[int, int], np.ndarray]:
 
 
 def evaluate_options(
-    geom: Geometry, px: np.ndarray, py: np.ndarray, options: Options, solvers, out: dict[str, np.ndarray]
+    geom: Geometry, px: np.ndarray, py: np.ndarray, options: Compute, solvers, out: dict[str, np.ndarray]
 ) -> dict[str, np.ndarray]:
-    """``evaluate`` plus what ``options`` ask for, into ``out`` (every field of ``options.specs``).
+    """``evaluate`` plus what ``options`` ask for, into ``out`` (every field of ``option_specs``).
 
     With wfw_method "lp", ``wfw`` is the LP's decision (alpha >= 1) and ``wfw_alpha`` its
     optimum, while ``wfw_margin`` stays the exact capacity margin. With model "full",
