@@ -20,9 +20,9 @@ import math
 import numpy as np
 from numba import njit
 
-from ..kernels._cache import install as _install_cache
+from .compile_cache import install_compile_cache
 
-_install_cache()  # before the first njit(cache=True): see _cache
+install_compile_cache()  # before the first njit(cache=True): see compile_cache
 
 
 @njit(cache=True, error_model="numpy", inline="always")
