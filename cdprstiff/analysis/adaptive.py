@@ -35,6 +35,8 @@ The method (d = 2 or 3, any evaluator given as a callback):
 - **Limits.** A feature of a region thinner than the lattice (a sliver, neck or cusp narrower
   than the base cell / 2^SEARCH_LEVELS) can be missed entirely: the error bars are honest
   for what the lattice resolves; raise ``base`` for such robots.
+- **Coordinates.** The box's axes need not be lengths: a planar rigid body's orientation phi
+  [rad] is a third axis like z. ``base`` then gives the cells along each axis.
 
 The parts: this module holds the evaluations and the refinement loop; ``cells`` the cell
 estimates, ``crossings`` the boundary crossings, ``families`` the lattice, the families and
@@ -59,6 +61,7 @@ Evaluator = Callable[[np.ndarray], Mapping[str, np.ndarray]]
 
 DEFAULT_BASE = {2: 64, 3: 16}  # base cells along the longest axis of the box
 _PARALLEL_MIN = 20000  # points worth sending to the worker processes
+ROUNDING = 1e-11  # relative rounding of a statistic summed over up to ~1e6 cells: the smallest error bar
 
 
 @dataclass(frozen=True)
@@ -111,7 +114,14 @@ class Integration:
     base : tuple of d int
         Base cells along each axis.
     box : tuple of d (lo, hi)
-        The box [m], in the order of the point coordinates.
+        The box [m; rad for an angle], in the order of the point coordinates.
+    volume : float
+        The box's [the product of the axes' units].
+    axes : tuple of d str
+        The coordinates' names (``integrate``'s ``axes``; default x, y[, z]).
+    fixed : tuple of (name, value)
+        Coordinates of the pose held fixed, not integrated over (a rigid body's orientation:
+        ("phi", 0.0), or ("roll", ...), ("pitch", ...), ("yaw", ...) [rad]); empty otherwise.
     """
 
     stats: dict[str, Estimate]
@@ -124,7 +134,9 @@ class Integration:
     seconds: float
     base: tuple[int, ...]
     box: tuple[tuple[float, float], ...]
-    volume: float  # the box's [m^d]
+    volume: float
+    axes: tuple[str, ...] = ()
+    fixed: tuple[tuple[str, float], ...] = ()
 
 
 class _Adaptive(Families, CellEstimates, Crossings):
@@ -151,7 +163,10 @@ class _Adaptive(Families, CellEstimates, Crossings):
             [[s.strengths.get(k, 0.0) for k in self.means] for s in singular if s.strengths], dtype=float
         ).reshape(len(self.poles), len(self.means))
         ext = self.hi - self.lo
-        self.base = np.maximum(1, np.round(base * ext / ext.max())).astype(np.int64)
+        if np.ndim(base):  # cells along each axis
+            self.base = np.maximum(1, np.asarray(base)).astype(np.int64)
+        else:  # along the longest axis, the others in proportion
+            self.base = np.maximum(1, np.round(base * ext / ext.max())).astype(np.int64)
         limit = {2: 30, 3: 20}[d]  # lattice coordinates of every axis within 2^limit: keys fit int64
         top = math.floor(math.log2((1 << limit) / int(self.base.max())))
         self.L = min(max_level + 2, top) if max_level is not None else top
@@ -254,7 +269,8 @@ def integrate(
     singular: Sequence[Singularity] = (),
     rtol: float = 1e-3,
     atol: float = 1e-9,
-    base: int | None = None,
+    base: int | Sequence[int] | None = None,
+    axes: Sequence[str] | None = None,
     max_level: int | None = None,
     max_points: int = 50_000_000,
     workers: int = 1,
@@ -269,8 +285,8 @@ def integrate(
         ``wcw_margin``, the capacity margin) and the fields in ``means``; NaN at singular
         poses. It must be picklable when ``workers`` > 1.
     box : sequence of d (lo, hi) pairs [m]
-        The box of positions (d = 2 or 3) in the order of the point coordinates (x, y[, z]),
-        e.g. a robot's grid extent.
+        The box of poses (d = 2 or 3) in the order of the point coordinates (x, y[, z], or
+        x, y, phi), e.g. a robot's grid extent.
     regions : dict of region name -> margin name
         Default ``{"wcw": "wcw_margin", "wfw": "wfw_margin"}``.
     means : sequence of field names
@@ -284,8 +300,11 @@ def integrate(
         when ``converged``).
     atol : float
         Absolute tolerance of the coverages (a floor for empty or tiny regions).
-    base : int
-        Base cells along the box's longest axis (default 64 in the plane, 16 in space).
+    base : int or sequence of d int
+        Base cells along the box's longest axis, the others in proportion (default 64 in the
+        plane, 16 in space); or the cells along each axis (for axes of different units).
+    axes : sequence of d str
+        Names of the coordinates, for the result (default "x", "y"[, "z"]).
     max_level : int
         Deepest refinement below the base grid (default: as deep as the lattice allows).
     max_points : int
@@ -303,6 +322,11 @@ def integrate(
         raise ValueError(f"a box of dimension {d}: only 2 and 3")
     if any(not (b > a) for a, b in box):
         raise ValueError(f"empty box {box}")
+    axes = tuple(axes) if axes is not None else ("x", "y", "z")[:d]
+    if len(axes) != d:
+        raise ValueError(f"{len(axes)} axis names {axes} for a box of dimension {d}")
+    if np.ndim(base) and (len(base) != d or min(base) < 1):
+        raise ValueError(f"base {tuple(base)}: {d} cell counts of at least 1, one per axis")
     if not (0 < rtol < 1):
         raise ValueError(f"rtol must lie in (0, 1), got {rtol}")
     regions = dict(regions) if regions is not None else {"wcw": "wcw_margin", "wfw": "wfw_margin"}
@@ -312,13 +336,20 @@ def integrate(
 
     workers = check_workers(workers)  # CdprError beyond the documented bound: a pool of that many forks
     t0 = time.perf_counter()
-    state = _Adaptive(evaluate, box, regions, means, over, singular, base or DEFAULT_BASE[d], max_level, workers)
+    if base is None or (not np.ndim(base) and not base):
+        base = DEFAULT_BASE[d]
+    state = _Adaptive(evaluate, box, regions, means, over, singular, base, max_level, workers)
     try:
         names, values, errors, converged, iterations = _run(state, rtol, atol, max_points)
     finally:
         if state.pool is not None:
             state.pool.shutdown()
-    stats = {n: Estimate(float(v), float(e)) for n, v, e in zip(names, values, errors, strict=True)}
+    stats = {}
+    for n, v, e in zip(names, values, errors, strict=True):
+        if n.endswith("_coverage"):  # a fraction of the box, whatever the rounding of its sum
+            v = min(max(float(v), 0.0), 1.0)
+        # no bar below the rounding of the sums over the cells
+        stats[n] = Estimate(float(v), max(float(e), ROUNDING * abs(float(v))))
     return Integration(
         stats=stats,
         rtol=rtol,
@@ -331,4 +362,5 @@ def integrate(
         base=tuple(int(n) for n in state.base),
         box=box,
         volume=state.volume,
+        axes=axes,
     )

@@ -4,6 +4,12 @@ A cell is cut into its Kuhn simplices (``simplices.kuhn_simplices``), or fanned 
 from a singular point inside it; every simplex is clipped to {margin > 0} of each region
 (``simplices.clip_simplices``, the crossings located by ``crossings``) and the mean fields are
 integrated over the clipped part of the ``over`` region, the singular parts 1 / |x - q| exactly.
+In space, a cell on one side of every boundary (each region's margin of one sign at all its
+corners, every field finite, no singular point) has the same estimate in closed form: its
+volume for the regions it is in, and for the fields the corner values weighted by the share of
+the Kuhn simplices that hold each corner (``corner_weights``), several times faster. In the
+plane every cell goes through the simplices, so that the plane's estimates stay bit for bit
+those of before.
 """
 
 from __future__ import annotations
@@ -24,6 +30,54 @@ class CellEstimates:
     def cells_q(self, corners: np.ndarray, lo: np.ndarray, size: np.ndarray, mirror: int = 0) -> np.ndarray:
         """Estimates Q (M, nq) of cells from their corner values (M, 2^d, nf), lattice lower
         corners (M, d) and sizes (M,) in lattice units; ``mirror``: with a mirrored split.
+
+        In space, the cells on one side of every boundary in closed form (``plain_cells``,
+        ``plain_q``), the others through their simplices (``simplex_cells_q``); in the plane,
+        every cell through its simplices.
+        """
+        if self.d != 3 or self.poles.size:
+            return self.simplex_cells_q(corners, lo, size, mirror)
+        plain = self.plain_cells(corners, lo, size)
+        if not plain.any():
+            return self.simplex_cells_q(corners, lo, size, mirror)
+        q = np.empty((corners.shape[0], self.nq))
+        rest = np.flatnonzero(~plain)
+        if rest.size:
+            q[rest] = self.simplex_cells_q(corners[rest], lo[rest], size[rest], mirror)
+        q[plain] = self.plain_q(corners[plain], size[plain], mirror)
+        return q
+
+    def plain_cells(self, corners: np.ndarray, lo: np.ndarray, size: np.ndarray) -> np.ndarray:
+        """Cells (M,) whose corners are all finite and on one side of every region's boundary
+        (margin > 0 at every corner, or <= 0 at every one), with no singular point in them:
+        the piecewise linear interpolant has no zero inside, so no simplex needs clipping."""
+        if np.isnan(corners).any():
+            finite = ~np.isnan(corners).any(axis=(1, 2))
+        else:
+            finite = np.ones(corners.shape[0], dtype=bool)
+        m = corners[:, :, : self.nr]
+        one_side = ((m > 0).all(axis=1) | (m <= 0).all(axis=1)).all(axis=1)
+        plain = finite & one_side
+        if self.poles_all.size:
+            fan, _ = self.pole_cells(lo, size)
+            plain &= ~fan
+        return plain
+
+    def plain_q(self, corners: np.ndarray, size: np.ndarray, mirror: int = 0) -> np.ndarray:
+        """Q of ``plain_cells``: the cell's volume for each region it is in, none undefined,
+        and for the mean fields, inside the ``over`` region, the integral of the piecewise
+        linear interpolant on the Kuhn simplices, sum_c w_c f_c x volume (``corner_weights``)."""
+        vol = np.prod(size[:, None] * self.unit[None, :], axis=1)
+        inside = corners[:, 0, : self.nr] > 0  # every corner alike
+        q = np.zeros((corners.shape[0], self.nq))
+        q[:, : self.nr] = vol[:, None] * inside
+        w = corner_weights(self.d, mirror)
+        fields = np.einsum("c,mck->mk", w, corners[:, :, self.nr :])
+        q[:, self.nr + 1 :] = np.where(inside[:, self.over_col, None], vol[:, None] * fields, 0.0)
+        return q
+
+    def simplex_cells_q(self, corners: np.ndarray, lo: np.ndarray, size: np.ndarray, mirror: int = 0) -> np.ndarray:
+        """``cells_q`` through the simplices of every cell.
 
         A cell is cut into its Kuhn simplices, or, where it holds a singular point other
         than at a corner, into a fan of simplices from that point to the Kuhn triangles of
@@ -163,6 +217,18 @@ class CellEstimates:
             corners[cell, corner] = self.call(pts)
             bad = np.isnan(corners).any(axis=2)
         return corners, nudged
+
+
+@cache
+def corner_weights(d: int, mirror: int = 0) -> np.ndarray:
+    """(2^d,) w_c: the integral of the piecewise linear interpolant on a cell's Kuhn simplices
+    (with ``mirror``) is its volume x sum_c w_c f_c, w_c the number of simplices that hold
+    corner c over (d + 1) d!; the weights sum to 1."""
+    w = np.zeros(1 << d)
+    for s in kuhn_simplices(d, mirror):
+        for v in s:
+            w[v] += 1.0
+    return w / ((d + 1) * math.factorial(d))
 
 
 @cache
