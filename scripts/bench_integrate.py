@@ -1,8 +1,11 @@
-"""Timing and honesty of `cdprstiff integrate` (issue 14): the classic triangle's area, the six
-cases at rtol 1e-3, and the error bars of random robots against a 10 times tighter tolerance.
+"""Timing and honesty of `cdprstiff integrate`: the classic triangle's area, the six cases at
+rtol 1e-3, the error bars of random robots against a 10 times tighter tolerance, and the bundled
+robots of the other classes.
 
     python scripts/bench_integrate.py                 # the cases (about 10 s)
     python scripts/bench_integrate.py --random 40     # also 40 random robots (minutes)
+    python scripts/bench_integrate.py --classes       # also the spatial and rigid robots (minutes)
+    python scripts/bench_integrate.py --classes --tighter   # and their bars against rtol / 10
 
 Prints the load average with every timing: the machine is shared.
 """
@@ -18,11 +21,14 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
 
-from helpers import CASES, case
+from helpers import CASES, CONFIGS, case
 from test_analysis_integrate import random_robot
 
 from cdprstiff.analysis import STATS, integrate_robot
-from cdprstiff.analysis.report import plus_minus
+from cdprstiff.analysis.report import box_text, plus_minus
+from cdprstiff.robot import load_robot
+
+CLASSES = ("spatial_point8", "spatial_differential", "planar_rigid5", "spatial_rigid8")
 
 
 def load() -> str:
@@ -32,7 +38,7 @@ def load() -> str:
 def worst_ratio(loose, tight) -> float:
     """max over statistics of |tight - loose| / loose's error bar (<= 1: honest)."""
     out = 0.0
-    for key in STATS:
+    for key in loose.stats:
         a, b = loose.stats[key], tight.stats[key]
         if math.isnan(a.value):
             continue
@@ -45,6 +51,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--random", type=int, default=0, help="random robots to check (seeds 0 ... N-1)")
     parser.add_argument("--rtol", type=float, default=1e-3)
+    parser.add_argument("--classes", action="store_true", help="also the bundled spatial and rigid robots")
+    parser.add_argument("--tighter", action="store_true", help="with --classes: their bars against rtol / 10")
     args = parser.parse_args()
 
     print(load())
@@ -75,6 +83,22 @@ def main() -> None:
                 flush=True,
             )
         print(f"{fails} of {args.random} random robots with an error bar that misses the tighter value; {load()}")
+    if args.classes:
+        for name in CLASSES:
+            robot = load_robot(CONFIGS / f"{name}.yaml")
+            res = integrate_robot(robot, args.rtol)
+            cells = ", ".join(
+                f"{k} {plus_minus(e, 100 if k.endswith('coverage') else 1)}" for k, e in res.stats.items()
+            )
+            print(f"{name} ({box_text(res)}): {cells}; {res.points} points, {res.seconds:.2f} s; {load()}", flush=True)
+            if args.tighter:
+                tight = integrate_robot(robot, args.rtol / 10)
+                ratio = worst_ratio(res, tight)
+                print(
+                    f"  worst |tighter - value| / error = {ratio:.2f}{'  FAIL' if ratio > 1 else ''}; "
+                    f"{tight.points} points, {tight.seconds:.1f} s; {load()}",
+                    flush=True,
+                )
 
 
 if __name__ == "__main__":

@@ -32,9 +32,13 @@ def test_json():
 def test_bad_input(write_yaml):
     assert_one_error_line(invoke("integrate", "case3", "--rtol", "2"))
     assert_one_error_line(invoke("integrate", "no_such_robot"))
-    result = invoke("integrate", "spatial_point8")
-    assert_one_error_line(result)
-    assert "planar point masses" in result.output
+
+
+def test_every_class_is_integrated():
+    # formerly refused ("integrate supports planar point masses ..."): now over its pose space
+    out = ok("integrate", "spatial_point8", "--rtol", "0.3").output
+    assert "over the box x [-1.8, 1.8] m, y [-1.3, 1.3] m, z [0.2, 2.8] m (rtol 0.3)" in out
+    assert "mean lambda_mid over the WCW (N/m)" in out
 
 
 def test_a_worker_count_beyond_the_bound_is_refused_before_any_process_starts():

@@ -202,8 +202,9 @@ def test_budget_and_bad_input():
     res = integrate_robot(case("case3"), 1e-6, max_points=30_000)
     assert not res.converged
     assert all(e.error > 0 for e in res.stats.values())
-    with pytest.raises(CdprError, match="planar point masses"):
-        integrate_robot(case_spatial(), 1e-3)
+    spatial = integrate_robot(case_spatial(), 0.3, max_points=1)  # every class: the base grid alone here
+    assert spatial.axes == ("x", "y", "z")
+    assert not spatial.converged
     with pytest.raises(CdprError, match="--rtol"):
         integrate_robot(case("case3"), 1.5)
     evaluate = Spatial(TETRAHEDRON)

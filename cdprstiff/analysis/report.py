@@ -13,7 +13,27 @@ LABELS = {
     "mean_lambda_min": "mean lambda_min over the WCW (N/m)",
     "mean_lambda_max": "mean lambda_max over the WCW (N/m)",
     "mean_ratio": "mean ratio over the WCW",
+    "mean_lambda_mid": "mean lambda_mid over the WCW (N/m)",
+    "mean_rot": "mean rot over the WCW (N m/rad)",
+    "mean_rot_min": "mean rot_min over the WCW (N m/rad)",
+    "mean_rot_max": "mean rot_max over the WCW (N m/rad)",
 }
+UNITS = {"phi": "rad"}  # of the box's axes; the others are positions [m]
+
+
+def _axes(result: Integration) -> tuple[str, ...]:
+    return result.axes or ("x", "y", "z")[: len(result.box)]
+
+
+def box_text(result: Integration) -> str:
+    """'x [-1, 1] m, y [-1, 1] m' (and z, or phi in rad), then the orientation held fixed."""
+    parts = [f"{a} [{lo:g}, {hi:g}] {UNITS.get(a, 'm')}" for a, (lo, hi) in zip(_axes(result), result.box, strict=True)]
+    text = ", ".join(parts)
+    if result.fixed:
+        names = ", ".join(name for name, _ in result.fixed)
+        values = ", ".join(f"{v:g}" for _, v in result.fixed)
+        text += f" at {names} = {values} rad" if len(result.fixed) == 1 else f" at ({names}) = ({values}) rad"
+    return text
 
 
 def plus_minus(e: Estimate, factor: float = 1.0) -> str:
@@ -31,9 +51,7 @@ def plus_minus(e: Estimate, factor: float = 1.0) -> str:
 
 def format_integration(name: str, result: Integration) -> str:
     """Lines for the terminal: one statistic a line, then the work."""
-    (x0, x1), (y0, y1) = result.box[:2]
-    box = f"x [{x0:g}, {x1:g}] m, y [{y0:g}, {y1:g}] m"
-    head = f"{name}: converged statistics over the box {box} (rtol {result.rtol:g})"
+    head = f"{name}: converged statistics over the box {box_text(result)} (rtol {result.rtol:g})"
     width = max(len(LABELS.get(k, k)) for k in result.stats)
     lines = [head]
     for key, e in result.stats.items():
@@ -61,6 +79,8 @@ def integration_dict(name: str, result: Integration) -> dict:
         "rtol": result.rtol,
         "converged": result.converged,
         "box": [list(b) for b in result.box],
+        "axes": list(_axes(result)),
+        **({"fixed": dict(result.fixed)} if result.fixed else {}),
         "stats": {k: {"value": num(e.value), "error": num(e.error)} for k, e in result.stats.items()},
         "work": {
             "points": result.points,

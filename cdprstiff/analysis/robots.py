@@ -2,24 +2,25 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 from ..errors import CdprError
 from ..robot.schema import Robot
 from .adaptive import DEFAULT_BASE, Integration, Singularity, integrate
 
-# The statistics of the paper's Tables 3 and 4, in the sweep summary's names.
+# The statistics of the paper's Tables 3 and 4, in the sweep summary's names (the planar point
+# mass's; every class's: ``evaluators.statistics_names``).
 STATS = ("mean_lambda_min", "mean_lambda_max", "mean_ratio", "wcw_coverage", "wfw_coverage")
 
 
 def integrand(robot: Robot):
-    """(evaluate, box, singular points) of a robot for ``integrate``.
-
-    Raises CdprError for the classes whose point evaluators are not written yet.
-    """
+    """(evaluate, box, singular points) of a robot for ``integrate``: for every class, over its
+    pose space as its sweep samples it (``evaluators``)."""
     if robot.robot_class != "planar_point":
-        raise CdprError(
-            f"{robot.path or robot.name}: integrate supports planar point masses until the evaluators of "
-            f"the other robot classes are in; this robot is a {robot.robot_class}"
-        )
+        from .evaluators import domain
+
+        d = domain(robot)
+        return d.evaluate, d.box, d.singular
     from ..kernels.kinematics import geometry_from_robot
     from .planar import PlanarEvaluator, singularities
 
@@ -35,10 +36,23 @@ def integrate_robot(
 
     WCW and WFW coverage (fractions of the box) and the means over the WCW of lambda_min,
     lambda_max and ratio (integral over the WCW / its area), each with an error bar; see
-    ``integrate``. ``options`` go to ``integrate`` (``base``, ``max_points``, ...).
+    ``integrate``. Other classes: over their pose space (x, y, z; phi where a planar rigid
+    body's grid sweeps it), the means of every stiffness field of the class as well
+    (``evaluators``). ``options`` go to ``integrate`` (``base``, ``max_points``, ...).
     """
     if not (0 < rtol < 1):
         raise CdprError(f"--rtol: the relative tolerance must lie in (0, 1), got {rtol}")
+    if robot.robot_class != "planar_point":
+        from .evaluators import domain
+
+        d = domain(robot)
+        base = options.pop("base", d.base)
+        points = d.singular if singular is None else singular
+        res = integrate(
+            d.evaluate, d.box, singular=points, rtol=rtol, workers=workers, base=base, means=d.means, axes=d.axes,
+            **options,
+        )  # fmt: skip
+        return replace(res, fixed=d.fixed)
     evaluate, box, points = integrand(robot)
     if singular is not None:
         points = singular
