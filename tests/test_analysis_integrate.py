@@ -202,7 +202,7 @@ def test_budget_and_bad_input():
     res = integrate_robot(case("case3"), 1e-6, max_points=30_000)
     assert not res.converged
     assert all(e.error > 0 for e in res.stats.values())
-    spatial = integrate_robot(case_spatial(), 0.3, max_points=1)  # every class: the base grid alone here
+    spatial = integrate_robot(case_spatial(), 0.3, max_points=1, base=2)  # every class: a small base grid alone
     assert spatial.axes == ("x", "y", "z")
     assert not spatial.converged
     with pytest.raises(CdprError, match="--rtol"):
