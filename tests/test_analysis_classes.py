@@ -21,6 +21,7 @@ import sys
 
 import numpy as np
 import pytest
+import yaml
 from helpers import CONFIGS, ok, robot_from, strict_json
 
 from cdprstiff.analysis import integrate_robot, statistics_names
@@ -42,11 +43,8 @@ def bundled(name: str):
 
 def phi_sweep():
     """planar_rigid5 swept over phi in [-0.3, 0.3] rad (a 3-D pose space: x, y, phi)."""
-    data = {
-        k: v
-        for k, v in __import__("yaml").safe_load((CONFIGS / "planar_rigid5.yaml").read_text()).items()
-        if k != "orientation"
-    }
+    data = yaml.safe_load((CONFIGS / "planar_rigid5.yaml").read_text())
+    del data["orientation"]  # the grid sweeps it instead
     data["grid"] = {"x": [-1.6, 1.6], "y": [-1.2, 1.2], "phi": [-0.3, 0.3], "n": 21, "nphi": 7}
     return robot_from(data)
 
