@@ -209,3 +209,13 @@ def test_text_output_names_the_axes_and_the_orientation():
     assert data["fixed"] == {"roll": 0.0, "pitch": 0.0, "yaw": 0.0}
     assert set(data["stats"]) == set(statistics_names("spatial_rigid"))
     assert all(math.isfinite(s["value"]) and s["error"] > 0 for s in data["stats"].values())
+
+
+def test_workers_give_the_same_result_for_a_spatial_robot(monkeypatch):
+    from cdprstiff.analysis import adaptive
+
+    monkeypatch.setattr(adaptive, "_PARALLEL_MIN", 1000)  # send every batch to the pool
+    robot = bundled("spatial_differential")
+    one, two = integrate_robot(robot, 3e-2, workers=1), integrate_robot(robot, 3e-2, workers=2)
+    assert one.stats == two.stats  # the kernel evaluator pickles to the workers; pointwise: bitwise equal
+    assert one.points == two.points
