@@ -129,12 +129,7 @@ TABLE4 = ["robot", "file", "grid", "points", "WCW (%)", "WFW (%)", "WCW ties", "
 TABLE4 += ["WCW area (%)", "WFW area (%)"]
 
 # What fails today: (command, robot) -> the part of the one error line it prints.
-_INTEGRATE = "integrate supports planar point masses until the evaluators of the other robot classes are in"
 KNOWN = {
-    ("integrate", "planar_rigid5"): f"{_INTEGRATE}; this robot is a planar_rigid",
-    ("integrate", "spatial_point8"): f"{_INTEGRATE}; this robot is a spatial_point",
-    ("integrate", "spatial_differential"): f"{_INTEGRATE}; this robot is a spatial_point",
-    ("integrate", "spatial_rigid8"): f"{_INTEGRATE}; this robot is a spatial_rigid",
     ("study --converged", "spatial"): (
         "study --converged: integrate supports planar point masses; this family is spatial"
     ),
