@@ -150,7 +150,8 @@ class RobotClass:
     dim : dimension of the points (2 or 3); dof : of the pose q and the wrench w
     rigid : a rigid platform (body points, moments) rather than a point mass
     orientation_key : the key of a pose's orientation in ``poses`` / ``coords`` ("phi",
-        "orientation") or None; orientation_size : its angles (0, 1 or 3)
+        "orientation") or None; orientation_names : its angles' names as robot files give
+        them (("phi",), ("roll", "pitch", "yaw"), or ())
     row_axes : the leading coordinates of grid rows (``compiled.evaluate_rows``'s ``coords``;
         the orientation key optional)
     fields : every stored field of the plain sweep, in storage order: name -> FieldSpec
@@ -166,7 +167,7 @@ class RobotClass:
     dof: int
     rigid: bool
     orientation_key: str | None
-    orientation_size: int
+    orientation_names: tuple[str, ...]
     row_axes: tuple[str, ...]
     fields: Mapping[str, FieldSpec]
     module: str
@@ -182,6 +183,11 @@ class RobotClass:
     @property
     def point(self) -> bool:
         return not self.rigid
+
+    @property
+    def orientation_size(self) -> int:
+        """The orientation's angles: 0 (a point mass), 1 (phi) or 3 (roll, pitch, yaw)."""
+        return len(self.orientation_names)
 
     @property
     def position_keys(self) -> tuple[str, ...]:
@@ -236,7 +242,7 @@ PLANAR_POINT = RobotClass(
     dof=2,
     rigid=False,
     orientation_key=None,
-    orientation_size=0,
+    orientation_names=(),
     row_axes=("y",),
     fields=_frozen(
         {
@@ -258,7 +264,7 @@ SPATIAL_POINT = RobotClass(
     dof=3,
     rigid=False,
     orientation_key=None,
-    orientation_size=0,
+    orientation_names=(),
     row_axes=("z", "y"),
     fields=_frozen(
         {
@@ -281,7 +287,7 @@ PLANAR_RIGID = RobotClass(
     dof=3,
     rigid=True,
     orientation_key="phi",
-    orientation_size=1,
+    orientation_names=("phi",),
     row_axes=("phi", "y"),
     fields=_frozen(
         {
@@ -304,7 +310,7 @@ SPATIAL_RIGID = RobotClass(
     dof=6,
     rigid=True,
     orientation_key="orientation",
-    orientation_size=3,
+    orientation_names=("roll", "pitch", "yaw"),
     row_axes=("z", "y"),
     fields=_frozen(
         {
