@@ -21,6 +21,7 @@ import numpy as np
 
 from ..kernels.compiled import evaluate_points, kernel_module
 from ..kernels.geometry import Geometry, rotation_matrix
+from ..kernels.registry import REGISTRY
 from ..kernels.specs import STIFFNESS_FIELDS
 from .adaptive import DEFAULT_BASE, Singularity
 from .planar import singularities as point_singularities
@@ -28,7 +29,7 @@ from .planar import singularities as point_singularities
 # the paper's Table 3, which every class has, first: the order of the sweep's summary
 TABLE3 = ("lambda_min", "lambda_max", "ratio")
 # the names of a rigid body's orientation coordinates, as the robot file gives them
-ORIENTATION_NAMES = {"planar_rigid": ("phi",), "spatial_rigid": ("roll", "pitch", "yaw")}
+ORIENTATION_NAMES = {name: rc.orientation_names for name, rc in REGISTRY.items() if rc.orientation_names}
 MIN_PHI_CELLS = 4  # base cells along phi at the least
 
 
@@ -94,7 +95,7 @@ def domain(robot, geom: Geometry | None = None) -> Domain:
     """The ``Domain`` of a robot of a class other than the planar point mass (``geom``: its
     Geometry, if made already)."""
     if geom is None:
-        from ..kernels.kinematics import geometry_from_robot
+        from ..kernels.geometry import geometry_from_robot
 
         geom = geometry_from_robot(robot)
     cls = robot.robot_class

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import replace
 
 from ..errors import CdprError
+from ..kernels.registry import class_of
 from ..robot.schema import Robot
 from .adaptive import DEFAULT_BASE, Integration, Singularity, integrate
 
@@ -16,12 +17,12 @@ STATS = ("mean_lambda_min", "mean_lambda_max", "mean_ratio", "wcw_coverage", "wf
 def integrand(robot: Robot):
     """(evaluate, box, singular points) of a robot for ``integrate``: for every class, over its
     pose space as its sweep samples it (``evaluators``)."""
-    if robot.robot_class != "planar_point":
+    if class_of(robot).twin is None:  # the common twin's classes; the planar point mass's own evaluator below
         from .evaluators import domain
 
         d = domain(robot)
         return d.evaluate, d.box, d.singular
-    from ..kernels.kinematics import geometry_from_robot
+    from ..kernels.geometry import geometry_from_robot
     from .planar import PlanarEvaluator, singularities
 
     geom = geometry_from_robot(robot)
@@ -45,7 +46,7 @@ def integrate_robot(
     """
     if not (0 < rtol < 1):
         raise CdprError(f"--rtol: the relative tolerance must lie in (0, 1), got {rtol}")
-    if robot.robot_class != "planar_point":
+    if class_of(robot).twin is None:  # the common twin's classes; the planar point mass's own evaluator below
         from .evaluators import domain
 
         d = domain(robot)

@@ -25,13 +25,11 @@ from typing import Any
 
 import numpy as np
 
+from ..kernels.registry import DOF, ROBOT_CLASSES, class_for  # the one table of the classes
 from .limits import grid_size_problem, grid_spacing_problem
 from .parts import END_EFFECTOR, Cable, Grid
 
 __all__ = ["DOF", "END_EFFECTOR", "ROBOT_CLASSES", "Cable", "Grid", "Robot", "rotation_rpy"]
-
-ROBOT_CLASSES = ("planar_point", "spatial_point", "planar_rigid", "spatial_rigid")
-DOF = {"planar_point": 2, "spatial_point": 3, "planar_rigid": 3, "spatial_rigid": 6}
 
 
 @dataclass(frozen=True)
@@ -84,7 +82,7 @@ class Robot:
     @property
     def robot_class(self) -> str:
         """``planar_point``, ``spatial_point``, ``planar_rigid`` or ``spatial_rigid``."""
-        return ("planar" if self.dim == 2 else "spatial") + ("_rigid" if self.rigid else "_point")
+        return class_for(self.dim, self.rigid).name
 
     @property
     def dof(self) -> int:

@@ -10,9 +10,10 @@ import numpy as np
 
 from ..errors import CdprError
 from ..kernels.fields import evaluate, evaluate_options, option_specs, solver_set
-from ..kernels.kinematics import Geometry, geometry_from_robot, jacobian_rows, singular
+from ..kernels.geometry import Geometry, geometry_from_robot
+from ..kernels.planar_point_twin import eigenvalues_sym2, elastic_stiffness, jacobian_rows, singular, tension_stiffness
+from ..kernels.registry import class_of
 from ..kernels.specs import field_specs
-from ..kernels.stiffness import eigenvalues_sym2, elastic_stiffness, tension_stiffness
 from ..options import Compute
 from ..robot.schema import Robot
 
@@ -84,7 +85,7 @@ def point_report(
     the elastic model). Values without meaning at a singular point are nan.
     """
     x, y, z, phi, orientation = _check_pose(robot, x, y, z, phi, orientation)
-    if robot.robot_class != "planar_point":
+    if class_of(robot).twin is None:  # the common twin (kernels.pose); else the planar point mass's
         report = _pose_report(robot, x, y, model, z=z, phi=phi, orientation=orientation)
     else:
         report = _planar_report(robot, x, y, model)
@@ -182,9 +183,9 @@ def _check_pose(robot: Robot, x, y, z, phi, orientation):
         raise CdprError(f"point: a {cls.replace('_', ' ')} robot needs Z: cdprstiff point ROBOT X Y Z")
     if z is not None and robot.dim == 2:
         raise CdprError(f"point: Z given, but {robot.name} is planar")
-    if phi is not None and cls != "planar_rigid":
+    if phi is not None and not class_of(cls).takes("phi"):
         raise CdprError(f"point: --phi is for planar rigid bodies; {robot.name} is a {cls.replace('_', ' ')}")
-    if orientation is not None and cls != "spatial_rigid":
+    if orientation is not None and not class_of(cls).takes("orientation"):
         raise CdprError(f"point: --orientation is for spatial rigid bodies; {robot.name} is a {cls.replace('_', ' ')}")
     x, y, z, phi, orientation = pose_numbers(x, y, z, phi, orientation)
     for name, value in (("X", x), ("Y", y), ("Z", z)):

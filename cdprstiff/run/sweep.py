@@ -29,7 +29,7 @@ from ..kernels.compiled import empty_fields as empty_class_fields
 from ..kernels.compiled import evaluate_rows as kernel_rows
 from ..kernels.compiled import warm_up
 from ..kernels.fields import FIELDS, SPECS, check_compute, empty_fields, option_specs, solver_set
-from ..kernels.kinematics import Geometry, geometry_from_robot
+from ..kernels.geometry import Geometry, geometry_from_robot
 from ..kernels.specs import field_specs
 from ..options import MAX_POLYGON as MAX_POLYGON
 from ..options import Compute, SweepOptions
@@ -169,14 +169,14 @@ class RowTask:
 
 def _task_and_specs(geom: Geometry, xs, ys, options: Compute | None, grid=None, solvers=None):
     """The picklable chunk task and the stored fields of a sweep with ``options`` (``grid``:
-    the robot's grid, for the classes other than the planar point mass; ``solvers``: the
-    solver set, default ``fields.solver_set(options, geom)``)."""
-    if geom.robot_class != "planar_point" and (options is None or options.plain):
+    the robot's grid, or None for a planar grid given by ``xs`` and ``ys`` alone; ``solvers``:
+    the solver set, default ``fields.solver_set(options, geom)``)."""
+    if grid is not None and (options is None or options.plain):
         return RowTask(geom, grid), field_specs(geom.robot_class)
     if options is None or options.plain:
         return partial(evaluate_rows, geom, xs, ys), SPECS
     solvers = solvers if solvers is not None else solver_set(options, geom)
-    if geom.robot_class == "planar_point":
+    if grid is None:  # a planar grid given by its axes (iter_chunks)
         task = OptionsTask(geom, None, options, solvers, xs=xs, ys=ys)
     else:
         task = OptionsTask(geom, grid, options, solvers)

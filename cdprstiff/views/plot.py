@@ -20,6 +20,7 @@ from pathlib import Path
 from matplotlib.figure import Figure
 
 from ..errors import CdprError, ResultFileError
+from ..kernels.registry import class_of
 from ..robot.schema import Robot
 from .drawing import Pose, check_pose, default_orientation, draw_robot_2d, draw_robot_3d, robot_pose, set_limits
 from .output import DPI, FORMATS, default_output, output_format, save_figure
@@ -212,9 +213,9 @@ def robot_pose_at(
     planar rigid body or ``orientation`` (roll, pitch, yaw) [rad] of a spatial one, as given;
     what is not given from ``robot_pose`` (the position) or the sweep (the orientation)."""
     cls = robot.robot_class.replace("_", " ")
-    if phi is not None and robot.robot_class != "planar_rigid":
+    if phi is not None and not class_of(robot).takes("phi"):
         raise CdprError(f"--phi is for planar rigid bodies; {robot.name} is a {cls}")
-    if orientation is not None and robot.robot_class != "spatial_rigid":
+    if orientation is not None and not class_of(robot).takes("orientation"):
         raise CdprError(f"--orientation is for spatial rigid bodies; {robot.name} is a {cls}")
     angles = (phi,) if phi is not None else tuple(orientation) if orientation is not None else None
     check_pose(robot, position, angles)
