@@ -132,7 +132,7 @@ def test_every_field_draws_through_the_cli(swept, tmp_path):
     for field in grid_datasets(path):
         out = tmp_path / f"{field}.png"
         done = subprocess.run(
-            [sys.executable, "-m", "cdprstiff", "plot", str(path), "-f", field, "-o", str(out), "--dpi", str(DPI)],
+            [sys.executable, "-m", "cdprstiff", "plot", str(path), "--field", field, "-o", str(out), "--dpi", str(DPI)],
             capture_output=True,
             text=True,
             check=False,
@@ -147,7 +147,7 @@ def test_every_field_draws_through_the_cli(swept, tmp_path):
 
 
 def test_tension_of_a_spatial_grid_needs_a_cable_or_a_slice(swept, tmp_path):
-    result = invoke("plot", swept["spatial_point8"], "-f", "tension", "-o", tmp_path / "t.png")
+    result = invoke("plot", swept["spatial_point8"], "--field", "tension", "-o", tmp_path / "t.png")
     assert_one_error_line(result)
     assert "give --cable 1 ... 8 (that cable's slices) or --slice z=VALUE (every cable at that slice)" in result.output
     assert not (tmp_path / "t.png").exists()

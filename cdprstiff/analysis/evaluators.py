@@ -19,9 +19,9 @@ from functools import cached_property
 
 import numpy as np
 
+from ..classes import REGISTRY
 from ..kernels.compiled import evaluate_points, kernel_module
 from ..kernels.geometry import Geometry, rotation_matrix
-from ..kernels.registry import REGISTRY
 from ..kernels.specs import STIFFNESS_FIELDS
 from .adaptive import DEFAULT_BASE, Singularity
 from .planar import singularities as point_singularities

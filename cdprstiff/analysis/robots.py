@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from dataclasses import replace
 
+from ..classes import class_of
 from ..errors import CdprError
-from ..kernels.registry import class_of
 from ..robot.schema import Robot
 from .adaptive import DEFAULT_BASE, Integration, Singularity, integrate
 

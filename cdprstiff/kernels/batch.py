@@ -12,8 +12,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..classes import class_of
 from .geometry import Geometry
-from .registry import class_of
 
 
 def positions(geom: Geometry, poses: dict) -> np.ndarray:

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .registry import class_of, field_specs
+from ..classes import class_of, field_specs
 
 
 def kernel_module(robot_class: str):

@@ -13,13 +13,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..classes import PLANAR_POINT, FieldSpec, class_of, field_specs
 from ..options import DEFAULT_POLYGON, Compute
 from ..options import MODELS as MODELS
 from ..options import WFW_METHODS as WFW_METHODS
 from .compiled import evaluate_points, evaluate_rows
 from .geometry import Geometry
-from .planar_point_twin import evaluate_options
-from .registry import PLANAR_POINT, FieldSpec, class_of, field_specs
 
 __all__ = [
     "DTYPES",
@@ -33,7 +32,7 @@ __all__ = [
     "empty_fields",
     "empty_option_fields",
     "evaluate",
-    "evaluate_options",
+    "evaluate_options",  # noqa: F822 (named on first use: __getattr__)
     "evaluate_options_points",
     "evaluate_options_rows",
     "option_specs",
@@ -333,3 +332,13 @@ def _stiffness_from_k(geom: Geometry, k: np.ndarray, none: np.ndarray, out: dict
         mod.stiffness_fields(bk, sing, count, scratch, tuple(res[name] for name in rc.stiffness), 0, False)
     for name, v in res.items():
         out[name][...] = v
+
+
+def __getattr__(name: str):
+    # ``fields.evaluate_options`` is the planar point mass's twin's (planar_point_twin), which
+    # reads this module: named on first use, not imported here, so there is no import circle
+    if name == "evaluate_options":
+        import importlib
+
+        return importlib.import_module(f"{__package__}.planar_point_twin").evaluate_options
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .registry import DOF, END_EFFECTOR, ROBOT_CLASSES, class_for, class_of
+from ..classes import DOF, END_EFFECTOR, ROBOT_CLASSES, class_for, class_of
 
 __all__ = ["DOF", "END_EFFECTOR", "ROBOT_CLASSES", "SINGULAR_RTOL", "Geometry", "geometry_from_robot", "make_geometry"]
 

@@ -23,8 +23,8 @@ import math
 
 import numpy as np
 
+from ..classes import class_of
 from ..errors import CdprError
-from .registry import class_of
 
 MAX_VARIABLES = 20000  # tension variables of one point's LP (n_cables x vertices)
 

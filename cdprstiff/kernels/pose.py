@@ -13,8 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..classes import class_of
 from .geometry import Geometry, rotation_matrix
-from .registry import class_of
 
 
 def rotation_at(geom: Geometry, pose: dict) -> np.ndarray:

@@ -3,8 +3,8 @@ records of ``registry``, under the names the package has always imported."""
 
 from __future__ import annotations
 
+from ..classes import SPECS_BY_CLASS, STIFFNESS_FIELDS, FieldSpec, field_specs
 from . import registry as _registry
-from .registry import SPECS_BY_CLASS, STIFFNESS_FIELDS, FieldSpec, field_specs
 
 __all__ = [
     "PLANAR_POINT",

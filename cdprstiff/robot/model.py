@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from ..kernels.registry import DOF, ROBOT_CLASSES, class_for  # the one table of the classes
+from ..classes import DOF, ROBOT_CLASSES, class_for  # the one table of the classes
 from .limits import grid_size_problem, grid_spacing_problem
 from .parts import END_EFFECTOR, Cable, Grid
 

@@ -10,7 +10,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..kernels.registry import END_EFFECTOR  # noqa: F401  (the single platform point of a point mass: the registry's)
+from ..classes import END_EFFECTOR  # noqa: F401  (the single platform point of a point mass: the registry's)
 
 
 @dataclass(frozen=True)

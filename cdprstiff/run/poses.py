@@ -19,7 +19,7 @@ if TYPE_CHECKING:
 
 def check_pose_args(robot, z, phi, orientation) -> None:
     """CdprError for pose arguments the robot's class does not take (z, phi, orientation)."""
-    from ..kernels.registry import class_of
+    from ..classes import class_of
 
     cls = robot.robot_class
     if z is None and robot.dim == 3:
@@ -176,9 +176,9 @@ def wfw_problem(robot: Robot, x, y, z, phi, orientation, polygon: int) -> WfwPro
     """The LP of ``--wfw-method lp`` at one pose (see ``api.wfw_lp_problem``)."""
     import numpy as np
 
+    from ..classes import class_of
     from ..kernels.geometry import geometry_from_robot
     from ..kernels.pose import wrench_matrix
-    from ..kernels.registry import class_of
     from ..kernels.solvers import polygon_vertices, wfw_lp_model
     from .probe import pose_numbers
 

@@ -8,11 +8,18 @@ from typing import Any
 
 import numpy as np
 
+from ..classes import class_of
 from ..errors import CdprError
-from ..kernels.fields import evaluate, evaluate_options, option_specs, solver_set
+from ..kernels.fields import evaluate, option_specs, solver_set
 from ..kernels.geometry import Geometry, geometry_from_robot
-from ..kernels.planar_point_twin import eigenvalues_sym2, elastic_stiffness, jacobian_rows, singular, tension_stiffness
-from ..kernels.registry import class_of
+from ..kernels.planar_point_twin import (
+    eigenvalues_sym2,
+    elastic_stiffness,
+    evaluate_options,
+    jacobian_rows,
+    singular,
+    tension_stiffness,
+)
 from ..kernels.specs import field_specs
 from ..options import Compute
 from ..robot.schema import Robot

@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from ..kernels.registry import REGISTRY, STAT_FIELDS  # STAT_FIELDS: Table 3's, every class has them
+from ..classes import REGISTRY, STAT_FIELDS  # STAT_FIELDS: Table 3's, every class has them
 from ..options import Compute
 from .chunks import Chunk
 

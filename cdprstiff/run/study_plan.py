@@ -57,8 +57,8 @@ from itertools import combinations, combinations_with_replacement, pairwise
 
 import numpy as np
 
+from ..classes import class_for
 from ..errors import CdprError, RobotFileError
-from ..kernels.registry import class_for
 from ..robot.model import END_EFFECTOR, Cable, Grid, Robot
 
 SHAPES = {

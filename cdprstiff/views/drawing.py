@@ -16,9 +16,9 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Patch, Polygon, Rectangle
 from matplotlib.ticker import MaxNLocator
 
+from ..classes import class_of
 from ..errors import CdprError
 from ..kernels.geometry import rotation_matrix
-from ..kernels.registry import class_of
 from ..robot.schema import END_EFFECTOR, LIMITS, Robot
 from .probe import coincident_points
 

@@ -19,8 +19,8 @@ from pathlib import Path
 
 from matplotlib.figure import Figure
 
+from ..classes import class_of
 from ..errors import CdprError, ResultFileError
-from ..kernels.registry import class_of
 from ..robot.schema import Robot
 from .drawing import Pose, check_pose, default_orientation, draw_robot_2d, draw_robot_3d, robot_pose, set_limits
 from .output import DPI, FORMATS, default_output, output_format, save_figure

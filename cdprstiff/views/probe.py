@@ -106,7 +106,7 @@ def _tuple(values) -> str:
 
 def format_robot(info: dict[str, Any]) -> str:
     """``describe_robot``'s data as text for the terminal."""
-    from ..kernels.registry import class_of
+    from ..classes import class_of
     from ..robot.schema import END_EFFECTOR
 
     out = [f"{info['name']}" + (f": {info['description']}" if info["description"] else "")]
@@ -210,7 +210,7 @@ _STIFFNESS_TEXT = {
 
 def _where(r: dict[str, Any]) -> str:
     """The pose as text: P = (x, y) m, or the platform at (x, y, z) m, phi 10 deg."""
-    from ..kernels.registry import class_of
+    from ..classes import class_of
 
     pos = [r["x"], r["y"]] + ([r["z"]] if "z" in r else [])
     at = "(" + ", ".join(f"{v:.6g}" for v in pos) + ") m"
@@ -224,7 +224,7 @@ def _where(r: dict[str, Any]) -> str:
 
 def format_point(report: dict[str, Any]) -> str:
     """``point_report``'s data as text for the terminal."""
-    from ..kernels.registry import class_of
+    from ..classes import class_of
 
     r = report
     yes = {True: "yes", False: "no"}
