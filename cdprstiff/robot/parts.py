@@ -10,7 +10,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-END_EFFECTOR = "P"  # the single platform point of a point mass, at the platform origin
+from ..classes import END_EFFECTOR  # noqa: F401  (the single platform point of a point mass: the registry's)
 
 
 @dataclass(frozen=True)

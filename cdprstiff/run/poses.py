@@ -19,14 +19,16 @@ if TYPE_CHECKING:
 
 def check_pose_args(robot, z, phi, orientation) -> None:
     """CdprError for pose arguments the robot's class does not take (z, phi, orientation)."""
+    from ..classes import class_of
+
     cls = robot.robot_class
     if z is None and robot.dim == 3:
         raise CdprError(f"a {cls.replace('_', ' ')} robot needs z")
     if z is not None and robot.dim == 2:
         raise CdprError(f"z given, but {robot.name} is planar")
-    if phi is not None and cls != "planar_rigid":
+    if phi is not None and not class_of(cls).takes("phi"):
         raise CdprError(f"phi is for planar rigid bodies; {robot.name} is a {cls.replace('_', ' ')}")
-    if orientation is not None and cls != "spatial_rigid":
+    if orientation is not None and not class_of(cls).takes("orientation"):
         raise CdprError(f"orientation is for spatial rigid bodies; {robot.name} is a {cls.replace('_', ' ')}")
 
 
@@ -174,6 +176,7 @@ def wfw_problem(robot: Robot, x, y, z, phi, orientation, polygon: int) -> WfwPro
     """The LP of ``--wfw-method lp`` at one pose (see ``api.wfw_lp_problem``)."""
     import numpy as np
 
+    from ..classes import class_of
     from ..kernels.geometry import geometry_from_robot
     from ..kernels.pose import wrench_matrix
     from ..kernels.solvers import polygon_vertices, wfw_lp_model
@@ -191,7 +194,7 @@ def wfw_problem(robot: Robot, x, y, z, phi, orientation, polygon: int) -> WfwPro
     if orientation is not None:
         pose["orientation"] = tuple(float(v) for v in orientation)
     center = np.array([*robot.force_center, *robot.moment_center], dtype=float)
-    if robot.robot_class == "planar_point":
+    if class_of(robot).twin is not None:  # its twin's LP: the m-gon about the force disk
         if not robot.force_radius > 0:
             raise CdprError("--wfw-method lp: the force disk has radius 0, so the polygon has no size")
         vertices = polygon_vertices(center, robot.force_radius, polygon)

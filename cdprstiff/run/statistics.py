@@ -10,17 +10,12 @@ import math
 
 import numpy as np
 
+from ..classes import REGISTRY, STAT_FIELDS  # STAT_FIELDS: Table 3's, every class has them
 from ..options import Compute
 from .chunks import Chunk
 
-STAT_FIELDS = ("lambda_min", "lambda_max", "ratio")  # the paper's Table 3: every class has them
-# The further fields of each class whose means over the WCW a sweep keeps.
-CLASS_STATS = {
-    "planar_point": (),
-    "spatial_point": ("lambda_mid",),
-    "planar_rigid": ("rot",),
-    "spatial_rigid": ("lambda_mid", "rot_min", "rot_max"),
-}
+# The further fields of each class whose means over the WCW a sweep keeps (the registry's records).
+CLASS_STATS = {name: rc.stats[len(STAT_FIELDS) :] for name, rc in REGISTRY.items()}
 
 
 def stat_fields(robot_class: str = "planar_point") -> tuple[str, ...]:

@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import CdprError
-from ..kernels.kinematics import Geometry, geometry_from_robot
+from ..kernels.geometry import Geometry, geometry_from_robot
 from ..robot.model import Grid, Robot
 from .chunks import DEFAULT_CHUNK, plan_chunks
 from .pareto import OBJECTIVES, dominated_by, dominates, objective_matrix, pareto_front

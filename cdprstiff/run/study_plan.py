@@ -57,6 +57,7 @@ from itertools import combinations, combinations_with_replacement, pairwise
 
 import numpy as np
 
+from ..classes import class_for
 from ..errors import CdprError, RobotFileError
 from ..robot.model import END_EFFECTOR, Cable, Grid, Robot
 
@@ -120,7 +121,7 @@ class Study:
     @property
     def robot_class(self) -> str:
         """The class of every design: a planar point mass, or a spatial one."""
-        return "planar_point" if self.dim == 2 else "spatial_point"
+        return class_for(self.dim, rigid=False).name
 
     def with_grid(self, n: int) -> Study:
         """The same study on a grid of n points per axis, of the same extent."""

@@ -104,22 +104,15 @@ def _tuple(values) -> str:
     return "(" + ", ".join(_g(v) for v in values) + ")"
 
 
-_CLASS_TEXT = {
-    "planar_point": "planar point mass (pose x, y; force 2)",
-    "spatial_point": "spatial point mass (pose x, y, z; force 3)",
-    "planar_rigid": "planar rigid body (pose x, y, phi; force 2, moment 1)",
-    "spatial_rigid": "spatial rigid body (pose x, y, z and orientation; force 3, moment 3)",
-}
-
-
 def format_robot(info: dict[str, Any]) -> str:
     """``describe_robot``'s data as text for the terminal."""
+    from ..classes import class_of
     from ..robot.schema import END_EFFECTOR
 
     out = [f"{info['name']}" + (f": {info['description']}" if info["description"] else "")]
     if info["path"]:
         out.append(f"file: {info['path']}")
-    out.append(f"class: {_CLASS_TEXT[info['robot_class']]}")
+    out.append(f"class: {class_of(info).description}")
     width = max(len(n) for n in [*info["points"], *info["platform"]])
 
     def rows(points: dict) -> list[str]:
@@ -217,9 +210,11 @@ _STIFFNESS_TEXT = {
 
 def _where(r: dict[str, Any]) -> str:
     """The pose as text: P = (x, y) m, or the platform at (x, y, z) m, phi 10 deg."""
+    from ..classes import class_of
+
     pos = [r["x"], r["y"]] + ([r["z"]] if "z" in r else [])
     at = "(" + ", ".join(f"{v:.6g}" for v in pos) + ") m"
-    if r.get("robot_class", "planar_point").endswith("_point"):
+    if class_of(r).point:
         return f"P = {at}"
     if "phi" in r:
         return f"the platform at {at}, phi {math.degrees(r['phi']):.6g} deg"
@@ -229,9 +224,11 @@ def _where(r: dict[str, Any]) -> str:
 
 def format_point(report: dict[str, Any]) -> str:
     """``point_report``'s data as text for the terminal."""
+    from ..classes import class_of
+
     r = report
     yes = {True: "yes", False: "no"}
-    rigid = r.get("robot_class", "planar_point").endswith("_rigid")
+    rigid = class_of(r).rigid
     out = [f"{r['robot']} at {_where(r)}, {r['model']} model"]
     if r["singular"]:
         what = "an attachment point" if rigid else "P"

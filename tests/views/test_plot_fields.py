@@ -113,7 +113,7 @@ def test_every_field_draws_through_the_cli(swept, tmp_path):
     for field in grid_datasets(path):
         out = tmp_path / f"{field}.png"
         done = subprocess.run(
-            [sys.executable, "-m", "cdprstiff", "plot", str(path), "-f", field, "-o", str(out), "--dpi", str(DPI)],
+            [sys.executable, "-m", "cdprstiff", "plot", str(path), "--field", field, "-o", str(out), "--dpi", str(DPI)],
             capture_output=True,
             text=True,
             check=False,
