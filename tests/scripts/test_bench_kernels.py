@@ -8,15 +8,14 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import ROOT
 
-ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "scripts"))
 
-import bench_kernels  # noqa: E402
+import bench_kernels
 
 
 def test_field_differences_names_what_differs():
@@ -55,6 +54,7 @@ def _tracked_clean() -> bool:
     return proc.returncode == 0
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(
     subprocess.run(["git", "-C", str(ROOT), "rev-parse", "HEAD"], capture_output=True).returncode != 0,
     reason="not a git checkout",

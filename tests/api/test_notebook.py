@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import nbclient  # the dev extra has nbclient, nbformat and ipykernel: no skipping
 import nbformat
 import pytest
+from helpers import ROOT
 
-NOTEBOOK = Path(__file__).resolve().parent.parent / "examples" / "quickstart.ipynb"
+NOTEBOOK = ROOT / "examples" / "quickstart.ipynb"
 
 
 def test_the_committed_notebook_has_no_outputs():
@@ -22,6 +21,7 @@ def test_the_committed_notebook_has_no_outputs():
 
 
 # jupyter_client warns about its own configuration paths; nothing of cdprstiff's
+@pytest.mark.slow
 @pytest.mark.filterwarnings("ignore::DeprecationWarning")
 @pytest.mark.filterwarnings("ignore::RuntimeWarning")
 def test_the_quickstart_notebook_runs(tmp_path):

@@ -22,7 +22,7 @@ from pathlib import Path
 
 import h5py
 import pytest
-from helpers import assert_same_results, ok
+from helpers import CLI, TESTS, assert_same_results, ok
 
 from cdprstiff.robot import load_robot
 from cdprstiff.robot.bundled import resolve
@@ -30,9 +30,9 @@ from cdprstiff.run import sweep
 from cdprstiff.run.files import lock_path, partial_path
 from cdprstiff.run.store import CHUNKS
 
-HERE = Path(__file__).resolve().parent
-DRIVER = HERE / "fault_driver.py"
-CLI = Path(sys.executable).parent / "cdprstiff"
+pytestmark = pytest.mark.slow  # every test runs the real CLI in subprocesses and stops it: seconds each
+
+DRIVER = TESTS / "fault_driver.py"
 N = 301  # grid points per axis of most tests
 CHUNK = N * 8  # 38 chunks of 8 rows
 SLOW = 0.03  # s more per chunk: about 0.6 s for the sweep with 2 workers
@@ -455,7 +455,6 @@ def _recovered(stderr: str) -> tuple[int, int]:
     return int(got), int(total)
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("model", ["elastic", "full"])
 @pytest.mark.parametrize("which", list(CLASSES))
 def test_every_class_resumes_every_finished_chunk_after_kill_9_and_sigterm(tmp_path, shm_clean, which, model):
