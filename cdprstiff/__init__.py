@@ -15,7 +15,7 @@ command line calls too) and the README's "Python API".
 
 from __future__ import annotations
 
-from ._version import __version__
+from .version import __version__
 
 TYPE_CHECKING = False  # not typing's: importing typing alone costs more than the rest of this module
 

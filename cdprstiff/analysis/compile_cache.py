@@ -8,6 +8,6 @@ so that no module of the analysis reaches into the kernels' private modules itse
 
 from __future__ import annotations
 
-from ..kernels._cache import install as install_compile_cache
+from ..kernels.cache import install as install_compile_cache
 
 __all__ = ["install_compile_cache"]

@@ -216,7 +216,7 @@ def run_study(
     [(name, design number or None, on the front, dominating design number or None, why not)]
     (and ``n_front_converged``, ``front_changes``: the designs that joined or left the front).
     """
-    from .._version import __version__
+    from ..version import __version__
     from . import store
 
     if converged is not None:

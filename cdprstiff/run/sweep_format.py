@@ -35,8 +35,8 @@ from typing import Any
 import h5py
 import numpy as np
 
-from .._version import __version__
 from ..options import COMPRESSIONS as COMPRESSIONS
+from ..version import __version__
 
 FORMAT = "cdprstiff.sweep"
 FORMAT_VERSION = 2

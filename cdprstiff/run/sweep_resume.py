@@ -11,8 +11,8 @@ from typing import Any
 import h5py
 import numpy as np
 
-from .._version import __version__
 from ..errors import ResultFileError
+from ..version import __version__
 from .checksums import checksums
 from .files import partial_path
 from .sweep_format import CHUNKS, COMPRESSIONS, FORMAT, FORMAT_VERSION, OPTION_ATTRS, Layout, read_rows
