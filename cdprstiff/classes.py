@@ -227,11 +227,11 @@ class RobotClass:
 
     def kernel(self) -> KernelModule:
         """The compiled kernel module (imported on first use: it imports numba)."""
-        return importlib.import_module(f"cdprstiff.kernels.{self.module}")
+        return importlib.import_module(f"{__package__}.kernels.{self.module}")
 
     def twin_module(self):
         """The numpy twin's module: the class's own (``twin``), or None for the common pose/batch."""
-        return None if self.twin is None else importlib.import_module(f"cdprstiff.kernels.{self.twin}")
+        return None if self.twin is None else importlib.import_module(f"{__package__}.kernels.{self.twin}")
 
 
 def _frozen(d: dict) -> Mapping:

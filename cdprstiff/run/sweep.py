@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from ..classes import class_of
 from ..kernels.closure import wfw_tolerance
 from ..kernels.compiled import empty_fields as empty_class_fields
 from ..kernels.compiled import evaluate_rows as kernel_rows
@@ -171,12 +172,15 @@ def _task_and_specs(geom: Geometry, xs, ys, options: Compute | None, grid=None, 
     """The picklable chunk task and the stored fields of a sweep with ``options`` (``grid``:
     the robot's grid, or None for a planar grid given by ``xs`` and ``ys`` alone; ``solvers``:
     the solver set, default ``fields.solver_set(options, geom)``)."""
-    if grid is not None and (options is None or options.plain):
+    # a class with its own numpy twin (the planar point mass) sweeps its grid's xs and ys through
+    # evaluate_rows, the task the fault tests and tests/fault_driver.py slow down or break
+    by_axes = grid is None or class_of(geom).twin is not None
+    if not by_axes and (options is None or options.plain):
         return RowTask(geom, grid), field_specs(geom.robot_class)
     if options is None or options.plain:
         return partial(evaluate_rows, geom, xs, ys), SPECS
     solvers = solvers if solvers is not None else solver_set(options, geom)
-    if grid is None:  # a planar grid given by its axes (iter_chunks)
+    if by_axes:  # a planar grid given by its axes
         task = OptionsTask(geom, None, options, solvers, xs=xs, ys=ys)
     else:
         task = OptionsTask(geom, grid, options, solvers)
